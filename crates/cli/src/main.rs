@@ -1,0 +1,42 @@
+//! `gid`: the command line of the whole-body force-control stack.
+//!
+//! A thin layer over the library crates: `model` inspects and cross-checks any URDF with the
+//! dynamics library, `scenarios` and `run` drive closed-loop experiments in the simulator.
+//! The command-line contract (names, JSON shapes, exit statuses) is DESIGN.md section 5.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod model_cmd;
+mod run;
+
+/// Whole-body force control by Generalized Inverse Dynamics and Idealized Joint Units.
+#[derive(Parser)]
+#[command(name = "gid", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inspect, evaluate and time the rigid-body model of a URDF.
+    Model {
+        #[command(subcommand)]
+        command: model_cmd::ModelCommand,
+    },
+    /// List the built-in scenarios, one a line.
+    Scenarios,
+    /// Run a scenario (a built-in name or a TOML file) in closed loop.
+    Run(run::RunArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Model { command } => model_cmd::main(command),
+        Command::Scenarios => run::list_scenarios(),
+        Command::Run(args) => run::main(args),
+    }
+}
