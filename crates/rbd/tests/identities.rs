@@ -1,0 +1,371 @@
+//! Identities between the algorithms, on random branched trees with fixed, free and
+//! wheel-equivalent roots: each can fail only if one of the algorithms is wrong.
+
+mod common;
+
+use common::*;
+use gid_rbd::*;
+use nalgebra::{DMatrix, Matrix6xX, Vector3};
+
+#[test]
+fn aba_inverts_rnea_and_back() {
+    for (s, root) in roots().into_iter().enumerate() {
+        for dynamics in [false, true] {
+            let model = random_tree(10 + s as u64, 12, root, dynamics);
+            let mut data = Data::new(&model);
+            let mut rng = Rng::new(7);
+            for _ in 0..5 {
+                let (q, v, a, tau) = random_state(&model, &mut rng);
+                let fext = random_forces(&model, &mut rng);
+                let t = rnea_with_forces(&model, &mut data, &q, &v, &a, &fext).clone();
+                let back = aba(&model, &mut data, &q, &v, t.as_slice(), Some(&fext)).clone();
+                assert!(
+                    max_abs(back.as_slice(), &a) < 1e-10,
+                    "ABA(RNEA(a)) != a: {}",
+                    max_abs(back.as_slice(), &a)
+                );
+                let qdd = aba(&model, &mut data, &q, &v, &tau, None).clone();
+                let t2 = rnea(&model, &mut data, &q, &v, qdd.as_slice()).clone();
+                assert!(
+                    max_abs(t2.as_slice(), &tau) < 1e-10,
+                    "RNEA(ABA(tau)) != tau"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {
+    for (s, root) in roots().into_iter().enumerate() {
+        let model = random_tree(20 + s as u64, 10, root, true);
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(3);
+        let (q, v, _, _) = random_state(&model, &mut rng);
+        let h = crba(&model, &mut data, &q).clone();
+        assert!((&h - h.transpose()).abs().max() < 1e-14);
+        assert!(h.clone().cholesky().is_some(), "H not positive definite");
+        // Column k of H is RNEA(q, v, e_k) − RNEA(q, v, 0): linear in a.
+        let zero = vec![0.0; model.nv];
+        let b = rnea(&model, &mut data, &q, &v, &zero).clone();
+        for k in 0..model.nv {
+            let mut e = zero.clone();
+            e[k] = 1.0;
+            let t = rnea(&model, &mut data, &q, &v, &e).clone();
+            let col = t - &b;
+            assert!((col - h.column(k)).abs().max() < 1e-11, "column {k}");
+        }
+        // b = nonlinear effects, g = gravity.
+        let nle = nonlinear_effects(&model, &mut data, &q, &v).clone();
+        assert!((nle - &b).abs().max() < 1e-12);
+        let g = gravity(&model, &mut data, &q).clone();
+        let g2 = rnea(&model, &mut data, &q, &zero, &zero).clone();
+        assert!((g - g2).abs().max() < 1e-12);
+    }
+}
+
+/// World position and rotation of a frame at configuration `q`.
+fn frame_pose(model: &Model, data: &mut Data, q: &[f64], frame: usize) -> Se3 {
+    forward_kinematics(model, data, q);
+    update_frame_placements(model, data);
+    data.o_m_f[frame]
+}
+
+#[test]
+fn frame_jacobians_match_finite_differences_through_integrate() {
+    for (s, root) in roots().into_iter().enumerate() {
+        let model = random_tree(30 + s as u64, 10, root, false);
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(5);
+        let (q, _, _, _) = random_state(&model, &mut rng);
+        let eps = 1e-6;
+        for frame in 0..model.frames.len() {
+            compute_joint_jacobians(&model, &mut data, &q);
+            let mut j = Matrix6xX::zeros(model.nv);
+            frame_jacobian(
+                &model,
+                &data,
+                frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j,
+            );
+            let mut jl = Matrix6xX::zeros(model.nv);
+            frame_jacobian(&model, &data, frame, ReferenceFrame::Local, &mut jl);
+            let mut jw = Matrix6xX::zeros(model.nv);
+            frame_jacobian(&model, &data, frame, ReferenceFrame::World, &mut jw);
+            let m0 = frame_pose(&model, &mut data, &q, frame);
+            for k in 0..model.nv {
+                let mut e = vec![0.0; model.nv];
+                e[k] = 1.0;
+                let mp = frame_pose(&model, &mut data, &step(&model, &q, &e, eps), frame);
+                let mm = frame_pose(&model, &mut data, &step(&model, &q, &e, -eps), frame);
+                let dp = (mp.trans - mm.trans) / (2.0 * eps);
+                // World angular velocity: R(+)R(−)ᵀ ≈ I + 2ε[ω]×.
+                let dr = mp.rot * mm.rot.transpose();
+                let w = Vector3::new(
+                    dr[(2, 1)] - dr[(1, 2)],
+                    dr[(0, 2)] - dr[(2, 0)],
+                    dr[(1, 0)] - dr[(0, 1)],
+                ) / (4.0 * eps);
+                let col = j.column(k);
+                assert!(
+                    (Vector3::new(col[3], col[4], col[5]) - dp).norm() < 1e-7,
+                    "frame {frame} dof {k} linear"
+                );
+                assert!(
+                    (Vector3::new(col[0], col[1], col[2]) - w).norm() < 1e-7,
+                    "frame {frame} dof {k} angular"
+                );
+                // Local = rotate the world-aligned one into the frame.
+                let wl = m0.rot.transpose() * Vector3::new(col[0], col[1], col[2]);
+                let vl = m0.rot.transpose() * Vector3::new(col[3], col[4], col[5]);
+                let cl = jl.column(k);
+                assert!((Vector3::new(cl[0], cl[1], cl[2]) - wl).norm() < 1e-12);
+                assert!((Vector3::new(cl[3], cl[4], cl[5]) - vl).norm() < 1e-12);
+                // World = velocity of the point at the world origin.
+                let cw = jw.column(k);
+                let vo = Vector3::new(col[3], col[4], col[5])
+                    - Vector3::new(col[0], col[1], col[2]).cross(&m0.trans);
+                assert!((Vector3::new(cw[3], cw[4], cw[5]) - vo).norm() < 1e-12);
+            }
+        }
+    }
+}
+
+#[test]
+fn bias_acceleration_matches_finite_differences() {
+    for (s, root) in roots().into_iter().enumerate() {
+        let model = random_tree(40 + s as u64, 10, root, false);
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(11);
+        let (q, v, _, _) = random_state(&model, &mut rng);
+        let zero = vec![0.0; model.nv];
+        let eps = 1e-6;
+        let jv = |data: &mut Data, q: &[f64], frame: usize| {
+            compute_joint_jacobians(&model, data, q);
+            let mut j = Matrix6xX::zeros(model.nv);
+            frame_jacobian(
+                &model,
+                data,
+                frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j,
+            );
+            j * nalgebra::DVector::from_column_slice(&v)
+        };
+        for frame in 0..model.frames.len() {
+            forward_kinematics_with(&model, &mut data, &q, &v, &zero);
+            let f = &model.frames[frame];
+            let bias = body_point_bias_acceleration(
+                &data,
+                f.body,
+                &f.placement,
+                ReferenceFrame::LocalWorldAligned,
+            );
+            let plus = jv(&mut data, &step(&model, &q, &v, eps), frame);
+            let minus = jv(&mut data, &step(&model, &q, &v, -eps), frame);
+            let fd = (plus - minus) / (2.0 * eps);
+            assert!(
+                (fd - bias.to_vector()).norm() < 1e-6,
+                "frame {frame}: {} vs {:?}",
+                fd,
+                bias
+            );
+        }
+    }
+}
+
+#[test]
+fn power_balance_kinetic_energy_rate_is_v_dot_tau_minus_g() {
+    for (s, root) in roots().into_iter().enumerate() {
+        let model = random_tree(50 + s as u64, 10, root, false);
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(13);
+        let (q, v, _, tau) = random_state(&model, &mut rng);
+        let qdd = aba(&model, &mut data, &q, &v, &tau, None).clone();
+        let g = gravity(&model, &mut data, &q).clone();
+        let power: f64 = (0..model.nv).map(|k| v[k] * (tau[k] - g[k])).sum();
+        // d/dt ½ vᵀHv along the motion, by central differences of the state.
+        let eps = 1e-6;
+        let ke = |data: &mut Data, s: f64| {
+            let qs = step(&model, &q, &v, s);
+            let vs: Vec<f64> = (0..model.nv).map(|k| v[k] + s * qdd[k]).collect();
+            // Velocities stay in the same (body) coordinates for free and planar joints.
+            forward_kinematics_velocity(&model, data, &qs, &vs);
+            kinetic_energy(&model, data)
+        };
+        let rate = (ke(&mut data, eps) - ke(&mut data, -eps)) / (2.0 * eps);
+        assert!(
+            (rate - power).abs() < 1e-6 * (1.0 + power.abs()),
+            "dKE/dt {rate} vs power {power}"
+        );
+        // Kinetic energy also equals ½ vᵀHv.
+        let h = crba(&model, &mut data, &q).clone();
+        forward_kinematics_velocity(&model, &mut data, &q, &v);
+        let vv = nalgebra::DVector::from_column_slice(&v);
+        assert!((kinetic_energy(&model, &data) - 0.5 * vv.dot(&(&h * &vv))).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn free_floating_tree_conserves_momentum_without_gravity() {
+    let model = random_tree(60, 8, Some(JointKind::Free), false).with_gravity(Vector3::zeros());
+    let mut data = Data::new(&model);
+    let mut rng = Rng::new(17);
+    let (mut q, mut v, _, _) = random_state(&model, &mut rng);
+    let zero = vec![0.0; model.nv];
+    let h0 = centroidal_momentum(&model, &mut data, &q, &v);
+    // RK4 on (q, v) with τ = 0 through integrate, 1 s in 1 ms steps.
+    let dt = 1e-3;
+    let acc = |data: &mut Data, q: &[f64], v: &[f64]| {
+        aba(&model, data, q, v, &zero, None).as_slice().to_vec()
+    };
+    for _ in 0..1000 {
+        let k1a = acc(&mut data, &q, &v);
+        let v2: Vec<f64> = (0..model.nv).map(|k| v[k] + 0.5 * dt * k1a[k]).collect();
+        let q2 = step(&model, &q, &v, 0.5 * dt);
+        let k2a = acc(&mut data, &q2, &v2);
+        let v3: Vec<f64> = (0..model.nv).map(|k| v[k] + 0.5 * dt * k2a[k]).collect();
+        let q3 = step(&model, &q, &v2, 0.5 * dt);
+        let k3a = acc(&mut data, &q3, &v3);
+        let v4: Vec<f64> = (0..model.nv).map(|k| v[k] + dt * k3a[k]).collect();
+        let q4 = step(&model, &q, &v3, dt);
+        let k4a = acc(&mut data, &q4, &v4);
+        let vel: Vec<f64> = (0..model.nv)
+            .map(|k| (v[k] + 2.0 * v2[k] + 2.0 * v3[k] + v4[k]) / 6.0)
+            .collect();
+        q = step(&model, &q, &vel, dt);
+        normalize(&model, &mut q);
+        for k in 0..model.nv {
+            v[k] += dt / 6.0 * (k1a[k] + 2.0 * k2a[k] + 2.0 * k3a[k] + k4a[k]);
+        }
+    }
+    let h1 = centroidal_momentum(&model, &mut data, &q, &v);
+    // The free joint's velocity lives in the moving body frame, so this RK4 through integrate
+    // is not exact; the momentum drift is the integration error, far below the momentum.
+    let drift = (h1.to_vector() - h0.to_vector()).norm();
+    assert!(
+        drift < 1e-6 * (1.0 + h0.to_vector().norm()),
+        "momentum drifted by {drift}: {h0:?} -> {h1:?}"
+    );
+    assert!(h0.to_vector().norm() > 0.1, "the test needs a moving body");
+}
+
+#[test]
+fn centroidal_quantities_are_consistent() {
+    for (s, root) in roots().into_iter().enumerate() {
+        let model = random_tree(70 + s as u64, 9, root, false);
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(19);
+        let (q, v, _, _) = random_state(&model, &mut rng);
+        let ag = centroidal_momentum_matrix(&model, &mut data, &q).clone();
+        let vv = nalgebra::DVector::from_column_slice(&v);
+        let h = centroidal_momentum(&model, &mut data, &q, &v);
+        assert!((&ag * &vv - h.to_vector()).norm() < 1e-12);
+        // Linear momentum = M · J_com v.
+        let jc = jacobian_center_of_mass(&model, &mut data, &q).clone();
+        let lin = (&jc * &vv) * data.mass;
+        assert!((lin - h.lin).norm() < 1e-12);
+        // Centre-of-mass Jacobian against finite differences.
+        let eps = 1e-6;
+        for k in 0..model.nv {
+            let mut e = vec![0.0; model.nv];
+            e[k] = 1.0;
+            let cp = center_of_mass(&model, &mut data, &step(&model, &q, &e, eps));
+            let cm = center_of_mass(&model, &mut data, &step(&model, &q, &e, -eps));
+            assert!(((cp - cm) / (2.0 * eps) - jc.column(k)).norm() < 1e-8);
+        }
+        // Bias: d/dt h_G along q ⊕ t v with q̈ = 0.
+        center_of_mass(&model, &mut data, &q);
+        let bias = centroidal_momentum_bias(&model, &mut data, &q, &v);
+        let hp = centroidal_momentum(&model, &mut data, &step(&model, &q, &v, eps), &v);
+        let hm = centroidal_momentum(&model, &mut data, &step(&model, &q, &v, -eps), &v);
+        let fd = (hp.to_vector() - hm.to_vector()) / (2.0 * eps);
+        assert!((fd - bias.to_vector()).norm() < 1e-6, "{fd} vs {bias:?}");
+    }
+}
+
+#[test]
+fn operational_space_matches_dense_inverse() {
+    for (s, root) in roots().into_iter().enumerate() {
+        let model = random_tree(80 + s as u64, 12, root, true);
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(23);
+        let (q, v, _, tau) = random_state(&model, &mut rng);
+        let frames: Vec<usize> = (1..model.frames.len()).step_by(4).take(3).collect();
+        let rows = 6 * frames.len();
+        let mut jac = DMatrix::zeros(rows, model.nv);
+        compute_joint_jacobians(&model, &mut data, &q);
+        for (n, &f) in frames.iter().enumerate() {
+            let mut block = jac.fixed_rows_mut::<6>(6 * n);
+            frame_jacobian(
+                &model,
+                &data,
+                f,
+                ReferenceFrame::LocalWorldAligned,
+                &mut block,
+            );
+        }
+        let zero = vec![0.0; model.nv];
+        forward_kinematics_with(&model, &mut data, &q, &v, &zero);
+        let mut jdqd = vec![0.0; rows];
+        for (n, &f) in frames.iter().enumerate() {
+            let fr = &model.frames[f];
+            let b = body_point_bias_acceleration(
+                &data,
+                fr.body,
+                &fr.placement,
+                ReferenceFrame::LocalWorldAligned,
+            );
+            jdqd[6 * n..6 * n + 6].copy_from_slice(b.to_vector().as_slice());
+        }
+        let nle = nonlinear_effects(&model, &mut data, &q, &v).clone();
+        let h = crba(&model, &mut data, &q).clone();
+        assert!(factorize_mass_matrix(&model, &mut data));
+        let mut os = OperationalSpace::new(&model, rows);
+        os.compute_inverse_inertia(&model, &data, &jac);
+        let f: Vec<f64> = (0..model.nv).map(|k| tau[k] - nle[k]).collect();
+        os.compute_bias(&model, &data, &jac, &f, &jdqd);
+        let hinv = h.clone().try_inverse().unwrap();
+        let dense = &jac * &hinv * jac.transpose();
+        assert!((&os.lambda_inv - &dense).abs().max() < 1e-9 * (1.0 + dense.abs().max()));
+        // c = J q̈_free + J̇q̇ with q̈_free from ABA.
+        let qdd = aba(&model, &mut data, &q, &v, &tau, None).clone();
+        let c = &jac * qdd + nalgebra::DVector::from_column_slice(&jdqd);
+        assert!((&os.bias - c).abs().max() < 1e-9);
+        // Solving H through the factorization.
+        let mut x = tau.clone();
+        solve_mass_matrix(&model, &data, &mut x);
+        let hx = &h * nalgebra::DVector::from_column_slice(&x);
+        assert!(max_abs(hx.as_slice(), &tau) < 1e-10);
+    }
+}
+
+#[test]
+fn wheel_equivalent_joint_has_the_motion_subspace_of_eq_8() {
+    let model = random_tree(90, 4, Some(JointKind::Planar), false);
+    let mut data = Data::new(&model);
+    let mut rng = Rng::new(29);
+    let q = random_configuration(&model, &mut rng);
+    compute_joint_jacobians(&model, &mut data, &q);
+    let base = model.frame_id("root").unwrap();
+    let mut jl = Matrix6xX::zeros(model.nv);
+    frame_jacobian(&model, &data, base, ReferenceFrame::Local, &mut jl);
+    // Ŝ₀ = [e_rz, e_tx] in the base frame (eq. 8), and nothing else moves the base.
+    let mut s0 = Matrix6xX::zeros(model.nv);
+    s0[(2, 0)] = 1.0;
+    s0[(3, 1)] = 1.0;
+    assert!((jl - s0).abs().max() < 1e-14);
+    // World-aligned: forward velocity along the heading θ.
+    let mut jw = Matrix6xX::zeros(model.nv);
+    frame_jacobian(
+        &model,
+        &data,
+        base,
+        ReferenceFrame::LocalWorldAligned,
+        &mut jw,
+    );
+    let th = q[2];
+    assert!((jw[(3, 1)] - th.cos()).abs() < 1e-14 && (jw[(4, 1)] - th.sin()).abs() < 1e-14);
+    assert!(jw[(2, 0)] == 1.0);
+}
