@@ -8,8 +8,8 @@ use crate::kinematics::{forward_kinematics, forward_kinematics_velocity};
 use crate::model::Model;
 use crate::spatial::{Force, Motion};
 
-/// The centre of mass of the whole model in the world (`data.com`), links fixed to the world
-/// included, with every subtree's mass and centre of mass (`data.subtree_mass`, `subtree_com`).
+/// The centre of mass of the moving bodies in the world (`data.com`; links fixed to the world
+/// are left out, as in Pinocchio), with every subtree's mass and centre of mass (`data.subtree_mass`, `subtree_com`).
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64> {
     forward_kinematics(model, data, q);
     subtree_coms(model, data);
@@ -18,7 +18,10 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64>
 
 fn subtree_coms(model: &Model, data: &mut Data) {
     let nb = model.nbodies();
-    for i in 0..nb {
+    // Links fixed to the world (body 0) do not move and are left out, as in Pinocchio.
+    data.subtree_mass[0] = 0.0;
+    data.subtree_com[0] = Vector3::zeros();
+    for i in 1..nb {
         let inertia = &model.inertias[i];
         data.subtree_mass[i] = inertia.mass;
         data.subtree_com[i] = data.o_m_i[i].act_point(&inertia.com) * inertia.mass;

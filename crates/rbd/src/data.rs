@@ -45,7 +45,7 @@ pub struct Data {
     pub subtree_mass: Vec<f64>,
     /// Centre of mass of the whole model, world (`center_of_mass`).
     pub com: Vector3<f64>,
-    /// Total mass of the model.
+    /// Mass of the moving bodies (`center_of_mass`).
     pub mass: f64,
     /// Jacobian of the centre of mass, world (`jacobian_center_of_mass`).
     pub com_jacobian: Matrix3xX<f64>,
@@ -88,7 +88,7 @@ impl Data {
             subtree_com: vec![Vector3::zeros(); nb],
             subtree_mass: vec![0.0; nb],
             com: Vector3::zeros(),
-            mass: model.total_mass(),
+            mass: model.moving_mass(),
             com_jacobian: Matrix3xX::zeros(nv),
             centroidal_matrix: Matrix6xX::zeros(nv),
             ia: vec![Matrix6::zeros(); nb],

@@ -22,6 +22,8 @@ pub struct Joint {
     pub kind: JointKind,
     /// The pose of the joint frame in the parent body frame (at `q = 0`).
     pub placement: Se3,
+    /// The link the joint hangs from (a URDF link, possibly merged into the parent body).
+    pub parent_link: String,
     /// First index in `q`.
     pub q_index: usize,
     /// First index in `v`.
@@ -196,6 +198,7 @@ impl ModelBuilder {
             name: "universe".into(),
             kind: JointKind::Revolute { axis: Vector3::z() },
             placement: Se3::identity(),
+            parent_link: String::new(),
             q_index: 0,
             v_index: 0,
             lower: None,
@@ -274,6 +277,7 @@ impl ModelBuilder {
             name: joint_name.into(),
             kind,
             placement,
+            parent_link: m.body_names[parent].clone(),
             q_index: iq,
             v_index: iv,
             lower: None,
@@ -336,6 +340,13 @@ impl ModelBuilder {
         j.effort = effort;
         j.velocity = velocity;
         Ok(())
+    }
+
+    /// Records the link the joint of `body` hangs from (when it is a link merged into the parent body).
+    pub fn set_parent_link(&mut self, body: usize, link: &str) {
+        if let Some(j) = self.model.joints.get_mut(body) {
+            j.parent_link = link.into();
+        }
     }
 
     /// Adds inertia to a body (e.g. a link merged through a fixed joint), expressed in its frame.

@@ -291,7 +291,7 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
 
     // Build depth-first, children in file order.
     let root = roots[0];
-    let mut b = ModelBuilder::new(&name, &links[root].name);
+    let mut b = ModelBuilder::new(&name, "universe");
     let root_body = match options.base {
         BaseKind::Fixed => {
             b.set_world_name(&links[root].name);
@@ -366,6 +366,7 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
                 let id = b
                     .add_body(body, &j.name, jk, placement, &child.name, child.inertia)
                     .map_err(|e| rewrap(e, at(j.line)))?;
+                b.set_parent_link(id, &j.parent);
                 let continuous = kind == "continuous";
                 b.set_limits(
                     id,
