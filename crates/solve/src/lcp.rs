@@ -16,16 +16,20 @@
 //! The paper has `L ≤ 0 ≤ U`; the solver accepts any `L ≤ U`.
 //!
 //! # The method
-//! Block principal pivoting for the box LCP (Júdice and Pires, 1994): each variable is either
-//! free (`w_i = 0`, solved for) or held at one of its bounds. For a guessed partition one Cholesky
-//! solve of the free block gives `f` and `w`; every variable whose guess is contradicted (a free
-//! `f_i` outside its box, a held `f_i` whose `w_i` has the wrong sign) switches sides. Block
-//! switches converge in a few iterations in practice; if they stop reducing the number of
-//! contradictions for three iterations, the method falls back to Murty's rule (switch only the
-//! largest contradicted index), which terminates finitely for positive definite matrices. The
-//! answer is exact: complementarity holds to round-off, not to a sweep count. The final partition
-//! is kept and seeds the next call (warm start), which for a control loop usually means a single
-//! factorization per cycle.
+//! Block principal pivoting for the box LCP (Júdice and Pires, 1994), with a primal active-set
+//! safeguard. Each variable is either free (`w_i = 0`, solved for) or held at one of its bounds.
+//! For a guessed partition one Cholesky solve of the free block gives `f` and `w`; every variable
+//! whose guess is contradicted (a free `f_i` outside its box, a held `f_i` whose `w_i` has the
+//! wrong sign) switches sides at once. Block switches usually converge in two or three solves
+//! even from a cold start. If they stop reducing the number of contradictions for three solves
+//! (which happens on ill-conditioned problems), the solver continues with the primal active-set
+//! method from the nearest feasible point: step towards the free-block minimizer, stop at the
+//! first bound met and hold it there; at a minimizer, release the held variable whose `w_i` has
+//! the most wrong sign. Every primal step lowers the objective `½ fᵀAf + (c − ẍ)ᵀf`, so that
+//! phase cannot cycle (barring exact degeneracy) and ends after finitely many steps. Either way
+//! the answer is exact: complementarity holds to round-off, not to a sweep count. The final
+//! partition is kept and seeds the next call (warm start), which in a control loop usually means
+//! a single factorization per cycle.
 //!
 //! # Singular `A` and its regularization
 //! Two tasks in one level that conflict, or rows that repeat, make `A` singular. The solver first
@@ -49,7 +53,7 @@ use crate::linalg::{
 };
 use nalgebra::{DMatrixView, DVectorView};
 
-/// Number of block switches without progress before Murty's single-switch rule takes over.
+/// Number of block switches without progress before the primal active-set phase takes over.
 const BLOCK_TRIES: usize = 3;
 
 /// Settings of [`BoxLcp`]; [`Default`] gives values suited to GID.
@@ -272,6 +276,8 @@ pub struct BoxLcp {
     w: Vec<f64>,
     /// Regularized answer kept while the unregularized re-solve is tried.
     f_saved: Vec<f64>,
+    /// Start point of a primal step.
+    f_prev: Vec<f64>,
     state: Vec<ActiveBound>,
     /// Indices of the free variables, in increasing order.
     free: Vec<usize>,
@@ -305,6 +311,7 @@ impl BoxLcp {
             f: vec![0.0; max_n],
             w: vec![0.0; max_n],
             f_saved: vec![0.0; max_n],
+            f_prev: vec![0.0; max_n],
             state: vec![ActiveBound::Free; max_n],
             free: Vec::with_capacity(max_n),
             chol: vec![0.0; max_n * max_n],
@@ -442,16 +449,21 @@ impl BoxLcp {
 
     /// The pivoting loop; returns the status and the number of linear solves.
     fn pivot(&mut self, scale: f64, delta_reg: f64) -> (LcpStatus, usize) {
+        let n = self.n;
         let max_iterations = self.settings.max_iterations;
         let mut delta = 0.0;
         let mut best = usize::MAX;
         let mut tries = BLOCK_TRIES;
+        let mut primal = false;
         let mut iterations = 0;
         loop {
             if iterations >= max_iterations {
                 return (LcpStatus::MaxIterations, iterations);
             }
             iterations += 1;
+            if primal {
+                self.f_prev[..n].copy_from_slice(&self.f[..n]);
+            }
             // Unregularized, a pivot at or below δ flags the free block as singular. With δ
             // added, pivots of a PSD matrix are at least δ; one far below it means A itself
             // has a negative eigenvalue.
@@ -461,11 +473,24 @@ impl BoxLcp {
                     delta = delta_reg;
                     best = usize::MAX;
                     tries = BLOCK_TRIES;
+                    if primal {
+                        self.f[..n].copy_from_slice(&self.f_prev[..n]);
+                    }
                     continue;
                 }
                 return (LcpStatus::NotConvex, iterations);
             }
-            let (count, last) = self.violations(delta, scale, false);
+            if primal {
+                if self.primal_step() {
+                    continue; // stopped at a bound, which is now held
+                }
+                match self.most_violated_held(delta, scale) {
+                    None => break,
+                    Some(i) => self.state[i] = ActiveBound::Free,
+                }
+                continue;
+            }
+            let count = self.violations(delta, scale, false);
             if count == 0 {
                 break;
             }
@@ -477,22 +502,86 @@ impl BoxLcp {
                 tries -= 1;
                 self.violations(delta, scale, true);
             } else {
-                self.switch(last);
+                // Block switching stalls: continue from the nearest feasible point with the
+                // primal method, whose every step lowers the objective.
+                primal = true;
+                self.clip_to_box();
             }
         }
         if delta == 0.0 {
             return (LcpStatus::Solved, iterations);
         }
         // Converged on A + δI: see whether the final partition also solves A itself.
-        let n = self.n;
         self.f_saved[..n].copy_from_slice(&self.f[..n]);
         iterations += 1;
-        if self.solve_partition(0.0, delta_reg).is_ok() && self.violations(0.0, scale, false).0 == 0
-        {
+        if self.solve_partition(0.0, delta_reg).is_ok() && self.violations(0.0, scale, false) == 0 {
             return (LcpStatus::Solved, iterations);
         }
         self.f[..n].copy_from_slice(&self.f_saved[..n]);
         (LcpStatus::SolvedRegularized { delta }, iterations)
+    }
+
+    /// Primal step from the feasible `f_prev` towards the free-block minimizer now in `f`: if
+    /// the minimizer leaves the box, stops at the first bound met, holds that variable there
+    /// and returns `true`; else keeps the minimizer and returns `false`.
+    fn primal_step(&mut self) -> bool {
+        let tol = self.settings.tolerance;
+        let mut alpha = 1.0;
+        let mut blocking = None;
+        for &i in &self.free {
+            let (target, start, lo, up) = (self.f[i], self.f_prev[i], self.lower[i], self.upper[i]);
+            let (bound, side) = if target < lo - tol * (1.0 + lo.abs()) {
+                (lo, ActiveBound::Lower)
+            } else if target > up + tol * (1.0 + up.abs()) {
+                (up, ActiveBound::Upper)
+            } else {
+                continue;
+            };
+            let a = ((bound - start) / (target - start)).clamp(0.0, 1.0);
+            if a < alpha || blocking.is_none() {
+                alpha = a;
+                blocking = Some((i, bound, side));
+            }
+        }
+        let Some((j, bound, side)) = blocking else {
+            return false;
+        };
+        for &i in &self.free {
+            let x = self.f_prev[i] + alpha * (self.f[i] - self.f_prev[i]);
+            self.f[i] = x.clamp(self.lower[i], self.upper[i]);
+        }
+        self.f[j] = bound;
+        self.state[j] = side;
+        true
+    }
+
+    /// The held variable whose `w_i + δ f_i` has the wrong sign by the most (beyond the
+    /// tolerance), if any.
+    fn most_violated_held(&self, delta: f64, scale: f64) -> Option<usize> {
+        let w_tol = self.w_tolerance(scale);
+        let mut worst = w_tol;
+        let mut which = None;
+        for i in 0..self.n {
+            let wi = self.w[i] + delta * self.f[i];
+            let v = match self.state[i] {
+                ActiveBound::Lower => -wi,
+                ActiveBound::Upper => wi,
+                _ => continue,
+            };
+            if v > worst {
+                worst = v;
+                which = Some(i);
+            }
+        }
+        which
+    }
+
+    /// Sign tolerance on `w`: `tolerance · (1 + max|b| + max A_ii · max|f|)`.
+    fn w_tolerance(&self, scale: f64) -> f64 {
+        let n = self.n;
+        let f_max = self.f[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let b_max = self.b[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        self.settings.tolerance * (1.0 + b_max + scale * f_max)
     }
 
     /// For the current partition, solves the free block of `(A + δI) f = −b` with the held
@@ -547,17 +636,13 @@ impl BoxLcp {
         }
     }
 
-    /// Counts the variables whose side of the partition contradicts the current `f`, `w + δ f`,
-    /// and returns that count with the largest such index. With `apply`, switches them all.
-    fn violations(&mut self, delta: f64, scale: f64, apply: bool) -> (usize, usize) {
-        let n = self.n;
+    /// Counts the variables whose side of the partition contradicts the current `f` and
+    /// `w + δ f`. With `apply`, switches them all (a block principal pivot).
+    fn violations(&mut self, delta: f64, scale: f64, apply: bool) -> usize {
         let tol = self.settings.tolerance;
-        let f_max = self.f[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let b_max = self.b[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let w_tol = tol * (1.0 + b_max + scale * f_max);
+        let w_tol = self.w_tolerance(scale);
         let mut count = 0;
-        let mut last = 0;
-        for i in 0..n {
+        for i in 0..self.n {
             let (fi, lo, up) = (self.f[i], self.lower[i], self.upper[i]);
             let wi = self.w[i] + delta * fi;
             let next = match self.state[i] {
@@ -568,23 +653,11 @@ impl BoxLcp {
                 _ => continue,
             };
             count += 1;
-            last = i;
             if apply {
                 self.state[i] = next;
             }
         }
-        (count, last)
-    }
-
-    /// Murty's step: switch only variable `i`.
-    fn switch(&mut self, i: usize) {
-        let (fi, lo) = (self.f[i], self.lower[i]);
-        self.state[i] = match self.state[i] {
-            ActiveBound::Free if fi < lo => ActiveBound::Lower,
-            ActiveBound::Free => ActiveBound::Upper,
-            ActiveBound::Fixed => ActiveBound::Fixed,
-            ActiveBound::Lower | ActiveBound::Upper => ActiveBound::Free,
-        };
+        count
     }
 
     /// Clips `f` into the box, marking clipped variables as held.
