@@ -1,1 +1,7 @@
-//! placeholder
+//! `gid-sim`: the plant. Everything the controllers act on and never see inside: actuator
+//! physics (motor, current loop, friction, gear, torque sensor, encoder), and later the whole
+//! robot's dynamics with its wheels on the ground, contacts and scripted human forces
+//! (DESIGN.md section 4). Only sensor readings leave it; only actuator commands enter it.
+#![warn(missing_docs)]
+
+pub mod actuator;
