@@ -2,50 +2,98 @@
 //! and its sparse `Lᵀ D L` factorization (RBDA section 6.5), which solves `H x = y` in
 //! O(n·depth) without fill-in and without forming `H⁻¹`.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Matrix3, Vector3, Vector6};
 
 use crate::data::Data;
+use crate::jacobian::fill_joint_jacobians;
 use crate::kinematics::forward_kinematics;
 use crate::model::{Model, NO_DOF};
-use crate::spatial::Force;
+use crate::spatial::{Inertia, Se3};
+
+/// A rigid-body inertia about the world origin in world axes: mass, first moment `h = m c` and
+/// rotational inertia about the origin. Composites of these add entry by entry.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WorldInertia {
+    m: f64,
+    h: Vector3<f64>,
+    i_o: Matrix3<f64>,
+}
+
+impl WorldInertia {
+    pub(crate) fn zero() -> Self {
+        WorldInertia {
+            m: 0.0,
+            h: Vector3::zeros(),
+            i_o: Matrix3::zeros(),
+        }
+    }
+    fn of(inertia: &Inertia, x: &Se3) -> Self {
+        let c = x.act_point(&inertia.com);
+        let rot = x.rot * inertia.rot * x.rot.transpose();
+        let m = inertia.mass;
+        let i_o = rot + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        WorldInertia { m, h: c * m, i_o }
+    }
+    fn add(&mut self, o: &WorldInertia) {
+        self.m += o.m;
+        self.h += o.h;
+        self.i_o += o.i_o;
+    }
+    /// The momentum `I s` of a motion `s` (world axes, about the origin).
+    fn mul(&self, s: &Vector6<f64>) -> Vector6<f64> {
+        let w = Vector3::new(s[0], s[1], s[2]);
+        let v = Vector3::new(s[3], s[4], s[5]);
+        let n = self.i_o * w + self.h.cross(&v);
+        let f = v * self.m - self.h.cross(&w);
+        Vector6::new(n.x, n.y, n.z, f.x, f.y, f.z)
+    }
+}
 
 /// The joint-space inertia matrix `H(q)`, symmetric, with each DOF's armature on its diagonal
-/// (`data.mass_matrix`). Also updates the body placements.
+/// (`data.mass_matrix`). Also updates the body placements and the joint Jacobian columns
+/// (`data.joint_jacobian`).
+///
+/// Works in world axes: with the composite inertia `Iᶜᵢ` of each subtree and the world motion
+/// subspace columns `Sⱼ` (the joint Jacobian), `H[j, i] = Sⱼᵀ Iᶜᵢ Sᵢ` for every ancestor `j` of
+/// `i`, so each entry costs one 6-vector dot product instead of a chain of transforms.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     forward_kinematics(model, data, q);
+    fill_joint_jacobians(model, data);
     let nb = model.nbodies();
-    for i in 0..nb {
-        data.composite[i] = model.inertias[i];
+    // Composite inertias in world axes, leaves to root.
+    for i in 1..nb {
+        data.world_composite[i] = WorldInertia::of(&model.inertias[i], &data.o_m_i[i]);
     }
-    for i in (1..nb).rev() {
+    for i in (2..nb).rev() {
         let p = model.parents[i];
-        let moved = data.composite[i].transformed(&data.li_m_i[i]);
-        data.composite[p] = data.composite[p].add(&moved);
+        if p > 0 {
+            let c = data.world_composite[i];
+            data.world_composite[p].add(&c);
+        }
     }
     let h = &mut data.mass_matrix;
+    let jac = &data.joint_jacobian;
     for i in 1..nb {
+        let yc = data.world_composite[i];
         let ji = &model.joints[i];
-        let (iv, nvi) = (ji.v_index, ji.nv());
-        for k in 0..nvi {
-            let mut f: Force = data.composite[i].mul_motion(&ji.kind.subspace_column(k));
-            // Diagonal block.
-            let mut col = [0.0; 6];
-            ji.kind.project_force(&f, &mut col[..nvi]);
-            for (r, c) in col.iter().enumerate().take(nvi) {
-                h[(iv + r, iv + k)] = *c;
+        for col in ji.v_index..ji.v_index + ji.nv() {
+            let s: Vector6<f64> = jac.column(col).into_owned();
+            let f = yc.mul(&s);
+            // This joint's own DOFs up to `col`, then every ancestor's.
+            for row in ji.v_index..=col {
+                let x = jac.column(row).dot(&f);
+                h[(row, col)] = x;
+                h[(col, row)] = x;
             }
-            // Off-diagonal blocks against every ancestor joint.
-            let mut b = i;
-            while model.parents[b] > 0 {
-                f = data.li_m_i[b].act_force(&f);
-                b = model.parents[b];
+            let mut b = model.parents[i];
+            while b > 0 {
                 let jb = &model.joints[b];
-                let (bv, nvb) = (jb.v_index, jb.nv());
-                jb.kind.project_force(&f, &mut col[..nvb]);
-                for (r, c) in col.iter().enumerate().take(nvb) {
-                    h[(bv + r, iv + k)] = *c;
-                    h[(iv + k, bv + r)] = *c;
+                for row in jb.v_index..jb.v_index + jb.nv() {
+                    let x = jac.column(row).dot(&f);
+                    h[(row, col)] = x;
+                    h[(col, row)] = x;
                 }
+                b = model.parents[b];
             }
         }
     }

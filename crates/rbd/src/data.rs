@@ -39,6 +39,8 @@ pub struct Data {
     /// Composite (subtree) inertia of body `i`, body frame (`crba`), or world frame
     /// (`centroidal_momentum_matrix`).
     pub composite: Vec<Inertia>,
+    /// Composite inertia of the subtree of body `i` about the world origin, world axes (`crba`).
+    pub(crate) world_composite: Vec<crate::crba::WorldInertia>,
     /// Centre of mass of the subtree of body `i`, world (`center_of_mass`).
     pub subtree_com: Vec<Vector3<f64>>,
     /// Mass of the subtree of body `i` (`center_of_mass`).
@@ -85,6 +87,7 @@ impl Data {
             mass_matrix: DMatrix::zeros(nv, nv),
             joint_jacobian: Matrix6xX::zeros(nv),
             composite: vec![Inertia::zero(); nb],
+            world_composite: vec![crate::crba::WorldInertia::zero(); nb],
             subtree_com: vec![Vector3::zeros(); nb],
             subtree_mass: vec![0.0; nb],
             com: Vector3::zeros(),

@@ -50,19 +50,12 @@ impl OperationalSpace {
             }
             apply_l_inv_transpose(model, &data.ltdl, col.as_mut_slice());
         }
-        for r in 0..rows {
-            for s in 0..=r {
-                let mut acc = 0.0;
-                for k in 0..nv {
-                    let yr = self.yt[(k, r)];
-                    if yr != 0.0 {
-                        acc += yr * self.yt[(k, s)] / data.ltdl[(k, k)];
-                    }
-                }
-                self.lambda_inv[(r, s)] = acc;
-                self.lambda_inv[(s, r)] = acc;
-            }
+        // Scale row k of Yᵀ by 1/√D_k, then Λ⁻¹ = (Yᵀ)ᵀ Yᵀ as one dense product.
+        for k in 0..nv {
+            let s = 1.0 / data.ltdl[(k, k)].sqrt();
+            self.yt.row_mut(k).scale_mut(s);
         }
+        self.lambda_inv.gemm_tr(1.0, &self.yt, &self.yt, 0.0);
     }
 
     /// Computes the bias acceleration `c = J H⁻¹ f + J̇ q̇`, with `f = τ − b` the generalized

@@ -139,9 +139,9 @@ pub fn read_urdf_file(
     options: &UrdfOptions,
 ) -> Result<UrdfModel, ModelError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| ModelError::Io {
         file: path.into(),
-        source,
+        cause,
     })?;
     parse_urdf(&text, path, options)
 }
