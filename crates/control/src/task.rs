@@ -1,0 +1,281 @@
+//! What a user asks of the controller: operational spaces, motion objectives (eq. 3-4), force
+//! bounds and force objectives, grouped into [`Task`]s with a priority level.
+
+use nalgebra::Vector3;
+
+/// Handle of a task in a built [`crate::Controller`], to set its targets each cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TaskId(pub(crate) usize);
+
+impl TaskId {
+    /// The task's index in the order the tasks were given.
+    pub fn index(&self) -> usize {
+        self.0
+    }
+}
+
+/// The coordinates in which a frame task's rows are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Axes {
+    /// World axes, about the task point: `[ω; ṗ]` with `ṗ` the velocity of the point
+    /// ("world-aligned at the frame").
+    #[default]
+    World,
+    /// The frame's own axes: `[Rᵀω; Rᵀṗ]`; accelerations are `Rᵀ p̈` (the classical acceleration
+    /// of the point in the moving axes).
+    Local,
+}
+
+/// Which part of a frame's motion a task controls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FramePart {
+    /// The position of the point: 3 rows `[x, y, z]`.
+    Position,
+    /// The orientation of the frame: 3 rows `[rx, ry, rz]` (errors by the log map of SO(3)).
+    Orientation,
+    /// Both: 6 rows `[rx, ry, rz, x, y, z]` (spatial `[angular; linear]`).
+    Pose,
+}
+
+impl FramePart {
+    /// Number of rows.
+    pub fn dim(&self) -> usize {
+        match self {
+            FramePart::Position | FramePart::Orientation => 3,
+            FramePart::Pose => 6,
+        }
+    }
+}
+
+/// A set of joints for a joint-space task.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JointSet {
+    /// Every joint of the model, in model order.
+    All,
+    /// Every joint whose DOFs are all actuated (the wheel-equivalent base joint counts as
+    /// actuated, a free floating base does not).
+    Actuated,
+    /// Every actuated joint except the root (base) joint: the body's own joints.
+    Body,
+    /// The joints named, in this order.
+    Named(Vec<String>),
+}
+
+/// An operational space `x` with `ẋ = J q̇` (eq. 1).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Space {
+    /// A point rigidly attached to a model frame (any URDF link).
+    Frame {
+        /// The frame (link) name.
+        frame: String,
+        /// The point in the frame's coordinates [m]; the task frame has the frame's axes.
+        offset: Vector3<f64>,
+        /// Position, orientation or both.
+        part: FramePart,
+        /// World or local axes.
+        axes: Axes,
+    },
+    /// Joint coordinates: one row per DOF of each joint (errors through the joint's
+    /// configuration difference, so a free or planar joint works too).
+    Joints(JointSet),
+    /// The centre of mass of the moving bodies, world axes: 3 rows.
+    CenterOfMass,
+    /// The total (centroidal) momentum `h_G = A_G q̇` about the centre of mass, world axes:
+    /// 6 rows `[angular; linear]`. Its "acceleration" is `ḣ_G`, so velocity and acceleration
+    /// objectives apply to momentum and its rate of change.
+    Momentum,
+}
+
+impl Space {
+    /// The 6D pose of frame `frame` (world axes).
+    pub fn pose(frame: &str) -> Space {
+        Self::frame(frame, FramePart::Pose)
+    }
+    /// The position of frame `frame`'s origin (world axes).
+    pub fn position(frame: &str) -> Space {
+        Self::frame(frame, FramePart::Position)
+    }
+    /// The orientation of frame `frame` (world axes).
+    pub fn orientation(frame: &str) -> Space {
+        Self::frame(frame, FramePart::Orientation)
+    }
+    fn frame(frame: &str, part: FramePart) -> Space {
+        Space::Frame {
+            frame: frame.into(),
+            offset: Vector3::zeros(),
+            part,
+            axes: Axes::World,
+        }
+    }
+    /// The joints named.
+    pub fn joints<S: AsRef<str>>(names: &[S]) -> Space {
+        Space::Joints(JointSet::Named(
+            names.iter().map(|s| s.as_ref().to_string()).collect(),
+        ))
+    }
+    /// This frame space about the point `offset` (frame coordinates) instead of the origin.
+    pub fn at(mut self, point: Vector3<f64>) -> Space {
+        if let Space::Frame { offset, .. } = &mut self {
+            *offset = point;
+        }
+        self
+    }
+    /// This frame space in the frame's own axes.
+    pub fn local(mut self) -> Space {
+        if let Space::Frame { axes, .. } = &mut self {
+            *axes = Axes::Local;
+        }
+        self
+    }
+}
+
+/// A gain or bound given for every axis alike or axis by axis (in the space's full dimension).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(untagged)]
+pub enum PerAxis {
+    /// The same value on every axis.
+    Uniform(f64),
+    /// One value per axis of the space (before selection).
+    Each(Vec<f64>),
+}
+
+impl From<f64> for PerAxis {
+    fn from(x: f64) -> Self {
+        PerAxis::Uniform(x)
+    }
+}
+
+impl From<Vec<f64>> for PerAxis {
+    fn from(x: Vec<f64>) -> Self {
+        PerAxis::Each(x)
+    }
+}
+
+impl PerAxis {
+    /// The values for a space of dimension `dim`, or the length found when it does not fit.
+    pub(crate) fn expand(&self, dim: usize) -> Result<Vec<f64>, usize> {
+        match self {
+            PerAxis::Uniform(x) => Ok(vec![*x; dim]),
+            PerAxis::Each(v) if v.len() == dim => Ok(v.clone()),
+            PerAxis::Each(v) => Err(v.len()),
+        }
+    }
+}
+
+/// A motion objective, turned into a target operational acceleration `ẍ` each cycle (eq. 3-4).
+///
+/// Every objective also takes feed-forward targets (velocity `v̄`, acceleration `ā`, zero
+/// unless set), so with `e` the position error (`x̄ − x`, or the log map of SO(3)):
+///
+/// | objective | target acceleration |
+/// |---|---|
+/// | `None` | none: the rows carry only their force objective |
+/// | `Acceleration` | `ẍ = ā` |
+/// | `Velocity { gain }` | `ẍ = ā + K_v (v̄ − ẋ)` |
+/// | `Position { bandwidth: ω }` | `ẍ = ā + ω² e + 2ω (v̄ − ẋ)` (critically damped tracking) |
+/// | `Impedance { stiffness, damping }` | `ẍ = ā + K_p e + K_v (v̄ − ẋ)`, eq. 4 when `v̄ = ā = 0` |
+///
+/// Gains are per unit of operational inertia (s⁻² and s⁻¹): the apparent stiffness in N/m is
+/// `Λ K_p`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Objective {
+    /// No motion objective: the task's rows carry only the force objective set on them.
+    None,
+    /// Track the acceleration target.
+    Acceleration,
+    /// Track the velocity target with the gain `K_v` [1/s].
+    Velocity {
+        /// `K_v` per axis.
+        gain: PerAxis,
+    },
+    /// Track the position target, critically damped with natural frequency `bandwidth` [rad/s].
+    Position {
+        /// `ω` [rad/s].
+        bandwidth: f64,
+    },
+    /// Eq. 4: stiffness `K_p` [1/s²] and damping `K_v` [1/s] per axis.
+    Impedance {
+        /// `K_p` per axis.
+        stiffness: PerAxis,
+        /// `K_v` per axis.
+        damping: PerAxis,
+    },
+}
+
+impl Objective {
+    /// Eq. 4 with the same stiffness and damping on every axis.
+    pub fn impedance(stiffness: f64, damping: f64) -> Objective {
+        Objective::Impedance {
+            stiffness: stiffness.into(),
+            damping: damping.into(),
+        }
+    }
+}
+
+/// A task: an operational space, the rows of it used, a motion objective, force bounds (eq. 3)
+/// and a priority level (higher is more important).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    /// Name, for reports and errors.
+    pub name: String,
+    /// Priority level: levels are solved from the lowest to the highest number, each one LCP;
+    /// a higher level is met exactly within its bounds and lower ones give way.
+    pub level: i32,
+    /// The operational space.
+    pub space: Space,
+    /// The rows of the space used, as indices into its full dimension (`None`: all).
+    pub select: Option<Vec<usize>>,
+    /// The motion objective.
+    pub objective: Objective,
+    /// Lower force bounds `L` per axis (full dimension; `-∞` allowed). `None`: `-∞`.
+    pub lower: Option<PerAxis>,
+    /// Upper force bounds `U` per axis (full dimension; `+∞` allowed). `None`: `+∞`.
+    pub upper: Option<PerAxis>,
+}
+
+impl Task {
+    /// A task at level 0 with no motion objective, all rows, no bounds.
+    pub fn new(name: &str, space: Space) -> Task {
+        Task {
+            name: name.into(),
+            level: 0,
+            space,
+            select: None,
+            objective: Objective::None,
+            lower: None,
+            upper: None,
+        }
+    }
+    /// Sets the priority level.
+    pub fn level(mut self, level: i32) -> Task {
+        self.level = level;
+        self
+    }
+    /// Sets the motion objective.
+    pub fn objective(mut self, objective: Objective) -> Task {
+        self.objective = objective;
+        self
+    }
+    /// Uses only these rows of the space (indices into its full dimension).
+    pub fn select(mut self, rows: &[usize]) -> Task {
+        self.select = Some(rows.to_vec());
+        self
+    }
+    /// Eq. 3: `|f_i| ≤ F_i`.
+    pub fn max_force(mut self, max: impl Into<PerAxis>) -> Task {
+        let m = max.into();
+        let neg = match &m {
+            PerAxis::Uniform(x) => PerAxis::Uniform(-x),
+            PerAxis::Each(v) => PerAxis::Each(v.iter().map(|x| -x).collect()),
+        };
+        self.upper = Some(m);
+        self.lower = Some(neg);
+        self
+    }
+    /// Sets both force bounds.
+    pub fn bounds(mut self, lower: impl Into<PerAxis>, upper: impl Into<PerAxis>) -> Task {
+        self.lower = Some(lower.into());
+        self.upper = Some(upper.into());
+        self
+    }
+}

@@ -1,0 +1,242 @@
+//! Priority levels and their LCPs (eq. 1-4), checked through forward dynamics: the torques the
+//! controller outputs, fed to ABA (an algorithm the controller does not use to compute them),
+//! must produce the operational accelerations the levels asked for.
+
+mod common;
+
+use common::*;
+use gid_control::{Compensation, Controller, ControllerBuilder, Objective, Settings, Space, Task};
+use gid_rbd::{random_configuration, ReferenceFrame, Rng};
+use gid_solve::ActiveBound;
+use nalgebra::{Vector3, Vector6};
+
+fn settings(c: Compensation) -> Settings {
+    Settings {
+        compensation: c,
+        ..Settings::default()
+    }
+}
+
+/// A single 6D acceleration objective on the Panda's hand, at an offset point: ABA under the
+/// computed τ gives exactly the target ẍ, for random states and targets.
+#[test]
+fn single_acceleration_objective_is_met_exactly() {
+    let model = panda();
+    let offset = Vector3::new(0.02, -0.01, 0.1);
+    let mut rng = Rng::new(7);
+    for trial in 0..20 {
+        let mut b = ControllerBuilder::new(model.clone());
+        let id = b.add_task(
+            Task::new("hand", Space::pose("panda_hand").at(offset))
+                .objective(Objective::Acceleration),
+        );
+        b.settings(settings(if trial % 2 == 0 {
+            Compensation::GravityCoriolis
+        } else {
+            Compensation::Gravity
+        }));
+        let mut ctrl = b.build().unwrap();
+        let q = random_configuration(&model, &mut rng);
+        let v = rng.vector(model.nv, -0.5, 0.5);
+        let target = rng.vector(6, -1.0, 1.0);
+        ctrl.set_acceleration_target(id, &target).unwrap();
+        let out = ctrl.compute(&q, &v).unwrap();
+        assert_eq!(out.report.status, gid_control::Status::Ok);
+        assert!(
+            out.report.saturations.is_empty(),
+            "{:?}",
+            out.report.saturations
+        );
+        let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
+        let (body, pl) = frame(&model, "panda_hand");
+        let pl = pl.compose(&gid_rbd::Se3::from_translation(offset));
+        let xdd = frame_acceleration(
+            &model,
+            &q,
+            &v,
+            qdd.as_slice(),
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+        );
+        let err = (xdd - Vector6::from_column_slice(&target)).amax();
+        assert!(err < 1e-9, "trial {trial}: |ẍ − target| = {err:e}");
+    }
+}
+
+/// Local axes: the target is the acceleration expressed in the frame's moving axes, Rᵀ p̈.
+#[test]
+fn local_axes_acceleration_objective_is_met() {
+    let model = panda();
+    let mut rng = Rng::new(11);
+    let mut ctrl = Controller::new(
+        model.clone(),
+        vec![
+            Task::new("hand", Space::pose("panda_hand").local()).objective(Objective::Acceleration)
+        ],
+    )
+    .unwrap();
+    let id = ctrl.task("hand").unwrap();
+    let q = random_configuration(&model, &mut rng);
+    let v = rng.vector(model.nv, -0.5, 0.5);
+    let target = rng.vector(6, -1.0, 1.0);
+    ctrl.set_acceleration_target(id, &target).unwrap();
+    let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+    let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
+    let (body, pl) = frame(&model, "panda_hand");
+    let world = frame_acceleration(
+        &model,
+        &q,
+        &v,
+        qdd.as_slice(),
+        body,
+        &pl,
+        ReferenceFrame::LocalWorldAligned,
+    );
+    let pose = ctrl.task_pose(id, &q).unwrap();
+    let rt = pose.rot.transpose();
+    let local = [rt * world.fixed_rows::<3>(0), rt * world.fixed_rows::<3>(3)];
+    for i in 0..3 {
+        assert!((local[0][i] - target[i]).abs() < 1e-9);
+        assert!((local[1][i] - target[3 + i]).abs() < 1e-9);
+    }
+}
+
+/// A force bound that binds (eq. 3): f sits on it, w has the sign complementarity requires,
+/// and the other rows are still met exactly.
+#[test]
+fn binding_force_bound_holds_complementarity() {
+    let model = panda();
+    let mut rng = Rng::new(3);
+    let q = random_configuration(&model, &mut rng);
+    let v = vec![0.0; model.nv];
+    let f_max = 2.0;
+    // Only the z force of the hand position task is bounded; the target asks for much more.
+    let mut ctrl = Controller::new(
+        model.clone(),
+        vec![Task::new("hand", Space::position("panda_hand"))
+            .objective(Objective::Acceleration)
+            .bounds(
+                vec![f64::NEG_INFINITY, f64::NEG_INFINITY, -f_max],
+                vec![f64::INFINITY, f64::INFINITY, f_max],
+            )],
+    )
+    .unwrap();
+    let id = ctrl.task("hand").unwrap();
+    for sign in [1.0, -1.0] {
+        let target = [0.3, -0.2, sign * 20.0];
+        ctrl.set_acceleration_target(id, &target).unwrap();
+        let out = ctrl.compute(&q, &v).unwrap().clone();
+        let lv = &out.report.levels[0];
+        assert_eq!(lv.bound_rows, 1);
+        let expect = if sign > 0.0 {
+            ActiveBound::Upper
+        } else {
+            ActiveBound::Lower
+        };
+        assert_eq!(lv.active[2], expect);
+        let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
+        let (body, pl) = frame(&model, "panda_hand");
+        let xdd = frame_acceleration(
+            &model,
+            &q,
+            &v,
+            qdd.as_slice(),
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+        );
+        // Free rows met; the bound row falls short in the direction of the target (w·sign < 0).
+        assert!((xdd[3] - target[0]).abs() < 1e-9 && (xdd[4] - target[1]).abs() < 1e-9);
+        let w = xdd[5] - target[2];
+        assert!(w * sign < -1e-3, "w = {w}");
+        // Reconstruct f: the torque beyond gravity compensation is Jᵀ f; its z part is ±f_max.
+        let mut c2 = Controller::new(model.clone(), vec![]).unwrap();
+        let tau0 = c2.compute(&q, &v).unwrap().tau.clone();
+        let mut data = gid_rbd::Data::new(&model);
+        gid_rbd::compute_joint_jacobians(&model, &mut data, &q);
+        let mut j = nalgebra::Matrix6xX::zeros(model.nv);
+        gid_rbd::body_point_jacobian(
+            &model,
+            &data,
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j,
+        );
+        let jl = j.fixed_rows::<3>(3).into_owned();
+        let f = (&jl * jl.transpose()).try_inverse().unwrap() * (&jl * (&out.tau - &tau0));
+        assert!((f[2] - sign * f_max).abs() < 1e-8, "f = {f}");
+        assert!(out.report.levels[0].max_residual > 1e-3);
+    }
+}
+
+/// Two conflicting objectives in two levels: the higher is met to 1e-9, the lower yields.
+#[test]
+fn higher_level_wins_conflict() {
+    let model = panda();
+    let mut rng = Rng::new(5);
+    let q = random_configuration(&model, &mut rng);
+    let v = rng.vector(model.nv, -0.3, 0.3);
+    let tasks = vec![
+        Task::new("low", Space::position("panda_hand"))
+            .level(0)
+            .objective(Objective::Acceleration),
+        Task::new("high", Space::position("panda_hand"))
+            .level(1)
+            .objective(Objective::Acceleration),
+    ];
+    let mut ctrl = Controller::new(model.clone(), tasks).unwrap();
+    let (lo, hi) = (ctrl.task("low").unwrap(), ctrl.task("high").unwrap());
+    ctrl.set_acceleration_target(lo, &[1.0, 0.0, 0.0]).unwrap();
+    ctrl.set_acceleration_target(hi, &[-1.0, 0.5, 0.2]).unwrap();
+    let out = ctrl.compute(&q, &v).unwrap().clone();
+    let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
+    let (body, pl) = frame(&model, "panda_hand");
+    let xdd = frame_acceleration(
+        &model,
+        &q,
+        &v,
+        qdd.as_slice(),
+        body,
+        &pl,
+        ReferenceFrame::LocalWorldAligned,
+    );
+    let high = [-1.0, 0.5, 0.2];
+    for i in 0..3 {
+        assert!((xdd[3 + i] - high[i]).abs() < 1e-9, "{xdd}");
+    }
+    assert!((xdd[3] - 1.0).abs() > 1.0, "the lower level must yield");
+    // The lower level was met on its own (its LCP residual is zero): it yielded to the higher.
+    assert!(out.report.levels[0].max_residual < 1e-9);
+}
+
+/// Gravity compensation alone holds every configuration still (ABA gives q̈ = 0); with
+/// `Compensation::Full` also when moving.
+#[test]
+fn gravity_compensation_holds_still() {
+    let mut rng = Rng::new(1);
+    let models = [panda(), humanoid(gid_rbd::BaseKind::Fixed)];
+    for model in &models {
+        let mut ctrl = Controller::new(model.clone(), vec![]).unwrap();
+        let mut full = ControllerBuilder::new(model.clone());
+        full.settings(settings(Compensation::Full));
+        let mut full = full.build().unwrap();
+        for _ in 0..10 {
+            let q = random_configuration(model, &mut rng);
+            let zero = vec![0.0; model.nv];
+            let tau = ctrl.compute(&q, &zero).unwrap().tau.clone();
+            let qdd = forward_dynamics(model, &q, &zero, tau.as_slice(), None);
+            assert!(qdd.amax() < 1e-9, "{}: q̈ = {}", model.name, qdd.amax());
+            let v = rng.vector(model.nv, -1.0, 1.0);
+            let tau = full.compute(&q, &v).unwrap().tau.clone();
+            let qdd = forward_dynamics(model, &q, &v, tau.as_slice(), None);
+            assert!(
+                qdd.amax() < 1e-9,
+                "{}: moving q̈ = {}",
+                model.name,
+                qdd.amax()
+            );
+        }
+    }
+}
