@@ -42,7 +42,7 @@ N_STATES = 8
 CASES = [
     ("panda_fixed.json", "robots/panda.urdf", "fixed", 1),
     ("mobile21_fixed.json", "robots/mobile21.urdf", "fixed", 2),
-    ("talos_reduced_free.json", "robots/talos_reduced.urdf", "free", 3),
+    ("humanoid38_free.json", "robots/humanoid38.urdf", "free", 3),
     ("mobile21_free.json", "robots/mobile21.urdf", "free", 4),
 ]
 
@@ -345,7 +345,7 @@ def run_case(file_name: str, urdf: str, base: str, seed: int) -> dict:
 
 
 def _joints_with_mimic(path: Path):
-    """Movable joints with a <mimic> (a fixed joint's <mimic>, as TALOS's grippers have, means nothing)."""
+    """Movable joints with a <mimic> (a <mimic> on a fixed joint means nothing)."""
     return [j for j in ET.parse(path).getroot().findall("joint")
             if j.find("mimic") is not None and j.get("type") != "fixed"]
 

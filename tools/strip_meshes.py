@@ -1,16 +1,19 @@
 #!/usr/bin/env python3
-"""Copy the benchmark URDFs from example-robot-data into robots/, without their mesh geometry.
+"""Copy the Panda benchmark URDF from example-robot-data into robots/, without its mesh geometry.
 
     /work/pyenv/bin/python tools/strip_meshes.py
     # any venv with `pip install pin==4.1.0 example-robot-data==6.0.0`
 
-Writes robots/panda.urdf and robots/talos_reduced.urdf. Every <visual> or <collision> element
-whose geometry is a <mesh> is removed; everything else (links, inertials, joints, limits, the
-primitive boxes/cylinders, comments, even the number formatting) is kept byte for byte, and
-one comment after the XML declaration records where the file came from. The script then loads
-both files, original and stripped, with Pinocchio and checks that the models are identical
-(inertias, joint placements, axes, limits), so nothing but meshes went away.
-Origin and licences: robots/THIRD_PARTY.md.
+Writes robots/panda.urdf. Every <visual> or <collision> element whose geometry is a <mesh> is
+removed; everything else (links, inertials, joints, limits, the primitive boxes/cylinders,
+comments, even the number formatting) is kept byte for byte, and one comment after the XML
+declaration records where the file came from. The script then loads both files, original and
+stripped, with Pinocchio and checks that the models are identical (inertias, joint placements,
+axes, limits), so nothing but meshes went away. Origin and licence: robots/THIRD_PARTY.md.
+
+Only models whose licence allows modified copies belong in MODELS: Panda is Apache-2.0. TALOS
+(talos_reduced.urdf) is deliberately not copied: its header says CC BY-NC-ND 3.0, which forbids
+modified copies; robots/humanoid38.urdf (tools/make_humanoid.py) is the humanoid benchmark instead.
 """
 
 from __future__ import annotations
@@ -24,7 +27,6 @@ ROOT = Path(__file__).resolve().parent.parent
 MODELS = {
     # output name: (path under example-robot-data/robots, upstream)
     "panda.urdf": ("panda_description/urdf/panda.urdf", "franka_ros/franka_description"),
-    "talos_reduced.urdf": ("talos_data/robots/talos_reduced.urdf", "PAL Robotics, pal-robotics/talos_robot"),
 }
 
 ELEMENT = re.compile(r"[ \t]*<(visual|collision)\b[^>]*>.*?</\1>[ \t]*\n", re.DOTALL)

@@ -1,5 +1,5 @@
 //! Criterion benches of the dynamics algorithms on the robot of the paper (wheel-equivalent
-//! base, nv = 21), the TALOS humanoid (free base, nv = 38) and the Panda arm (nv = 9), over
+//! base, nv = 21), the TALOS-sized humanoid38 (free base, nv = 38) and the Panda arm (nv = 9), over
 //! seeded random states. `cargo bench -p gid-rbd --bench dynamics`.
 
 use std::hint::black_box;
@@ -37,10 +37,10 @@ fn cases() -> Vec<Case> {
         .iter()
         .map(|n| robot.frame_id(n).unwrap())
         .collect();
-    let talos = load("talos_reduced.urdf", BaseKind::Free, &[]);
-    let tf: Vec<usize> = ["torso_2_link", "arm_left_7_link", "arm_right_7_link"]
+    let humanoid = load("humanoid38.urdf", BaseKind::Free, &[]);
+    let hf: Vec<usize> = ["torso_2_link", "arm_left_7_link", "arm_right_7_link"]
         .iter()
-        .map(|n| talos.frame_id(n).unwrap())
+        .map(|n| humanoid.frame_id(n).unwrap())
         .collect();
     let panda = load("panda.urdf", BaseKind::Fixed, &[]);
     let pf = vec![panda.frame_id("panda_hand").unwrap()];
@@ -51,9 +51,9 @@ fn cases() -> Vec<Case> {
             osim_frames: rf,
         },
         Case {
-            name: "talos",
-            model: talos,
-            osim_frames: tf,
+            name: "humanoid38",
+            model: humanoid,
+            osim_frames: hf,
         },
         Case {
             name: "panda",

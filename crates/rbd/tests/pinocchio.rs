@@ -164,6 +164,6 @@ fn mobile21_free_base_matches_pinocchio() {
 }
 
 #[test]
-fn talos_free_base_matches_pinocchio() {
-    check("talos_reduced_free.json");
+fn humanoid38_free_base_matches_pinocchio() {
+    check("humanoid38_free.json");
 }

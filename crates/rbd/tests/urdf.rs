@@ -140,15 +140,29 @@ fn the_robot_of_the_paper_has_21_dof_on_its_wheel_equivalent_base() {
 
 #[test]
 fn reference_models_load() {
-    let talos = Model::from_urdf_file(
-        robot("talos_reduced.urdf"),
+    let humanoid = Model::from_urdf_file(
+        robot("humanoid38.urdf"),
         &UrdfOptions {
             base: BaseKind::Free,
             ..Default::default()
         },
     )
     .unwrap();
-    assert_eq!((talos.nq, talos.nv), (39, 38));
+    // 32 revolute joints on a free base: TALOS's topology.
+    assert_eq!((humanoid.nq, humanoid.nv), (39, 38));
+    for name in [
+        "pelvis",
+        "torso_2_link",
+        "head_2_link",
+        "arm_left_7_link",
+        "arm_right_7_link",
+        "left_sole",
+        "right_sole",
+        "left_hand_tool",
+        "right_hand_tool",
+    ] {
+        assert!(humanoid.frame_id(name).is_some(), "frame {name}");
+    }
     let panda = Model::from_urdf_file(robot("panda.urdf"), &UrdfOptions::default()).unwrap();
     assert_eq!((panda.nq, panda.nv), (9, 9));
 }
