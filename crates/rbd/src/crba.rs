@@ -71,32 +71,38 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
             data.world_composite[p].add(&c);
         }
     }
-    let h = &mut data.mass_matrix;
-    let jac = &data.joint_jacobian;
+    let n = model.nv;
+    let h = data.mass_matrix.as_mut_slice();
+    let jac = data.joint_jacobian.as_slice();
+    let dot = |row: usize, f: &Vector6<f64>| -> f64 {
+        let c = &jac[6 * row..6 * row + 6];
+        c[0] * f[0] + c[1] * f[1] + c[2] * f[2] + c[3] * f[3] + c[4] * f[4] + c[5] * f[5]
+    };
     for i in 1..nb {
         let yc = data.world_composite[i];
         let ji = &model.joints[i];
         for col in ji.v_index..ji.v_index + ji.nv() {
-            let s: Vector6<f64> = jac.column(col).into_owned();
+            let s = Vector6::from_column_slice(&jac[6 * col..6 * col + 6]);
             let f = yc.mul(&s);
             // This joint's own DOFs up to `col`, then every ancestor's.
             for row in ji.v_index..=col {
-                let x = jac.column(row).dot(&f);
-                h[(row, col)] = x;
-                h[(col, row)] = x;
+                let x = dot(row, &f);
+                h[row + col * n] = x;
+                h[col + row * n] = x;
             }
             let mut b = model.parents[i];
             while b > 0 {
                 let jb = &model.joints[b];
                 for row in jb.v_index..jb.v_index + jb.nv() {
-                    let x = jac.column(row).dot(&f);
-                    h[(row, col)] = x;
-                    h[(col, row)] = x;
+                    let x = dot(row, &f);
+                    h[row + col * n] = x;
+                    h[col + row * n] = x;
                 }
                 b = model.parents[b];
             }
         }
     }
+    let h = &mut data.mass_matrix;
     for k in 0..model.nv {
         h[(k, k)] += model.armature[k];
     }
@@ -107,24 +113,26 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
 /// the sparsity of `H`, stored below the diagonal; D on the diagonal). Returns `false` when a
 /// pivot is not positive (H not positive definite: a massless subtree without armature).
 pub fn factorize_mass_matrix(model: &Model, data: &mut Data) -> bool {
-    let l = &mut data.ltdl;
-    l.copy_from(&data.mass_matrix);
+    data.ltdl.copy_from(&data.mass_matrix);
+    let n = model.nv;
     let lambda = &model.dof_parent;
+    // Column-major storage: entry (r, c) at r + c n.
+    let l = data.ltdl.as_mut_slice();
     let mut ok = true;
-    for k in (0..model.nv).rev() {
-        let dk = l[(k, k)];
+    for k in (0..n).rev() {
+        let dk = l[k + k * n];
         if dk.is_nan() || dk <= 0.0 {
             ok = false;
         }
         let mut i = lambda[k];
         while i != NO_DOF {
-            let a = l[(k, i)] / dk;
+            let a = l[k + i * n] / dk;
             let mut j = i;
             while j != NO_DOF {
-                l[(i, j)] -= a * l[(k, j)];
+                l[i + j * n] -= a * l[k + j * n];
                 j = lambda[j];
             }
-            l[(k, i)] = a;
+            l[k + i * n] = a;
             i = lambda[i];
         }
     }
@@ -143,14 +151,16 @@ pub fn solve_mass_matrix(model: &Model, data: &Data, x: &mut [f64]) {
 /// `x ← L⁻ᵀ x`.
 pub(crate) fn apply_l_inv_transpose(model: &Model, l: &DMatrix<f64>, x: &mut [f64]) {
     let lambda = &model.dof_parent;
-    for i in (0..model.nv).rev() {
+    let n = model.nv;
+    let l = l.as_slice();
+    for i in (0..n).rev() {
         let xi = x[i];
         if xi == 0.0 {
             continue;
         }
         let mut j = lambda[i];
         while j != NO_DOF {
-            x[j] -= l[(i, j)] * xi;
+            x[j] -= l[i + j * n] * xi;
             j = lambda[j];
         }
     }
@@ -159,11 +169,13 @@ pub(crate) fn apply_l_inv_transpose(model: &Model, l: &DMatrix<f64>, x: &mut [f6
 /// `x ← L⁻¹ x`.
 pub(crate) fn apply_l_inv(model: &Model, l: &DMatrix<f64>, x: &mut [f64]) {
     let lambda = &model.dof_parent;
-    for i in 0..model.nv {
+    let n = model.nv;
+    let l = l.as_slice();
+    for i in 0..n {
         let mut j = lambda[i];
         let mut s = x[i];
         while j != NO_DOF {
-            s -= l[(i, j)] * x[j];
+            s -= l[i + j * n] * x[j];
             j = lambda[j];
         }
         x[i] = s;

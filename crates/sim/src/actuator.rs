@@ -374,6 +374,17 @@ impl Actuator {
         &self.params
     }
 
+    /// Puts the drive at gear angle `theta` and velocity `omega` with its current loop settled
+    /// at `torque` (joint side): how a whole-body run starts in equilibrium with gravity.
+    pub fn set_state(&mut self, theta: f64, omega: f64, torque: f64) {
+        self.theta = theta;
+        self.omega = omega;
+        self.current = torque;
+        self.motor_torque = torque;
+        self.command = torque;
+        self.stuck = omega == 0.0;
+    }
+
     /// The torque command at the joint side [N·m], held until the next call (the drive's input).
     pub fn set_command(&mut self, torque: f64) {
         // A non-finite command reaches no real motor: the drive electronics hold zero current.

@@ -5,3 +5,5 @@
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod plant;
+pub mod robot;

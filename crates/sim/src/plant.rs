@@ -1,0 +1,707 @@
+//! The whole robot as the world has it: a 6-DOF base on the ground, carried by two driven wheels
+//! that roll without slipping while friction allows and two ball casters, every joint behind its
+//! actuator plant, scripted human forces, and sensors as the only outputs.
+//!
+//! # The step (`dt`, 250 µs by default: one IJU period)
+//! 1. **Actuation**: each drive advances over `dt` (its own 25 µs substeps) against its link held
+//!    at the step's start; the mean spring (gear + sensor) torque acts on the link.
+//! 2. **Smooth dynamics**: `v* = v + dt H⁻¹ (τ − b + Σ Jᵢᵀ fᵢ)` with `H` by CRBA and its sparse
+//!    factorization, the human forces `fᵢ` included.
+//! 3. **Contacts** (velocity level, as in Anitescu's time-stepping): the contact impulses `λ`
+//!    solve the convex QP `min ½ λᵀ(G + εI)λ + λᵀ b`, with `G = J_c H⁻¹ J_cᵀ` and `b` the contact
+//!    velocities of `v*` plus the gap over `dt`, under `λ_n ≥ 0` and the friction pyramid
+//!    `|λ_t| ≤ μ λ_n` at each wheel (longitudinal and lateral); the casters are frictionless
+//!    balls. Where friction holds, the wheel's contact point ends the step at rest: rolling
+//!    without slipping. `v = v* + H⁻¹ J_cᵀ λ`.
+//! 4. **Positions**: `q ← q ⊕ dt v` (semi-implicit Euler), quaternion renormalized.
+
+use std::path::Path;
+
+use gid_rbd::{
+    body_point_jacobian, body_point_velocity, crba, factorize_mass_matrix,
+    forward_kinematics_velocity, integrate, normalize, read_urdf_file, rnea_with_forces,
+    solve_mass_matrix, update_frame_placements, BaseKind, Data, Force, Model, OperationalSpace,
+    ReferenceFrame, Se3, Shape, UrdfOptions,
+};
+use gid_solve::{DenseQp, QpProblem, QpStatus};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
+
+use crate::actuator::{Actuator, TorqueSensor};
+use crate::robot::RobotFile;
+
+/// Settings of the plant, all with a default.
+#[derive(Clone, Debug)]
+pub struct PlantSettings {
+    /// Multibody step [s].
+    pub dt: f64,
+    /// Friction coefficient between the wheels and the floor.
+    pub wheel_friction: f64,
+    /// Scale of every link's mass and inertia (the plant's truth; the controller keeps its own).
+    pub mass_scale: f64,
+    /// Scale of every drive's friction.
+    pub friction_scale: f64,
+    /// Fraction of a penetration removed per step.
+    pub baumgarte: f64,
+    /// Contact softness ε added to the Delassus diagonal [m/(N·s²)·s].
+    pub softness: f64,
+    /// Seed of the sensors' noise.
+    pub seed: u64,
+}
+
+impl Default for PlantSettings {
+    fn default() -> Self {
+        PlantSettings {
+            dt: 250e-6,
+            wheel_friction: 0.9,
+            mass_scale: 1.0,
+            friction_scale: 1.0,
+            baumgarte: 0.2,
+            softness: 1e-4,
+            seed: 1,
+        }
+    }
+}
+
+/// An error building the plant.
+#[derive(Debug, thiserror::Error)]
+pub enum PlantError {
+    /// The URDF failed to load.
+    #[error(transparent)]
+    Model(#[from] gid_rbd::ModelError),
+    /// The robot file failed to load.
+    #[error(transparent)]
+    Robot(#[from] crate::robot::RobotFileError),
+    /// An actuator's parameters are invalid.
+    #[error("joint '{joint}': {source}")]
+    Actuator {
+        /// The joint.
+        joint: String,
+        /// Why.
+        source: crate::actuator::ActuatorError,
+    },
+    /// Something the plant needs is missing or inconsistent.
+    #[error("{0}")]
+    Setup(String),
+}
+
+/// A time profile: zero before `start`, ramping linearly to one over `ramp`, held, and ramping
+/// back to zero so that it ends at `start + duration`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Profile {
+    /// Start time [s].
+    pub start: f64,
+    /// Total duration [s].
+    pub duration: f64,
+    /// Ramp time at each end [s].
+    pub ramp: f64,
+}
+
+impl Profile {
+    /// The profile's value at time `t`, in `[0, 1]`.
+    pub fn at(&self, t: f64) -> f64 {
+        let end = self.start + self.duration;
+        if t <= self.start || t >= end {
+            return 0.0;
+        }
+        let r = self.ramp.max(1e-9).min(0.5 * self.duration);
+        ((t - self.start) / r).min((end - t) / r).min(1.0)
+    }
+}
+
+/// What a human does to the robot.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Push {
+    /// A force and a moment (world axes) applied at the point.
+    Wrench {
+        /// Force [N], world axes.
+        force: Vector3<f64>,
+        /// Moment [N·m], world axes.
+        torque: Vector3<f64>,
+    },
+    /// A spring-damper pulling the point toward where it was at the start plus `offset`.
+    Spring {
+        /// Target offset from the point's position at the start [m], world axes.
+        offset: Vector3<f64>,
+        /// Stiffness [N/m].
+        stiffness: f64,
+        /// Damping [N·s/m].
+        damping: f64,
+    },
+}
+
+/// A scripted human interaction on a link.
+#[derive(Clone, Debug)]
+pub struct Interaction {
+    /// The link pushed.
+    pub link: String,
+    /// The point of application, in the link's frame.
+    pub point: Vector3<f64>,
+    /// What is applied.
+    pub push: Push,
+    /// When.
+    pub profile: Profile,
+}
+
+struct ResolvedInteraction {
+    body: usize,
+    point_in_body: Vector3<f64>,
+    push: Push,
+    profile: Profile,
+    anchor: Option<Vector3<f64>>,
+}
+
+/// One actuated joint of the plant.
+struct Drive {
+    name: String,
+    q_index: usize,
+    v_index: usize,
+    actuator: Actuator,
+    sensor: Option<TorqueSensor>,
+    /// Mean spring torque over the last step.
+    tau: f64,
+}
+
+/// A ground contact of the plant.
+#[derive(Clone, Copy)]
+enum Contact {
+    /// A wheel (body, radius): a rolling contact with friction.
+    Wheel { body: usize, radius: f64 },
+    /// A ball caster (frame, radius): frictionless.
+    Caster { frame: usize, radius: f64 },
+}
+
+/// What the sensors read this step: the only output the controllers get.
+#[derive(Clone, Debug, Default)]
+pub struct Sensors {
+    /// Motor encoder counters, one per drive in [`RobotPlant::drive_names`] order.
+    pub encoder_counts: Vec<i32>,
+    /// Joint torque sensor readings [N·m], NaN for drives without one.
+    pub joint_torque: Vec<f64>,
+}
+
+/// The whole robot with its wheels on the ground.
+pub struct RobotPlant {
+    model: Model,
+    data: Data,
+    settings: PlantSettings,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    t: f64,
+    drives: Vec<Drive>,
+    contacts: Vec<Contact>,
+    interactions: Vec<ResolvedInteraction>,
+    fext: Vec<Force>,
+    tau: Vec<f64>,
+    // Contact solve buffers.
+    jc: DMatrix<f64>,
+    j6: Matrix6xX<f64>,
+    os: OperationalSpace,
+    g: DMatrix<f64>,
+    b: DVector<f64>,
+    cin: DMatrix<f64>,
+    din: DVector<f64>,
+    qp: DenseQp,
+    lambda: DVector<f64>,
+    x: Vec<f64>,
+    zero: Vec<f64>,
+    q_prev: Vec<f64>,
+    contact_forces: Vec<Vector3<f64>>,
+    contact_failures: u64,
+    sensors: Sensors,
+}
+
+/// Rows of the contact problem per contact.
+fn rows_of(c: &Contact) -> usize {
+    match c {
+        Contact::Wheel { .. } => 3,
+        Contact::Caster { .. } => 1,
+    }
+}
+
+impl RobotPlant {
+    /// Builds the plant from the robot file (`robots/<robot>.toml`, which names its URDF), at the
+    /// posture `initial` (joint name, angle; others zero), standing on the floor at the origin.
+    pub fn new(
+        robot_file: &Path,
+        settings: PlantSettings,
+        initial: &[(String, f64)],
+    ) -> Result<Self, PlantError> {
+        let rf = RobotFile::read(robot_file)?;
+        let urdf = robot_file.parent().unwrap_or(Path::new(".")).join(&rf.urdf);
+        let um = read_urdf_file(
+            &urdf,
+            &UrdfOptions {
+                base: BaseKind::Free,
+                locked_joints: vec![],
+            },
+        )?;
+        let mut model = um.model;
+        if !(settings.mass_scale.is_finite() && settings.mass_scale > 0.0) {
+            return Err(PlantError::Setup(format!(
+                "mass scale {} must be positive",
+                settings.mass_scale
+            )));
+        }
+        for inertia in model.inertias.iter_mut() {
+            inertia.mass *= settings.mass_scale;
+            inertia.rot *= settings.mass_scale;
+        }
+        let data = Data::new(&model);
+        // Drives for every movable joint but the base.
+        let mut drives = Vec::new();
+        for (k, j) in model.joints.iter().enumerate().skip(2) {
+            let params = rf
+                .actuator_params(&j.name, settings.friction_scale)
+                .ok_or_else(|| {
+                    PlantError::Setup(format!(
+                        "joint '{}' has no entry in {}",
+                        j.name,
+                        robot_file.display()
+                    ))
+                })?;
+            let actuator = Actuator::new(params).map_err(|source| PlantError::Actuator {
+                joint: j.name.clone(),
+                source,
+            })?;
+            let has_sensor = rf.actuators[&rf.joints[&j.name].actuator].torque_sensor;
+            let sensor = has_sensor.then(|| {
+                TorqueSensor::new(
+                    &params,
+                    settings.seed.wrapping_mul(7919).wrapping_add(k as u64),
+                )
+            });
+            drives.push(Drive {
+                name: j.name.clone(),
+                q_index: j.q_index,
+                v_index: j.v_index,
+                actuator,
+                sensor,
+                tau: 0.0,
+            });
+        }
+        // Contacts from the collision primitives: the wheels' cylinders, the casters' spheres.
+        let mut contacts = Vec::new();
+        for wheel in [&rf.wheels.left_joint, &rf.wheels.right_joint] {
+            let body = model.joint_id(wheel).ok_or_else(|| {
+                PlantError::Setup(format!("wheel joint '{wheel}' is not in the URDF"))
+            })?;
+            let radius = um
+                .collisions
+                .iter()
+                .find_map(|c| match (c.link == model.body_names[body], &c.shape) {
+                    (true, Shape::Cylinder { radius, .. }) => Some(*radius),
+                    _ => None,
+                })
+                .unwrap_or(rf.wheels.radius);
+            contacts.push(Contact::Wheel { body, radius });
+        }
+        for c in &um.collisions {
+            if let (Shape::Sphere { radius }, true) = (&c.shape, c.link.contains("caster")) {
+                let frame = model.frame_id(&c.link).ok_or_else(|| {
+                    PlantError::Setup(format!("caster '{}' has no frame", c.link))
+                })?;
+                contacts.push(Contact::Caster {
+                    frame,
+                    radius: *radius,
+                });
+            }
+        }
+        let rows: usize = contacts.iter().map(rows_of).sum();
+        let wheels = contacts
+            .iter()
+            .filter(|c| matches!(c, Contact::Wheel { .. }))
+            .count();
+        let n_in = contacts.len() + 4 * wheels;
+        let mut q = gid_rbd::neutral(&model);
+        let base_height = rf.wheels.radius;
+        q[2] = base_height;
+        for (name, angle) in initial {
+            let j = model.require_joint(name)?;
+            q[model.joints[j].q_index] = *angle;
+        }
+        let nv = model.nv;
+        let nb = model.nbodies();
+        let os = OperationalSpace::new(&model, rows);
+        let mut plant = RobotPlant {
+            data,
+            settings,
+            v: vec![0.0; nv],
+            q,
+            t: 0.0,
+            drives,
+            contacts,
+            interactions: Vec::new(),
+            fext: vec![Force::zero(); nb],
+            tau: vec![0.0; nv],
+            jc: DMatrix::zeros(rows, nv),
+            j6: Matrix6xX::zeros(nv),
+            os,
+            g: DMatrix::zeros(rows, rows),
+            b: DVector::zeros(rows),
+            cin: DMatrix::zeros(n_in, rows),
+            din: DVector::zeros(n_in),
+            qp: DenseQp::new(rows, 0, n_in),
+            lambda: DVector::zeros(rows),
+            x: vec![0.0; nv],
+            zero: vec![0.0; nv],
+            q_prev: vec![0.0; 0],
+            contact_forces: vec![Vector3::zeros(); 4],
+            contact_failures: 0,
+            sensors: Sensors::default(),
+            model,
+        };
+        plant.q_prev = plant.q.clone();
+        plant.build_friction_rows();
+        plant.preload_drives();
+        plant.read_sensors();
+        Ok(plant)
+    }
+
+    /// The inequality rows `C λ ≥ 0`: normal impulses non-negative, wheel friction pyramids.
+    fn build_friction_rows(&mut self) {
+        let mu = self.settings.wheel_friction;
+        let (mut row, mut col) = (0, 0);
+        for c in &self.contacts {
+            self.cin[(row, col)] = 1.0;
+            row += 1;
+            if let Contact::Wheel { .. } = c {
+                for k in 1..3 {
+                    for s in [1.0, -1.0] {
+                        self.cin[(row, col)] = mu;
+                        self.cin[(row, col + k)] = -s;
+                        row += 1;
+                    }
+                }
+            }
+            col += rows_of(c);
+        }
+    }
+
+    /// Winds each drive's spring to hold its link against gravity at the initial posture, so the
+    /// run starts at rest instead of with a jolt.
+    fn preload_drives(&mut self) {
+        let g = gid_rbd::gravity(&self.model, &mut self.data, &self.q).clone();
+        for d in &mut self.drives {
+            let k = d.actuator.params().sensor_stiffness;
+            let q = self.q[d.q_index];
+            d.actuator
+                .set_state(q + g[d.v_index] / k, 0.0, g[d.v_index]);
+        }
+    }
+
+    /// Adds a scripted interaction. The link must exist.
+    pub fn add_interaction(&mut self, i: &Interaction) -> Result<(), PlantError> {
+        let f = self.model.require_frame(&i.link)?;
+        let frame = &self.model.frames[f];
+        let point_in_body = frame.placement.act_point(&i.point);
+        self.interactions.push(ResolvedInteraction {
+            body: frame.body,
+            point_in_body,
+            push: i.push.clone(),
+            profile: i.profile,
+            anchor: None,
+        });
+        Ok(())
+    }
+
+    /// Names of the drives, in the order of commands and sensors.
+    pub fn drive_names(&self) -> Vec<&str> {
+        self.drives.iter().map(|d| d.name.as_str()).collect()
+    }
+
+    /// Sets the torque command of every drive [N·m at the joint], in [`drive_names`](Self::drive_names) order.
+    pub fn set_commands(&mut self, torques: &[f64]) {
+        for (d, &t) in self.drives.iter_mut().zip(torques) {
+            d.actuator.set_command(t);
+        }
+    }
+
+    /// The sensors as of the end of the last step.
+    pub fn sensors(&self) -> &Sensors {
+        &self.sensors
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The step [s].
+    pub fn dt(&self) -> f64 {
+        self.settings.dt
+    }
+
+    /// Advances the plant by one step.
+    pub fn step(&mut self) {
+        let h = self.settings.dt;
+        let m = &self.model;
+        // 1. Drives against their links held at the step's start.
+        self.tau.iter_mut().for_each(|t| *t = 0.0);
+        for d in &mut self.drives {
+            let (q, qd) = (self.q[d.q_index], self.v[d.v_index]);
+            let sub = d.actuator.params().substep;
+            let n = (h / sub).round().max(1.0) as usize;
+            let mut acc = 0.0;
+            for _ in 0..n {
+                acc += d.actuator.substep(q, qd, h / n as f64);
+            }
+            d.tau = acc / n as f64;
+            self.tau[d.v_index] = d.tau;
+        }
+        // Human forces, body frames.
+        forward_kinematics_velocity(m, &mut self.data, &self.q, &self.v);
+        self.fext.iter_mut().for_each(|f| *f = Force::zero());
+        for i in &mut self.interactions {
+            let s = i.profile.at(self.t);
+            let x = self.data.o_m_i[i.body];
+            let p = x.act_point(&i.point_in_body);
+            if i.anchor.is_none() && s > 0.0 {
+                i.anchor = Some(p);
+            }
+            if s == 0.0 {
+                continue;
+            }
+            let (force, torque) = match &i.push {
+                Push::Wrench { force, torque } => (force * s, torque * s),
+                Push::Spring {
+                    offset,
+                    stiffness,
+                    damping,
+                } => {
+                    let target = i.anchor.unwrap_or(p) + offset;
+                    let at = Se3::from_translation(i.point_in_body);
+                    let vel = body_point_velocity(
+                        &self.data,
+                        i.body,
+                        &at,
+                        ReferenceFrame::LocalWorldAligned,
+                    )
+                    .lin;
+                    (
+                        (target - p) * (stiffness * s) - vel * (damping * s),
+                        Vector3::zeros(),
+                    )
+                }
+            };
+            let w = Force::new(p.cross(&force) + torque, force);
+            let wb = x.inv_act_force(&w);
+            self.fext[i.body] += wb;
+        }
+        // 2. Smooth dynamics.
+        crba(m, &mut self.data, &self.q);
+        factorize_mass_matrix(m, &mut self.data);
+        let b = rnea_with_forces(m, &mut self.data, &self.q, &self.v, &self.zero, &self.fext);
+        for k in 0..m.nv {
+            self.x[k] = self.tau[k] - b[k];
+        }
+        solve_mass_matrix(m, &self.data, &mut self.x);
+        for k in 0..m.nv {
+            self.v[k] += h * self.x[k];
+        }
+        // 3. Contacts.
+        self.solve_contacts();
+        // 4. Positions.
+        for k in 0..self.model.nv {
+            self.x[k] = self.v[k] * h;
+        }
+        self.q_prev.copy_from_slice(&self.q);
+        integrate(&self.model, &self.q_prev, &self.x, &mut self.q);
+        normalize(&self.model, &mut self.q);
+        self.t += h;
+        self.read_sensors();
+    }
+
+    fn solve_contacts(&mut self) {
+        let h = self.settings.dt;
+        let m = &self.model;
+        gid_rbd::fill_joint_jacobians(m, &mut self.data);
+        update_frame_placements(m, &mut self.data);
+        let mut row = 0;
+        for c in &self.contacts {
+            match *c {
+                Contact::Wheel { body, radius } => {
+                    let x = self.data.o_m_i[body];
+                    // The wheel's axis is its joint axis in the body frame.
+                    let axis = match m.joints[body].kind {
+                        gid_rbd::JointKind::Revolute { axis } => x.rot * axis,
+                        _ => x.rot * Vector3::y(),
+                    };
+                    let z = Vector3::z();
+                    let down = -(z - axis * z.dot(&axis));
+                    let down = if down.norm() > 1e-9 {
+                        down.normalize()
+                    } else {
+                        -z
+                    };
+                    let p = x.trans + down * radius;
+                    let t1 = axis.cross(&z);
+                    let t1 = if t1.norm() > 1e-9 {
+                        t1.normalize()
+                    } else {
+                        Vector3::x()
+                    };
+                    let t2 = z.cross(&t1);
+                    let local = Se3::from_translation(x.inv_act_point(&p));
+                    body_point_jacobian(
+                        m,
+                        &self.data,
+                        body,
+                        &local,
+                        ReferenceFrame::LocalWorldAligned,
+                        &mut self.j6,
+                    );
+                    for (k, dir) in [z, t1, t2].iter().enumerate() {
+                        for col in 0..m.nv {
+                            self.jc[(row + k, col)] = dir.x * self.j6[(3, col)]
+                                + dir.y * self.j6[(4, col)]
+                                + dir.z * self.j6[(5, col)];
+                        }
+                    }
+                    let gap = p.z;
+                    self.b[row] = gap_term(gap, h, self.settings.baumgarte);
+                    self.b[row + 1] = 0.0;
+                    self.b[row + 2] = 0.0;
+                    row += 3;
+                }
+                Contact::Caster { frame, radius } => {
+                    let f = &m.frames[frame];
+                    let c_world = self.data.o_m_f[frame].trans;
+                    let p = c_world - Vector3::z() * radius;
+                    let local = Se3::from_translation(self.data.o_m_i[f.body].inv_act_point(&p));
+                    body_point_jacobian(
+                        m,
+                        &self.data,
+                        f.body,
+                        &local,
+                        ReferenceFrame::LocalWorldAligned,
+                        &mut self.j6,
+                    );
+                    for col in 0..m.nv {
+                        self.jc[(row, col)] = self.j6[(5, col)];
+                    }
+                    self.b[row] = gap_term(p.z, h, self.settings.baumgarte);
+                    row += 1;
+                }
+            }
+        }
+        // b += J_c v*.
+        for r in 0..self.b.len() {
+            let mut acc = 0.0;
+            for col in 0..m.nv {
+                acc += self.jc[(r, col)] * self.v[col];
+            }
+            self.b[r] += acc;
+        }
+        self.os.compute_inverse_inertia(m, &self.data, &self.jc);
+        self.g.copy_from(&self.os.lambda_inv);
+        for k in 0..self.g.nrows() {
+            self.g[(k, k)] += self.settings.softness;
+        }
+        let problem = QpProblem::new(&self.g, &self.b).with_inequalities(&self.cin, &self.din);
+        let ok = match self.qp.solve(&problem) {
+            Ok(sol) if sol.status == QpStatus::Solved => {
+                self.lambda.copy_from(&sol.x);
+                true
+            }
+            _ => false,
+        };
+        if !ok {
+            self.contact_failures += 1;
+            self.lambda.fill(0.0);
+        }
+        // v += H⁻¹ J_cᵀ λ.
+        for col in 0..m.nv {
+            let mut acc = 0.0;
+            for r in 0..self.lambda.len() {
+                acc += self.jc[(r, col)] * self.lambda[r];
+            }
+            self.x[col] = acc;
+        }
+        solve_mass_matrix(m, &self.data, &mut self.x);
+        for k in 0..m.nv {
+            self.v[k] += self.x[k];
+        }
+        // Contact forces for the record.
+        let mut r = 0;
+        for (i, c) in self.contacts.iter().enumerate() {
+            let n = rows_of(c);
+            let mut f = Vector3::zeros();
+            for k in 0..n {
+                f[k] = self.lambda[r + k] / h;
+            }
+            if i < self.contact_forces.len() {
+                self.contact_forces[i] = f;
+            }
+            r += n;
+        }
+    }
+
+    /// The plant's model (the truth: for evaluation and logging, never for the controller).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// True configuration (free base first: position, quaternion; then the joints).
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// True velocity (base spatial velocity in base coordinates, then the joints).
+    pub fn v(&self) -> &[f64] {
+        &self.v
+    }
+
+    /// World pose of a frame (link) of the true robot.
+    pub fn frame_pose(&mut self, frame: usize) -> Se3 {
+        gid_rbd::forward_kinematics(&self.model, &mut self.data, &self.q);
+        let f = &self.model.frames[frame];
+        self.data.o_m_i[f.body].compose(&f.placement)
+    }
+
+    /// Kinetic energy of the links (drives' rotors excluded) [J].
+    pub fn kinetic_energy(&mut self) -> f64 {
+        forward_kinematics_velocity(&self.model, &mut self.data, &self.q, &self.v);
+        gid_rbd::kinetic_energy(&self.model, &self.data)
+    }
+
+    /// Ground contact forces of the last step [N], in contact axes (normal, longitudinal,
+    /// lateral for wheels; normal for casters): left wheel, right wheel, then the casters.
+    pub fn contact_forces(&self) -> &[Vector3<f64>] {
+        &self.contact_forces
+    }
+
+    /// Steps whose contact problem failed to solve (impulses then zero).
+    pub fn contact_failures(&self) -> u64 {
+        self.contact_failures
+    }
+
+    /// Torque each drive's spring transmitted to its link over the last step [N·m].
+    pub fn drive_torques(&self) -> impl Iterator<Item = f64> + '_ {
+        self.drives.iter().map(|d| d.tau)
+    }
+
+    fn read_sensors(&mut self) {
+        self.sensors.encoder_counts.clear();
+        self.sensors.joint_torque.clear();
+        for d in &mut self.drives {
+            self.sensors
+                .encoder_counts
+                .push(d.actuator.encoder_counts());
+            let t = match &mut d.sensor {
+                Some(s) => s.read(d.tau),
+                None => f64::NAN,
+            };
+            self.sensors.joint_torque.push(t);
+        }
+    }
+}
+
+/// The normal velocity bias of a contact with signed gap `gap`: a gap may close within one step,
+/// a penetration is removed at the Baumgarte rate.
+fn gap_term(gap: f64, h: f64, beta: f64) -> f64 {
+    if gap >= 0.0 {
+        gap / h
+    } else {
+        beta * gap / h
+    }
+}
