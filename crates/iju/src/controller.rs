@@ -211,13 +211,16 @@ impl Iju {
         let tau_ext = -input.joint_torque;
         // eq. 11 solved for the acceleration.
         let mut qdd_ref = (input.tau_a + tau_ext - p.viscosity * self.velocity) / p.inertia;
-        let mut velocity_limited = false;
-        if self.velocity > p.velocity_limit {
-            qdd_ref = qdd_ref.min(-p.velocity_limit_gain * (self.velocity - p.velocity_limit));
-            velocity_limited = true;
-        } else if self.velocity < -p.velocity_limit {
-            qdd_ref = qdd_ref.max(-p.velocity_limit_gain * (self.velocity + p.velocity_limit));
-            velocity_limited = true;
+        // Velocity limit as bounds on the acceleration that shrink continuously to zero at the
+        // limit and brake beyond it: `−k_v (q̇ + v_lim) ≤ q̈_ref ≤ k_v (v_lim − q̇)`. Continuous,
+        // so the joint settles on the limit without chattering between eq. 11 and braking.
+        let upper = p.velocity_limit_gain * (p.velocity_limit - self.velocity);
+        let lower = -p.velocity_limit_gain * (p.velocity_limit + self.velocity);
+        let velocity_limited = qdd_ref > upper || qdd_ref < lower;
+        if qdd_ref > upper {
+            qdd_ref = upper;
+        } else if qdd_ref < lower {
+            qdd_ref = lower;
         }
         let wanted = match self.mode {
             Mode::Iju => p.nominal_inertia * qdd_ref + disturbance,

@@ -45,9 +45,10 @@
 //! # Safety
 //! * Torque (current) limit: the command is saturated to `±torque_limit` and
 //!   [`Output::saturated`] reports it.
-//! * Velocity limit: above `velocity_limit` the reference acceleration is replaced by a braking
-//!   one, `q̈_ref ≤ −k_v (q̇ − v_lim)` (and symmetrically below `−v_lim`), so the joint is held at
-//!   the limit by the same observer-based loop ([`Output::velocity_limited`]). Above
+//! * Velocity limit: the reference acceleration is bounded by `q̈_ref ≤ k_v (v_lim − q̇)` and
+//!   `q̈_ref ≥ −k_v (v_lim + q̇)`, bounds that shrink continuously to zero as the velocity nears
+//!   `±v_lim` and brake beyond it, so the joint is held at the limit by the same observer-based
+//!   loop without chattering ([`Output::velocity_limited`] while a bound is active). Above
 //!   `overspeed_trip` the unit faults.
 //! * Sensor faults latch a [`Fault`] and put the unit in its safe state until [`Iju::reset`]:
 //!   the command becomes pure damping `−safe_damping · q̇` while the encoder is still trusted

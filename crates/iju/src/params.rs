@@ -25,9 +25,10 @@ pub struct Params {
     pub encoder_counts_per_rev: u32,
     /// Saturation of the torque command (the motor's current limit seen at the joint) [N·m]; > 0.
     pub torque_limit: f64,
-    /// Velocity above which the unit brakes instead of following eq. 11 [rad/s]; > 0.
+    /// Velocity limit `v_lim`: the unit does not accelerate beyond it and brakes above it
+    /// [rad/s]; > 0.
     pub velocity_limit: f64,
-    /// Rate `k_v` of the braking reference above the velocity limit [1/s]; > 0.
+    /// Rate `k_v` of the velocity limit's acceleration bound `k_v (v_lim − |q̇|)` [1/s]; > 0.
     pub velocity_limit_gain: f64,
     /// Velocity at which the unit faults [rad/s]; > `velocity_limit`.
     pub overspeed_trip: f64,

@@ -1,32 +1,214 @@
-//! `gid scenarios` and `gid run`: the scenario runner (owned by the IJU / simulation work).
+//! `gid scenarios` and `gid run`: the scenario runner (DESIGN.md section 5).
+//!
+//! # Structure
+//! * [`scenario`]: built-in scenario files (embedded with `include_str!`, so they work from any
+//!   directory), loading a TOML file, laying it over its kind's defaults, `--set` by dotted path.
+//! * [`KINDS`]: the registry of scenario kinds. A scenario's `kind = "..."` picks one; a kind is
+//!   a module with a `defaults()` table (every key a scenario of it may have) and a
+//!   `run(&Table, &Context) -> Outcome`. To add one (e.g. `interaction`), write its module,
+//!   add an entry to [`KINDS`], and add its TOML to [`scenario::BUILTINS`].
+//! * [`output`]: `log.csv` ([`output::Log`]), checks ([`output::Check`]), metrics and
+//!   `summary.json` ([`output::Summary`]).
+//! * [`plot`]: PNG line plots with the font in `assets/fonts/`.
+//! * [`progress`]: the terminal progress bar with the real-time factor.
+//! * [`iju`]: the IJU experiments of Fig. 5 (`iju-angle`, `iju-torque-step`).
+//!
+//! A run resolves the scenario (defaults ⊕ file ⊕ `--set` ⊕ `--duration`), writes the resolved
+//! table to `DIR/scenario.toml`, runs the kind (timing it), then writes `DIR/log.csv`, the plots
+//! and `DIR/summary.json`. Exit status: 0 when every check passes, 1 when one fails, 2 on bad
+//! input (unknown scenario, bad `--set`, unreadable file, invalid parameter, unwritable output).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
+
+use toml::{Table, Value};
+
+pub mod error;
+pub mod iju;
+pub mod output;
+pub mod plot;
+pub mod progress;
+pub mod scenario;
+
+use error::RunError;
+use output::{Check, Log, Metrics, Summary};
+use plot::Plot;
 
 /// Arguments of `gid run`.
 #[derive(clap::Args)]
 pub struct RunArgs {
     /// A built-in scenario name (see `gid scenarios`) or a path to a scenario TOML file.
     pub scenario: String,
-    /// Output directory for summary.json, log.csv and plots.
+    /// Output directory for summary.json, log.csv, scenario.toml and the plots.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Override the scenario's duration, in seconds.
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Override any scenario value, as key=value (repeatable).
+    /// Override any scenario value by dotted path, as key=value (repeatable), e.g.
+    /// `--set plant.friction_scale=1.5`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }
 
-/// `gid scenarios`.
+/// What a kind's run gets besides its table.
+pub struct Context {
+    /// The scenario's name (for the progress bar).
+    pub name: String,
+}
+
+/// What a kind's run returns; the runner writes it out.
+pub struct Outcome {
+    /// Figures for `summary.json`'s `metrics`.
+    pub metrics: Metrics,
+    /// Checks for `summary.json`'s `checks`.
+    pub checks: Vec<Check>,
+    /// The time series for `log.csv`.
+    pub log: Log,
+    /// PNG plots.
+    pub plots: Vec<Plot>,
+    /// Simulated seconds of all the runs made (for the real-time factor).
+    pub simulated_s: f64,
+}
+
+/// A scenario kind: its name, its complete default table and its runner.
+pub struct Kind {
+    /// The `kind` string of scenario files.
+    pub name: &'static str,
+    /// Every key a scenario of this kind may have, with its default value.
+    pub defaults: fn() -> Table,
+    /// Runs a resolved scenario.
+    pub run: fn(&Table, &Context) -> Result<Outcome, RunError>,
+}
+
+/// The scenario kinds.
+pub const KINDS: &[Kind] = &[
+    Kind {
+        name: "iju-angle",
+        defaults: iju::angle_defaults,
+        run: iju::run_angle,
+    },
+    Kind {
+        name: "iju-torque-step",
+        defaults: iju::step_defaults,
+        run: iju::run_step,
+    },
+];
+
+/// `gid scenarios`: one built-in a line, with its description.
 pub fn list_scenarios() -> ExitCode {
+    for b in scenario::BUILTINS {
+        let description = scenario::parse(b.name, b.text)
+            .map(|t| scenario::description(&t).to_string())
+            .unwrap_or_default();
+        println!("{:<18} {}", b.name, description);
+    }
     ExitCode::SUCCESS
 }
 
 /// `gid run`.
 pub fn main(args: RunArgs) -> ExitCode {
-    let _ = args;
-    eprintln!("gid run: no scenarios yet");
-    ExitCode::from(2)
+    match run(&args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("gid run: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The scenario's table after defaults, file, `--set` and `--duration`, with its kind.
+pub fn resolve(args: &RunArgs) -> Result<(String, &'static Kind, Table), RunError> {
+    let source = scenario::load(&args.scenario)?;
+    let kind_name = scenario::kind(&source.table).map(str::to_string);
+    let kind = KINDS
+        .iter()
+        .find(|k| Some(k.name) == kind_name.as_deref())
+        .ok_or_else(|| RunError::UnknownKind {
+            scenario: source.name.clone(),
+            kind: kind_name.clone(),
+            known: KINDS.iter().map(|k| k.name).collect(),
+        })?;
+    let mut table = (kind.defaults)();
+    scenario::overlay(
+        &mut table,
+        &source.table,
+        "",
+        &format!("scenario `{}`", args.scenario),
+    )?;
+    for s in &args.set {
+        scenario::apply_set(&mut table, s)?;
+    }
+    if let Some(d) = args.duration {
+        table.insert("duration".into(), Value::Float(d));
+    }
+    match table.get("duration").and_then(Value::as_float) {
+        Some(d) if d.is_finite() && d > 0.0 => {}
+        other => {
+            return Err(RunError::invalid(
+                "duration",
+                format!("must be a number of seconds > 0, found {other:?}"),
+            ))
+        }
+    }
+    Ok((source.name, kind, table))
+}
+
+/// Runs and writes everything; `Ok(all checks passed)`.
+fn run(args: &RunArgs) -> Result<bool, RunError> {
+    let (name, kind, table) = resolve(args)?;
+    let duration = table
+        .get("duration")
+        .and_then(Value::as_float)
+        .unwrap_or(f64::NAN);
+    let dir = &args.out;
+    std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    output::write_file(&dir.join("scenario.toml"), table.to_string().as_bytes())?;
+
+    let ctx = Context { name: name.clone() };
+    let start = Instant::now();
+    let outcome = (kind.run)(&table, &ctx)?;
+    let wall = start.elapsed().as_secs_f64();
+
+    outcome.log.write_csv(&dir.join("log.csv"))?;
+    for p in &outcome.plots {
+        plot::render(dir, p)?;
+    }
+    let summary = Summary {
+        scenario: name.clone(),
+        duration_s: duration,
+        wall_time_s: wall,
+        real_time_factor: if wall > 0.0 {
+            outcome.simulated_s / wall
+        } else {
+            f64::INFINITY
+        },
+        metrics: outcome.metrics.into_map(),
+        checks: outcome.checks,
+    };
+    summary.write(&dir.join("summary.json"))?;
+
+    let all_pass = summary.checks.iter().all(|c| c.pass);
+    println!(
+        "{name}: {:.3} s simulated in {:.3} s ({:.0}x real time)",
+        outcome.simulated_s, wall, summary.real_time_factor
+    );
+    for c in &summary.checks {
+        println!(
+            "  {} {:<32} {:>12.6} (threshold {})",
+            if c.pass { "PASS" } else { "FAIL" },
+            c.name,
+            c.value,
+            c.threshold
+        );
+    }
+    let mut files = vec!["summary.json", "log.csv", "scenario.toml"];
+    files.extend(outcome.plots.iter().map(|p| p.file.as_str()));
+    println!("  wrote {} in {}", files.join(", "), dir.display());
+    Ok(all_pass)
 }

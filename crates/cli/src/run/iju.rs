@@ -1,0 +1,1045 @@
+//! The Idealized Joint Unit experiments of section VI-A (Fig. 5) on the single-joint bench of
+//! `gid-sim`: `iju-angle` (Fig. 5a) and `iju-torque-step` (Fig. 5b).
+//!
+//! Each period (250 µs) the bench's sensors are read, the IJU computes its command, and the
+//! bench advances by one period in substeps. The IJU sees only encoder counts and the torque
+//! sensor reading; the checks use the bench's ground truth where the paper would use an
+//! independent measurement (the link angle) and the simulated torque sensor where the paper
+//! used its torque sensor (Fig. 5b).
+
+use gid_iju::{Fault, Iju, Input, Mode, Params};
+use gid_sim::actuator::{ActuatorParams, Load, SingleJoint};
+use serde::{Deserialize, Serialize};
+use toml::Table;
+
+use super::error::RunError;
+use super::output::{Check, Log, Metrics};
+use super::plot::{Legend, Plot, Series};
+use super::progress::Progress;
+use super::{Context, Outcome};
+
+/// The IJU's settings in a scenario (`[iju]`). The encoder resolution and the torque sensor's
+/// full scale are not here: they are hardware facts the unit takes from `[plant]`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IjuConfig {
+    /// Control period [s].
+    pub dt: f64,
+    /// Assigned inertia `I_a` [kg·m²].
+    pub inertia: f64,
+    /// Assigned viscosity `ν_a` [N·m·s/rad].
+    pub viscosity: f64,
+    /// Observer's nominal inertia `J_n` [kg·m²].
+    pub nominal_inertia: f64,
+    /// Observer cut-off `g` [rad/s].
+    pub observer_cutoff: f64,
+    /// Velocity filter cut-off [rad/s].
+    pub velocity_filter_cutoff: f64,
+    /// Torque (current) limit [N·m].
+    pub torque_limit: f64,
+    /// Velocity limit [rad/s].
+    pub velocity_limit: f64,
+    /// Braking rate above the velocity limit [1/s].
+    pub velocity_limit_gain: f64,
+    /// Overspeed trip [rad/s].
+    pub overspeed_trip: f64,
+    /// Stuck-encoder torque threshold [N·m].
+    pub stuck_torque: f64,
+    /// Stuck-encoder time [s].
+    pub stuck_time: f64,
+    /// Safe-state damping [N·m·s/rad].
+    pub safe_damping: f64,
+}
+
+impl Default for IjuConfig {
+    fn default() -> Self {
+        let p = Params::paper();
+        IjuConfig {
+            dt: p.dt,
+            inertia: p.inertia,
+            viscosity: p.viscosity,
+            nominal_inertia: p.nominal_inertia,
+            observer_cutoff: p.observer_cutoff,
+            velocity_filter_cutoff: p.velocity_filter_cutoff,
+            torque_limit: p.torque_limit,
+            velocity_limit: p.velocity_limit,
+            velocity_limit_gain: p.velocity_limit_gain,
+            overspeed_trip: p.overspeed_trip,
+            stuck_torque: p.stuck_torque,
+            stuck_time: p.stuck_time,
+            safe_damping: p.safe_damping,
+        }
+    }
+}
+
+/// The hidden plant (`[plant]`): the actuator parameters plus a factor on all its friction.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Scales Coulomb, static and viscous friction together (1 = as documented).
+    pub friction_scale: f64,
+    /// Gear ratio.
+    pub gear_ratio: f64,
+    /// Rotor inertia at the motor [kg·m²].
+    pub rotor_inertia: f64,
+    /// Coulomb friction at the motor [N·m].
+    pub coulomb_friction: f64,
+    /// Static friction at the motor [N·m].
+    pub static_friction: f64,
+    /// Stribeck velocity at the motor [rad/s].
+    pub stribeck_velocity: f64,
+    /// Viscous friction at the motor [N·m·s/rad].
+    pub viscous_friction: f64,
+    /// Gear + sensor stiffness [N·m/rad].
+    pub sensor_stiffness: f64,
+    /// Gear + sensor damping [N·m·s/rad].
+    pub sensor_damping: f64,
+    /// Torque sensor noise (standard deviation) [N·m].
+    pub sensor_noise: f64,
+    /// Torque sensor bias [N·m].
+    pub sensor_bias: f64,
+    /// Torque sensor full scale [N·m].
+    pub sensor_range: f64,
+    /// Torque sensor ADC step [N·m].
+    pub sensor_resolution: f64,
+    /// Encoder counts per motor turn.
+    pub encoder_counts_per_rev: u32,
+    /// Current loop bandwidth [rad/s].
+    pub current_bandwidth: f64,
+    /// Peak motor torque [N·m].
+    pub motor_peak_torque: f64,
+    /// Voltage-limited stall torque [N·m].
+    pub motor_stall_torque: f64,
+    /// No-load speed [rad/s].
+    pub motor_no_load_speed: f64,
+    /// Integration substep [s].
+    pub substep: f64,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        let a = ActuatorParams::harmonic_drive_joint();
+        PlantConfig {
+            friction_scale: 1.0,
+            gear_ratio: a.gear_ratio,
+            rotor_inertia: a.rotor_inertia,
+            coulomb_friction: a.coulomb_friction,
+            static_friction: a.static_friction,
+            stribeck_velocity: a.stribeck_velocity,
+            viscous_friction: a.viscous_friction,
+            sensor_stiffness: a.sensor_stiffness,
+            sensor_damping: a.sensor_damping,
+            sensor_noise: a.sensor_noise,
+            sensor_bias: a.sensor_bias,
+            sensor_range: a.sensor_range,
+            sensor_resolution: a.sensor_resolution,
+            encoder_counts_per_rev: a.encoder_counts_per_rev,
+            current_bandwidth: a.current_bandwidth,
+            motor_peak_torque: a.motor_peak_torque,
+            motor_stall_torque: a.motor_stall_torque,
+            motor_no_load_speed: a.motor_no_load_speed,
+            substep: a.substep,
+        }
+    }
+}
+
+impl PlantConfig {
+    fn actuator(&self) -> ActuatorParams {
+        ActuatorParams {
+            gear_ratio: self.gear_ratio,
+            rotor_inertia: self.rotor_inertia,
+            coulomb_friction: self.coulomb_friction,
+            static_friction: self.static_friction,
+            stribeck_velocity: self.stribeck_velocity,
+            viscous_friction: self.viscous_friction,
+            sensor_stiffness: self.sensor_stiffness,
+            sensor_damping: self.sensor_damping,
+            sensor_noise: self.sensor_noise,
+            sensor_bias: self.sensor_bias,
+            sensor_range: self.sensor_range,
+            sensor_resolution: self.sensor_resolution,
+            encoder_counts_per_rev: self.encoder_counts_per_rev,
+            current_bandwidth: self.current_bandwidth,
+            motor_peak_torque: self.motor_peak_torque,
+            motor_stall_torque: self.motor_stall_torque,
+            motor_no_load_speed: self.motor_no_load_speed,
+            substep: self.substep,
+        }
+        .with_friction_scaled(self.friction_scale)
+    }
+}
+
+/// The bench: controller and plant, validated together.
+struct Bench {
+    params: Params,
+    plant: ActuatorParams,
+    seed: u64,
+}
+
+impl Bench {
+    fn new(iju: &IjuConfig, plant: &PlantConfig, seed: i64) -> Result<Self, RunError> {
+        let a = plant.actuator();
+        a.validate().map_err(|e| RunError::invalid("plant", e))?;
+        if !(plant.friction_scale.is_finite() && plant.friction_scale >= 0.0) {
+            return Err(RunError::invalid("plant.friction_scale", "must be >= 0"));
+        }
+        let counts = plant.encoder_counts_per_rev as f64 * plant.gear_ratio;
+        if counts.fract() != 0.0 || counts > u32::MAX as f64 {
+            return Err(RunError::invalid(
+                "plant.encoder_counts_per_rev",
+                format!("times the gear ratio gives {counts} counts per joint turn, not an integer that fits 32 bits"),
+            ));
+        }
+        let params = Params {
+            dt: iju.dt,
+            inertia: iju.inertia,
+            viscosity: iju.viscosity,
+            nominal_inertia: iju.nominal_inertia,
+            observer_cutoff: iju.observer_cutoff,
+            velocity_filter_cutoff: iju.velocity_filter_cutoff,
+            encoder_counts_per_rev: counts as u32,
+            torque_limit: iju.torque_limit,
+            velocity_limit: iju.velocity_limit,
+            velocity_limit_gain: iju.velocity_limit_gain,
+            overspeed_trip: iju.overspeed_trip,
+            torque_sensor_range: plant.sensor_range,
+            stuck_torque: iju.stuck_torque,
+            stuck_time: iju.stuck_time,
+            safe_damping: iju.safe_damping,
+        };
+        params.validate().map_err(|e| RunError::invalid("iju", e))?;
+        Ok(Bench {
+            params,
+            plant: a,
+            seed: seed as u64,
+        })
+    }
+}
+
+/// One run of the bench, sampled at every control period (values at the period's start).
+#[derive(Default)]
+struct Trace {
+    t: Vec<f64>,
+    /// True link angle and velocity.
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// The unit's own angle (encoder) and filtered velocity.
+    q_encoder: Vec<f64>,
+    qd_encoder: Vec<f64>,
+    /// Torque sensor reading and the true spring torque.
+    tau_sensor: Vec<f64>,
+    tau_spring: Vec<f64>,
+    /// Command sent, observer estimate, motor torque produced.
+    tau_cmd: Vec<f64>,
+    disturbance: Vec<f64>,
+    tau_motor: Vec<f64>,
+    velocity_limited: Vec<bool>,
+    saturated: Vec<bool>,
+    fault: Option<(f64, Fault)>,
+}
+
+fn simulate(
+    bench: &Bench,
+    load: Load,
+    mode: Mode,
+    duration: f64,
+    tau_a: &dyn Fn(f64) -> f64,
+    progress: &mut Progress,
+) -> Result<Trace, RunError> {
+    let dt = bench.params.dt;
+    let mut joint = SingleJoint::new(bench.plant, load, bench.seed)
+        .map_err(|e| RunError::invalid("load", e))?;
+    let mut iju = Iju::new(bench.params).map_err(|e| RunError::invalid("iju", e))?;
+    iju.set_mode(mode);
+    let n = (duration / dt).round() as usize;
+    let mut tr = Trace::default();
+    for v in [
+        &mut tr.t,
+        &mut tr.q,
+        &mut tr.qd,
+        &mut tr.q_encoder,
+        &mut tr.qd_encoder,
+        &mut tr.tau_sensor,
+        &mut tr.tau_spring,
+        &mut tr.tau_cmd,
+        &mut tr.disturbance,
+        &mut tr.tau_motor,
+    ] {
+        v.reserve(n);
+    }
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let reading = joint.read();
+        let truth = joint.truth();
+        let out = iju.step(&Input {
+            tau_a: tau_a(t),
+            encoder_counts: reading.encoder_counts,
+            joint_torque: reading.joint_torque,
+        });
+        if let (Some(f), None) = (out.fault, tr.fault) {
+            tr.fault = Some((t, f));
+        }
+        tr.t.push(t);
+        tr.q.push(truth.q);
+        tr.qd.push(truth.qd);
+        tr.q_encoder.push(out.q);
+        tr.qd_encoder.push(out.qd);
+        tr.tau_sensor.push(reading.joint_torque);
+        tr.tau_spring.push(truth.spring_torque);
+        tr.tau_cmd.push(out.torque);
+        tr.disturbance.push(out.disturbance);
+        tr.tau_motor.push(truth.motor_torque);
+        tr.velocity_limited.push(out.velocity_limited);
+        tr.saturated.push(out.saturated);
+        joint.step(out.torque, dt);
+        progress.advance(dt);
+    }
+    Ok(tr)
+}
+
+fn fraction(flags: &[bool]) -> f64 {
+    flags.iter().filter(|&&b| b).count() as f64 / flags.len().max(1) as f64
+}
+
+fn points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    x.iter().copied().zip(y.iter().copied()).collect()
+}
+
+fn deserialize<T: for<'de> Deserialize<'de>>(table: &Table) -> Result<T, RunError> {
+    toml::Value::Table(table.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| RunError::invalid("scenario", e.message()))
+}
+
+fn to_table<T: Serialize>(value: &T) -> Table {
+    // Serializing plain structs of numbers cannot fail.
+    toml::Table::try_from(value).unwrap_or_default()
+}
+
+fn faults_check(name: &str, trace: &Trace, metrics: &mut Metrics) -> Check {
+    let count = trace.fault.map_or(0.0, |_| 1.0);
+    if let Some((t, f)) = trace.fault {
+        metrics.set_value(
+            &format!("{name}_fault"),
+            serde_json::json!({"time_s": t, "code": f.code(), "fault": format!("{f:?}")}),
+        );
+    }
+    Check::at_most(format!("{name}_faults"), count, 0.0)
+}
+
+// ---------------------------------------------------------------------------------------------
+// iju-angle (Fig. 5a)
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AngleScenario {
+    kind: String,
+    description: String,
+    duration: f64,
+    seed: i64,
+    iju: IjuConfig,
+    plant: PlantConfig,
+    load: FreeLoad,
+    command: AngleCommand,
+    checks: AngleChecks,
+}
+
+/// The link on the output: its inertia and bearing viscosity.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FreeLoad {
+    inertia: f64,
+    viscosity: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AngleCommand {
+    /// Constant `τ_a` from t = 0 [N·m].
+    tau_a: f64,
+    /// Constant `τ_e` in the analytic solution; the IJU uses its measured `τ_e` [N·m].
+    tau_e: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AngleChecks {
+    /// Largest relative RMS angle error with the observer.
+    max_rms_error: f64,
+    /// Smallest relative RMS angle error with the observer off.
+    min_observer_off_error: f64,
+}
+
+/// Defaults of `iju-angle`.
+pub fn angle_defaults() -> Table {
+    to_table(&AngleScenario {
+        kind: "iju-angle".into(),
+        description: String::new(),
+        duration: 0.5,
+        seed: 1,
+        iju: IjuConfig::default(),
+        plant: PlantConfig::default(),
+        load: FreeLoad {
+            inertia: 1e-4,
+            viscosity: 0.0,
+        },
+        command: AngleCommand {
+            tau_a: 1.0,
+            tau_e: 0.0,
+        },
+        checks: AngleChecks {
+            max_rms_error: 0.02,
+            min_observer_off_error: 0.20,
+        },
+    })
+}
+
+/// The analytic solution of eq. 11 from rest under constant torque `τ`:
+/// `q̇ = τ/ν (1 − e^{−t/T})`, `q = τ/ν (t − T (1 − e^{−t/T}))`, `T = I_a/ν_a`
+/// (for `ν_a = 0`: `q = τ t²/(2 I_a)`).
+pub fn eq11_from_rest(inertia: f64, viscosity: f64, tau: f64, t: f64) -> (f64, f64) {
+    if viscosity == 0.0 {
+        return (0.5 * tau * t * t / inertia, tau * t / inertia);
+    }
+    let tc = inertia / viscosity;
+    let decay = (-t / tc).exp();
+    (
+        tau / viscosity * (t - tc * (1.0 - decay)),
+        tau / viscosity * (1.0 - decay),
+    )
+}
+
+/// `sqrt(Σ (y − r)²) / sqrt(Σ r²)` over the first `n` samples.
+pub fn relative_rms(y: &[f64], reference: &[f64], n: usize) -> f64 {
+    let (mut se, mut sr) = (0.0, 0.0);
+    for (a, r) in y.iter().zip(reference).take(n) {
+        se += (a - r).powi(2);
+        sr += r * r;
+    }
+    if sr == 0.0 {
+        return f64::NAN;
+    }
+    (se / sr).sqrt()
+}
+
+/// Runs `iju-angle`.
+pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
+    let sc: AngleScenario = deserialize(table)?;
+    let bench = Bench::new(&sc.iju, &sc.plant, sc.seed)?;
+    if !(sc.load.inertia.is_finite() && sc.load.inertia > 0.0) {
+        return Err(RunError::invalid("load.inertia", "must be > 0"));
+    }
+    let load = Load::Free {
+        inertia: sc.load.inertia,
+        viscosity: sc.load.viscosity,
+    };
+    let p = bench.params;
+    let modes = [Mode::Iju, Mode::ObserverOff, Mode::FeedForward];
+    let mut progress = Progress::new(&ctx.name, sc.duration * modes.len() as f64);
+    let tau_a = sc.command.tau_a;
+    let mut traces = Vec::new();
+    for mode in modes {
+        traces.push(simulate(
+            &bench,
+            load,
+            mode,
+            sc.duration,
+            &|_| tau_a,
+            &mut progress,
+        )?);
+    }
+    progress.finish();
+    let (with, off, plain) = (&traces[0], &traces[1], &traces[2]);
+    let t = &with.t;
+    let (qa, va): (Vec<f64>, Vec<f64>) = t
+        .iter()
+        .map(|&t| eq11_from_rest(p.inertia, p.viscosity, tau_a + sc.command.tau_e, t))
+        .unzip();
+    // The comparison window: while the analytic velocity is below the unit's velocity limit
+    // (beyond it the real joint cannot follow eq. 11, as in the paper's Fig. 5a).
+    let window = va
+        .iter()
+        .position(|&v| v.abs() > p.velocity_limit)
+        .unwrap_or(t.len());
+    if window < 10 {
+        return Err(RunError::invalid(
+            "duration",
+            "too short: the comparison window has fewer than 10 samples",
+        ));
+    }
+    let err_with = relative_rms(&with.q, &qa, window);
+    let err_off = relative_rms(&off.q, &qa, window);
+    let err_plain = relative_rms(&plain.q, &qa, window);
+
+    let mut m = Metrics::default();
+    m.set("window_end_s", window as f64 * p.dt);
+    m.set("window_velocity_rad_s", p.velocity_limit);
+    m.set("angle_rms_error", err_with);
+    m.set("observer_off_rms_error", err_off);
+    m.set("feed_forward_rms_error", err_plain);
+    m.set("analytic_angle_at_window_end_rad", qa[window - 1]);
+    m.set("iju_angle_at_window_end_rad", with.q[window - 1]);
+    m.set("observer_off_angle_at_window_end_rad", off.q[window - 1]);
+    m.set(
+        "iju_max_velocity_rad_s",
+        with.qd.iter().cloned().fold(f64::MIN, f64::max),
+    );
+    m.set(
+        "iju_velocity_limited_fraction",
+        fraction(&with.velocity_limited),
+    );
+    m.set("iju_saturated_fraction", fraction(&with.saturated));
+    m.set("reflected_rotor_inertia", bench.plant.reflected_inertia());
+    m.set(
+        "joint_coulomb_friction",
+        bench.plant.coulomb_friction * bench.plant.gear_ratio,
+    );
+    m.set(
+        "joint_viscous_friction",
+        bench.plant.viscous_friction * bench.plant.gear_ratio.powi(2),
+    );
+    let mut checks = vec![
+        Check::at_most("angle_rms_error_max", err_with, sc.checks.max_rms_error),
+        Check::at_least(
+            "observer_off_rms_error_min",
+            err_off,
+            sc.checks.min_observer_off_error,
+        ),
+    ];
+    checks.push(faults_check("iju", with, &mut m));
+
+    let mut log = Log::new([
+        "t [s]",
+        "q_analytic [rad]",
+        "qd_analytic [rad/s]",
+        "q_iju [rad]",
+        "qd_iju [rad/s]",
+        "q_iju_encoder [rad]",
+        "qd_iju_encoder [rad/s]",
+        "tau_cmd_iju [N·m]",
+        "tau_motor_iju [N·m]",
+        "disturbance_iju [N·m]",
+        "tau_sensor_iju [N·m]",
+        "velocity_limited_iju [1]",
+        "q_observer_off [rad]",
+        "qd_observer_off [rad/s]",
+        "tau_cmd_observer_off [N·m]",
+        "q_feed_forward [rad]",
+        "qd_feed_forward [rad/s]",
+    ]);
+    log.reserve(t.len());
+    for k in 0..t.len() {
+        log.push(&[
+            t[k],
+            qa[k],
+            va[k],
+            with.q[k],
+            with.qd[k],
+            with.q_encoder[k],
+            with.qd_encoder[k],
+            with.tau_cmd[k],
+            with.tau_motor[k],
+            with.disturbance[k],
+            with.tau_sensor[k],
+            with.velocity_limited[k] as u8 as f64,
+            off.q[k],
+            off.qd[k],
+            off.tau_cmd[k],
+            plain.q[k],
+            plain.qd[k],
+        ])?;
+    }
+
+    let title = format!(
+        "IJU angle response (Fig. 5a): I_a = {} kg·m², ν_a = {} N·m·s/rad, τ_a = {} N·m, g = {} rad/s",
+        p.inertia, p.viscosity, tau_a, p.observer_cutoff
+    );
+    let window_line = |lo: f64, hi: f64| {
+        let tw = window as f64 * p.dt;
+        vec![(tw, lo), (tw, hi)]
+    };
+    let qmax = qa.iter().chain(&with.q).cloned().fold(0.0, f64::max);
+    let plots = vec![
+        Plot {
+            file: "angle.png".into(),
+            title: title.clone(),
+            x_label: "t [s]".into(),
+            y_label: "q [rad]".into(),
+            series: vec![
+                Series::dashed("analytic solution of eq. 11", points(t, &qa)),
+                Series::solid("with observer (IJU)", points(t, &with.q)),
+                Series::solid("without observer", points(t, &off.q)),
+                Series::dashed(
+                    "end of comparison window (velocity limit)",
+                    window_line(0.0, qmax),
+                ),
+            ],
+            y_range: None,
+            legend: Legend::UpperLeft,
+        },
+        Plot {
+            file: "velocity.png".into(),
+            title: "IJU velocity response (Fig. 5a)".into(),
+            x_label: "t [s]".into(),
+            y_label: "dq/dt [rad/s]".into(),
+            series: vec![
+                Series::dashed("analytic solution of eq. 11", points(t, &va)),
+                Series::solid("with observer (IJU)", points(t, &with.qd)),
+                Series::solid("without observer", points(t, &off.qd)),
+                Series::dashed(
+                    "velocity limit",
+                    vec![(0.0, p.velocity_limit), (sc.duration, p.velocity_limit)],
+                ),
+            ],
+            y_range: None,
+            legend: Legend::LowerRight,
+        },
+        Plot {
+            file: "torque.png".into(),
+            title: "IJU torques (with observer)".into(),
+            x_label: "t [s]".into(),
+            y_label: "τ [N·m]".into(),
+            series: vec![
+                Series::solid("motor torque command", points(t, &with.tau_cmd)),
+                Series::solid(
+                    "observer estimate of the disturbance τ_d",
+                    points(t, &with.disturbance),
+                ),
+                Series::solid("torque sensor reading", points(t, &with.tau_sensor)),
+            ],
+            y_range: None,
+            legend: Legend::UpperRight,
+        },
+    ];
+    Ok(Outcome {
+        metrics: m,
+        checks,
+        log,
+        plots,
+        simulated_s: progress.simulated(),
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// iju-torque-step (Fig. 5b)
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepScenario {
+    kind: String,
+    description: String,
+    duration: f64,
+    seed: i64,
+    iju: IjuConfig,
+    plant: PlantConfig,
+    command: StepCommand,
+    checks: StepChecks,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepCommand {
+    /// Target torque before the step [N·m].
+    tau_before: f64,
+    /// Target torque after the step [N·m].
+    tau_after: f64,
+    /// Time of the step [s].
+    step_time: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepChecks {
+    /// Largest steady-state error relative to the target.
+    max_steady_state_error: f64,
+    /// Largest 63.2 % rise time [s].
+    max_time_constant: f64,
+    /// Largest settling time into the band [s].
+    max_settling_time: f64,
+    /// Settling band, relative to the step size.
+    settling_band: f64,
+    /// Length of the final window that gives the steady state [s].
+    final_window: f64,
+    /// Moving average applied to the sensor reading before measuring [s].
+    average_window: f64,
+}
+
+/// Defaults of `iju-torque-step`.
+pub fn step_defaults() -> Table {
+    to_table(&StepScenario {
+        kind: "iju-torque-step".into(),
+        description: String::new(),
+        duration: 0.3,
+        seed: 1,
+        iju: IjuConfig::default(),
+        plant: PlantConfig::default(),
+        command: StepCommand {
+            tau_before: 0.1,
+            tau_after: 0.2,
+            step_time: 0.1,
+        },
+        checks: StepChecks {
+            max_steady_state_error: 0.01,
+            max_time_constant: 0.010,
+            max_settling_time: 0.050,
+            settling_band: 0.02,
+            final_window: 0.05,
+            average_window: 0.001,
+        },
+    })
+}
+
+/// Figures of a step response.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepFigures {
+    /// Mean before the step (over 10 ms).
+    pub initial: f64,
+    /// Mean over the final window.
+    pub final_value: f64,
+    /// Time from the step to 63.2 % of the change (linear interpolation) [s].
+    pub time_constant: f64,
+    /// Time from the step after which the signal stays within `band · |change|` of the final
+    /// value [s].
+    pub settling_time: f64,
+    /// Largest excursion beyond the final value, relative to the change.
+    pub overshoot: f64,
+}
+
+/// Moving average over the last `n` samples (fewer at the start).
+pub fn trailing_mean(y: &[f64], n: usize) -> Vec<f64> {
+    let n = n.max(1);
+    let mut out = Vec::with_capacity(y.len());
+    let mut sum = 0.0;
+    for (i, v) in y.iter().enumerate() {
+        sum += v;
+        if i >= n {
+            sum -= y[i - n];
+        }
+        out.push(sum / (i + 1).min(n) as f64);
+    }
+    out
+}
+
+/// Step-response figures of `y(t)` for a step at `step_time`.
+pub fn step_figures(
+    t: &[f64],
+    y: &[f64],
+    step_time: f64,
+    final_window: f64,
+    band: f64,
+) -> StepFigures {
+    let mean = |pred: &dyn Fn(f64) -> bool| {
+        let (s, n) = t
+            .iter()
+            .zip(y)
+            .filter(|(&t, _)| pred(t))
+            .fold((0.0, 0usize), |(s, n), (_, &v)| (s + v, n + 1));
+        if n == 0 {
+            f64::NAN
+        } else {
+            s / n as f64
+        }
+    };
+    let end = t.last().copied().unwrap_or(0.0);
+    let initial = mean(&|t| t < step_time && t >= step_time - 0.01);
+    let final_value = mean(&|t| t > end - final_window);
+    let change = final_value - initial;
+    let level = initial + (1.0 - (-1.0f64).exp()) * change;
+    let mut time_constant = f64::NAN;
+    let mut prev: Option<(f64, f64)> = None;
+    for (&tk, &yk) in t.iter().zip(y) {
+        if tk < step_time {
+            continue;
+        }
+        if (yk - level) * change >= 0.0 {
+            let crossing = match prev {
+                Some((tp, yp)) if yp != yk => tp + (level - yp) / (yk - yp) * (tk - tp),
+                _ => tk,
+            };
+            time_constant = crossing - step_time;
+            break;
+        }
+        prev = Some((tk, yk));
+    }
+    let tol = band * change.abs();
+    let mut settling_time = 0.0;
+    let mut overshoot: f64 = 0.0;
+    for k in 0..t.len() {
+        if t[k] < step_time {
+            continue;
+        }
+        if (y[k] - final_value).abs() > tol {
+            let next = t.get(k + 1).copied().unwrap_or(t[k]);
+            settling_time = next - step_time;
+        }
+        if change != 0.0 {
+            overshoot = overshoot.max((y[k] - final_value) / change);
+        }
+    }
+    if !change.is_finite() {
+        settling_time = f64::NAN;
+    }
+    StepFigures {
+        initial,
+        final_value,
+        time_constant,
+        settling_time,
+        overshoot,
+    }
+}
+
+/// Runs `iju-torque-step`.
+pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
+    let sc: StepScenario = deserialize(table)?;
+    let bench = Bench::new(&sc.iju, &sc.plant, sc.seed)?;
+    let c = &sc.command;
+    let ch = &sc.checks;
+    if !(c.step_time > 0.01 && c.step_time + ch.final_window < sc.duration) {
+        return Err(RunError::invalid(
+            "duration",
+            format!(
+                "must exceed command.step_time + checks.final_window = {} s, with step_time > 0.01 s",
+                c.step_time + ch.final_window
+            ),
+        ));
+    }
+    if c.tau_after == c.tau_before || c.tau_after == 0.0 {
+        return Err(RunError::invalid(
+            "command",
+            "tau_after must differ from tau_before and from zero",
+        ));
+    }
+    let p = bench.params;
+    let modes = [Mode::Iju, Mode::FeedForward];
+    let mut progress = Progress::new(&ctx.name, sc.duration * modes.len() as f64);
+    let target = |t: f64| {
+        if t < c.step_time {
+            c.tau_before
+        } else {
+            c.tau_after
+        }
+    };
+    let mut traces = Vec::new();
+    for mode in modes {
+        traces.push(simulate(
+            &bench,
+            Load::Locked,
+            mode,
+            sc.duration,
+            &target,
+            &mut progress,
+        )?);
+    }
+    progress.finish();
+    let (with, plain) = (&traces[0], &traces[1]);
+    let t = &with.t;
+    let n_avg = (ch.average_window / p.dt).round().max(1.0) as usize;
+    let measured = trailing_mean(&with.tau_sensor, n_avg);
+    let fig = step_figures(t, &measured, c.step_time, ch.final_window, ch.settling_band);
+    let true_fig = step_figures(
+        t,
+        &with.tau_spring,
+        c.step_time,
+        ch.final_window,
+        ch.settling_band,
+    );
+    let plain_measured = trailing_mean(&plain.tau_sensor, n_avg);
+    let plain_fig = step_figures(
+        t,
+        &plain_measured,
+        c.step_time,
+        ch.final_window,
+        ch.settling_band,
+    );
+    let ss_error = ((fig.final_value - c.tau_after) / c.tau_after).abs();
+
+    let mut m = Metrics::default();
+    m.set("steady_state_error", ss_error);
+    m.set("time_constant_s", fig.time_constant);
+    m.set("settling_time_s", fig.settling_time);
+    m.set("overshoot", fig.overshoot);
+    m.set("measured_before_step_n_m", fig.initial);
+    m.set("measured_final_n_m", fig.final_value);
+    m.set(
+        "true_steady_state_error",
+        ((true_fig.final_value - c.tau_after) / c.tau_after).abs(),
+    );
+    m.set(
+        "feed_forward_steady_state_error",
+        ((plain_fig.final_value - c.tau_after) / c.tau_after).abs(),
+    );
+    m.set("feed_forward_time_constant_s", plain_fig.time_constant);
+    m.set("average_window_s", n_avg as f64 * p.dt);
+    let mut checks = vec![
+        Check::at_most(
+            "steady_state_error_max",
+            ss_error,
+            ch.max_steady_state_error,
+        ),
+        Check::at_most(
+            "time_constant_max_s",
+            fig.time_constant,
+            ch.max_time_constant,
+        ),
+        Check::at_most(
+            "settling_time_max_s",
+            fig.settling_time,
+            ch.max_settling_time,
+        ),
+    ];
+    checks.push(faults_check("iju", with, &mut m));
+
+    let mut log = Log::new([
+        "t [s]",
+        "tau_target [N·m]",
+        "tau_sensor_iju [N·m]",
+        "tau_sensor_iju_avg [N·m]",
+        "tau_spring_iju [N·m]",
+        "tau_cmd_iju [N·m]",
+        "tau_motor_iju [N·m]",
+        "disturbance_iju [N·m]",
+        "theta_iju [rad]",
+        "tau_sensor_feed_forward [N·m]",
+        "tau_cmd_feed_forward [N·m]",
+    ]);
+    log.reserve(t.len());
+    for k in 0..t.len() {
+        log.push(&[
+            t[k],
+            target(t[k]),
+            with.tau_sensor[k],
+            measured[k],
+            with.tau_spring[k],
+            with.tau_cmd[k],
+            with.tau_motor[k],
+            with.disturbance[k],
+            with.q_encoder[k],
+            plain.tau_sensor[k],
+            plain.tau_cmd[k],
+        ])?;
+    }
+    let target_pts: Vec<(f64, f64)> = t.iter().map(|&t| (t, target(t))).collect();
+    let zoom = |pts: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        pts.into_iter()
+            .filter(|(t, _)| *t >= c.step_time - 0.01 && *t <= c.step_time + 0.08)
+            .collect()
+    };
+    let series = |zoomed: bool| {
+        let f = |pts: Vec<(f64, f64)>| if zoomed { zoom(pts) } else { pts };
+        vec![
+            Series::dashed("target torque τ_a", f(target_pts.clone())),
+            Series::solid(
+                "measured, IJU (torque sensor)",
+                f(points(t, &with.tau_sensor)),
+            ),
+            Series::solid(
+                "measured, plain feed-forward (torque sensor)",
+                f(points(t, &plain.tau_sensor)),
+            ),
+        ]
+    };
+    let title = format!(
+        "IJU torque step, output locked (Fig. 5b): I_a = {} kg·m², ν_a = {} N·m·s/rad, g = {} rad/s",
+        p.inertia, p.viscosity, p.observer_cutoff
+    );
+    // Down to zero, where a joint that cannot break away stays (the plain feed-forward).
+    let lo = c.tau_before.min(c.tau_after).min(0.0);
+    let hi = c.tau_before.max(c.tau_after).max(0.0);
+    let pad = 0.1 * (hi - lo);
+    let plots = vec![
+        Plot {
+            file: "torque.png".into(),
+            title: title.clone(),
+            x_label: "t [s]".into(),
+            y_label: "τ [N·m]".into(),
+            series: series(false),
+            y_range: Some((lo - pad, hi + pad)),
+            legend: Legend::MiddleRight,
+        },
+        Plot {
+            file: "torque_step.png".into(),
+            title: format!(
+                "Step detail: time constant {:.1} ms, 2 % settling {:.1} ms, steady-state error {:.2} %",
+                fig.time_constant * 1e3,
+                fig.settling_time * 1e3,
+                ss_error * 100.0
+            ),
+            x_label: "t [s]".into(),
+            y_label: "τ [N·m]".into(),
+            series: series(true),
+            y_range: Some((lo - pad, hi + pad)),
+            legend: Legend::MiddleRight,
+        },
+    ];
+    Ok(Outcome {
+        metrics: m,
+        checks,
+        log,
+        plots,
+        simulated_s: progress.simulated(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eq11_solution_satisfies_the_ode() {
+        let (i, nu, tau) = (0.015, 0.1, 1.0);
+        let h = 1e-6;
+        for &t in &[0.01, 0.1, 0.3] {
+            let (q0, v0) = eq11_from_rest(i, nu, tau, t - h);
+            let (q1, v1) = eq11_from_rest(i, nu, tau, t + h);
+            let (_, v) = eq11_from_rest(i, nu, tau, t);
+            let acc = (v1 - v0) / (2.0 * h);
+            assert!((i * acc - (tau - nu * v)).abs() < 1e-6);
+            assert!(((q1 - q0) / (2.0 * h) - v).abs() < 1e-6);
+        }
+        assert_eq!(eq11_from_rest(i, nu, tau, 0.0), (0.0, 0.0));
+        let (q, _) = eq11_from_rest(i, 0.0, tau, 0.1);
+        assert!((q - 0.5 * 0.01 / i).abs() < 1e-12);
+    }
+
+    #[test]
+    fn step_figures_of_a_first_order_response() {
+        let tau = 0.008;
+        let dt = 1e-5;
+        let t: Vec<f64> = (0..30_000).map(|k| k as f64 * dt).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                if t < 0.1 {
+                    1.0
+                } else {
+                    1.0 + 2.0 * (1.0 - (-(t - 0.1) / tau).exp())
+                }
+            })
+            .collect();
+        let f = step_figures(&t, &y, 0.1, 0.05, 0.02);
+        assert!((f.initial - 1.0).abs() < 1e-12);
+        assert!((f.final_value - 3.0).abs() < 1e-6);
+        assert!(
+            (f.time_constant - tau).abs() < 2.0 * dt,
+            "{}",
+            f.time_constant
+        );
+        // 2 % band of a first-order step: ln(50) time constants.
+        assert!(
+            (f.settling_time - tau * 50f64.ln()).abs() < 3.0 * dt,
+            "{}",
+            f.settling_time
+        );
+        assert!(f.overshoot.abs() < 1e-6);
+    }
+
+    #[test]
+    fn relative_rms_and_trailing_mean() {
+        assert!((relative_rms(&[1.1, 2.2], &[1.0, 2.0], 2) - 0.1).abs() < 1e-12);
+        assert!(relative_rms(&[1.0], &[0.0], 1).is_nan());
+        assert_eq!(
+            trailing_mean(&[1.0, 3.0, 5.0, 7.0], 2),
+            vec![1.0, 2.0, 4.0, 6.0]
+        );
+    }
+}
