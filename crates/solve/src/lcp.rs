@@ -48,7 +48,7 @@
 
 use crate::error::SolveError;
 use crate::linalg::{
-    check_finite_matrix, check_finite_vector, check_len, check_shape, cholesky_in_place,
+    as_slice, axpy, check_finite_vector, check_len, check_shape, cholesky_in_place,
     cholesky_solve_in_place, copy_symmetric,
 };
 use nalgebra::{DMatrixView, DVectorView};
@@ -281,6 +281,8 @@ pub struct BoxLcp {
     state: Vec<ActiveBound>,
     /// Indices of the free variables, in increasing order.
     free: Vec<usize>,
+    /// Indices of the held (bounded or fixed) variables, in increasing order.
+    held: Vec<usize>,
     /// Free block and its Cholesky factor, `nf × nf` with leading dimension `nf`.
     chol: Vec<f64>,
     rhs: Vec<f64>,
@@ -314,6 +316,7 @@ impl BoxLcp {
             f_prev: vec![0.0; max_n],
             state: vec![ActiveBound::Free; max_n],
             free: Vec::with_capacity(max_n),
+            held: Vec::with_capacity(max_n),
             chol: vec![0.0; max_n * max_n],
             rhs: vec![0.0; max_n],
         }
@@ -355,7 +358,8 @@ impl BoxLcp {
 
         let (status, iterations) = self.pivot(scale, delta_reg);
 
-        // Leave a consistent answer in every status: f inside the box, w for the given A.
+        // Leave a consistent answer in every status: f inside the box, w = A f + b for the given
+        // A. On convergence w is current unless clipping moved f.
         match status {
             LcpStatus::NotConvex => {
                 for i in 0..n {
@@ -364,13 +368,20 @@ impl BoxLcp {
                 }
                 self.clip_to_box();
                 self.warm = false;
+                self.compute_w();
             }
-            _ => {
+            LcpStatus::MaxIterations => {
                 self.clip_to_box();
+                self.warm = true;
+                self.compute_w();
+            }
+            LcpStatus::Solved | LcpStatus::SolvedRegularized { .. } => {
+                if self.clip_to_box() {
+                    self.compute_w();
+                }
                 self.warm = true;
             }
         }
-        self.compute_w();
 
         Ok(LcpSolution {
             status,
@@ -400,12 +411,16 @@ impl BoxLcp {
         if let Some(u) = &p.upper {
             check_len("upper", u, n)?;
         }
-        check_finite_matrix("A", &p.a)?;
+        // Checks finiteness and symmetry.
+        copy_symmetric("A", &p.a, &mut self.a[..n * n])?;
         check_finite_vector("c", &p.c)?;
         check_finite_vector("xdd", &p.xdd)?;
+        let (c, xdd) = (as_slice(&p.c), as_slice(&p.xdd));
+        let lower = p.lower.as_ref().map(as_slice);
+        let upper = p.upper.as_ref().map(as_slice);
         for i in 0..n {
-            let lo = p.lower.as_ref().map_or(f64::NEG_INFINITY, |l| l[i]);
-            let up = p.upper.as_ref().map_or(f64::INFINITY, |u| u[i]);
+            let lo = lower.map_or(f64::NEG_INFINITY, |l| l[i]);
+            let up = upper.map_or(f64::INFINITY, |u| u[i]);
             // NaN, crossed bounds, L = +inf and U = -inf.
             if lo.is_nan()
                 || up.is_nan()
@@ -421,9 +436,8 @@ impl BoxLcp {
             }
             self.lower[i] = lo;
             self.upper[i] = up;
-            self.b[i] = p.c[i] - p.xdd[i];
+            self.b[i] = c[i] - xdd[i];
         }
-        copy_symmetric("A", &p.a, &mut self.a[..n * n])?;
 
         let warm = self.settings.warm_start && self.warm && self.n == n;
         self.n = n;
@@ -518,6 +532,7 @@ impl BoxLcp {
             return (LcpStatus::Solved, iterations);
         }
         self.f[..n].copy_from_slice(&self.f_saved[..n]);
+        self.compute_w();
         (LcpStatus::SolvedRegularized { delta }, iterations)
     }
 
@@ -589,22 +604,27 @@ impl BoxLcp {
     fn solve_partition(&mut self, delta: f64, pivot_min: f64) -> Result<(), usize> {
         let n = self.n;
         self.free.clear();
+        self.held.clear();
         for i in 0..n {
             match self.state[i] {
                 ActiveBound::Free => self.free.push(i),
-                ActiveBound::Lower | ActiveBound::Fixed => self.f[i] = self.lower[i],
-                ActiveBound::Upper => self.f[i] = self.upper[i],
+                ActiveBound::Lower | ActiveBound::Fixed => {
+                    self.f[i] = self.lower[i];
+                    self.held.push(i);
+                }
+                ActiveBound::Upper => {
+                    self.f[i] = self.upper[i];
+                    self.held.push(i);
+                }
             }
         }
         let nf = self.free.len();
         for (k, &i) in self.free.iter().enumerate() {
-            // Row i of A is column i (symmetric), contiguous.
+            // Row i of A is column i (symmetric), contiguous. Held forces act as known ones.
             let col = &self.a[i * n..(i + 1) * n];
             let mut r = -self.b[i];
-            for j in 0..n {
-                if self.state[j] != ActiveBound::Free {
-                    r -= col[j] * self.f[j];
-                }
+            for &j in &self.held {
+                r -= col[j] * self.f[j];
             }
             self.rhs[k] = r;
             for (kk, &j) in self.free.iter().enumerate().skip(k) {
@@ -628,10 +648,7 @@ impl BoxLcp {
         for j in 0..n {
             let fj = self.f[j];
             if fj != 0.0 {
-                let col = &self.a[j * n..(j + 1) * n];
-                for (wi, aij) in self.w[..n].iter_mut().zip(col) {
-                    *wi += aij * fj;
-                }
+                axpy(fj, &self.a[j * n..(j + 1) * n], &mut self.w[..n]);
             }
         }
     }
@@ -660,10 +677,13 @@ impl BoxLcp {
         count
     }
 
-    /// Clips `f` into the box, marking clipped variables as held.
-    fn clip_to_box(&mut self) {
+    /// Clips `f` into the box, marking clipped variables as held. Returns whether any `f_i`
+    /// changed.
+    fn clip_to_box(&mut self) -> bool {
+        let mut changed = false;
         for i in 0..self.n {
             let (lo, up) = (self.lower[i], self.upper[i]);
+            changed |= self.f[i] < lo || self.f[i] > up;
             if self.f[i] <= lo {
                 self.f[i] = lo;
                 if self.state[i] == ActiveBound::Free {
@@ -676,5 +696,6 @@ impl BoxLcp {
                 }
             }
         }
+        changed
     }
 }

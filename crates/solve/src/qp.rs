@@ -16,7 +16,8 @@
 //! negative. It never needs a feasible starting point, it ends in a finite number of steps, and it
 //! proves infeasibility when a violated constraint can be neither reached nor made reachable by
 //! dropping others. With `G = L Lᵀ` it keeps `J = L⁻ᵀ Q` and the triangular `R` of
-//! `Jᵀ N = [R; 0]` (`N` the active normals), updated by Givens rotations on every add and drop, so
+//! `Jᵀ N = [R; 0]` (`N` the active normals), updated by a Householder reflection on every add and
+//! by Givens rotations on every drop, so
 //! a step costs `O(n²)` and the solve one Cholesky factorization. Equality rows are added first and
 //! never dropped; an equality row that depends linearly on earlier ones is skipped when consistent
 //! and reported infeasible when not.
@@ -30,8 +31,8 @@
 
 use crate::error::SolveError;
 use crate::linalg::{
-    check_finite_matrix, check_finite_vector, check_len, check_shape, cholesky_in_place,
-    copy_symmetric, rotate_columns, Givens,
+    as_slice, axpy, check_finite_vector, check_len, check_shape, cholesky_in_place, column,
+    copy_symmetric, dot, rotate_columns, Givens,
 };
 use nalgebra::{DMatrixView, DVectorView};
 
@@ -243,6 +244,8 @@ pub struct DenseQp {
     d: Vec<f64>,
     z: Vec<f64>,
     rv: Vec<f64>,
+    /// Householder scratch `J₂ v`.
+    hw: Vec<f64>,
     lambda: Vec<f64>,
     active_in: Vec<usize>,
 }
@@ -295,6 +298,7 @@ impl DenseQp {
             d: vec![0.0; max_n],
             z: vec![0.0; max_n],
             rv: vec![0.0; max_n],
+            hw: vec![0.0; max_n],
             lambda: vec![0.0; m],
             active_in: Vec::with_capacity(max_in),
         }
@@ -355,14 +359,12 @@ impl DenseQp {
             }
         }
 
-        let g = &problem.g;
+        // ½ xᵀGx + aᵀx with G as given, one contiguous column of G at a time.
+        let x = &self.x[..n];
         let mut objective = 0.0;
+        let a = as_slice(&problem.a);
         for jj in 0..n {
-            let mut gx = 0.0;
-            for ii in 0..n {
-                gx += g[(jj, ii)] * self.x[ii];
-            }
-            objective += self.x[jj] * (0.5 * gx + problem.a[jj]);
+            objective += x[jj] * (0.5 * dot(column(&problem.g, jj), x) + a[jj]);
         }
 
         Ok(QpSolution {
@@ -413,40 +415,46 @@ impl DenseQp {
             check_shape("C_in", c, min, n)?;
             check_len("d_in", d, min)?;
         }
-        check_finite_matrix("G", &p.g)?;
-        check_finite_vector("a", &p.a)?;
-        if let Some((c, d)) = &p.equalities {
-            check_finite_matrix("C_eq", c)?;
-            check_finite_vector("d_eq", d)?;
-        }
-        if let Some((c, d)) = &p.inequalities {
-            check_finite_matrix("C_in", c)?;
-            check_finite_vector("d_in", d)?;
-        }
-        // Checks symmetry; the factorization recopies G.
+        // Checks finiteness and symmetry; the factorization recopies G.
         copy_symmetric("G", &p.g, &mut self.l[..n * n])?;
+        check_finite_vector("a", &p.a)?;
 
-        self.n = n;
-        self.meq = meq;
-        self.min = min;
-        let rows = p
-            .equalities
-            .iter()
-            .map(|(c, d)| (c, d, 0))
-            .chain(p.inequalities.iter().map(|(c, d)| (c, d, meq)));
-        for (c, d, offset) in rows {
+        // Rows become columns of `cn` (each normal contiguous), read column by column from the
+        // caller's column-major views.
+        let blocks = [
+            p.equalities
+                .as_ref()
+                .map(|(c, d)| ("C_eq", "d_eq", c, d, 0)),
+            p.inequalities
+                .as_ref()
+                .map(|(c, d)| ("C_in", "d_in", c, d, meq)),
+        ];
+        for (what_c, what_d, c, d, offset) in blocks.into_iter().flatten() {
+            check_finite_vector(what_d, d)?;
+            for i in 0..n {
+                for (k, &v) in column(c, i).iter().enumerate() {
+                    if !v.is_finite() {
+                        return Err(SolveError::NotFinite {
+                            what: what_c,
+                            row: k,
+                            col: i,
+                            value: v,
+                        });
+                    }
+                    self.cn[(offset + k) * n + i] = v;
+                }
+            }
             for k in 0..c.nrows() {
                 let col = offset + k;
-                let dst = &mut self.cn[col * n..(col + 1) * n];
-                let mut norm2 = 0.0;
-                for (i, v) in dst.iter_mut().enumerate() {
-                    *v = c[(k, i)];
-                    norm2 += *v * *v;
-                }
+                let normal = &self.cn[col * n..(col + 1) * n];
+                let norm2 = dot(normal, normal);
                 self.cb[col] = d[k];
                 self.norms[col] = if norm2 > 0.0 { norm2.sqrt() } else { 1.0 };
             }
         }
+        self.n = n;
+        self.meq = meq;
+        self.min = min;
         Ok(())
     }
 
@@ -475,24 +483,29 @@ impl DenseQp {
                 return Err(QpStatus::NotConvex);
             }
         }
-        // J = L⁻ᵀ (upper triangular): column k solves Lᵀ y = e_k by back substitution.
+        // J = L⁻ᵀ (upper triangular): column k solves Lᵀ y = e_k by back substitution, in
+        // column-oriented (axpy) form over a transposed copy of L held in `r` (still empty).
+        for jj in 0..n {
+            for i in jj..n {
+                self.r[jj + i * n] = self.l[i + jj * n];
+            }
+            self.hw[jj] = 1.0 / self.l[jj + jj * n];
+        }
         self.j[..n * n].fill(0.0);
         for k in 0..n {
             let col = &mut self.j[k * n..(k + 1) * n];
-            col[k] = 1.0 / self.l[k + k * n];
-            for i in (0..k).rev() {
-                let li = &self.l[i * n..(i + 1) * n];
-                let mut s = 0.0;
-                for t in i + 1..=k {
-                    s += li[t] * col[t];
-                }
-                col[i] = -s / li[i];
+            col[k] = 1.0;
+            for jj in (0..=k).rev() {
+                let yj = col[jj] * self.hw[jj];
+                col[jj] = yj;
+                // Column jj of Lᵀ above the diagonal is row jj of L.
+                axpy(-yj, &self.r[jj * n..jj * n + jj], &mut col[..jj]);
             }
         }
         // x = −G⁻¹ a = −J Jᵀ a.
         for k in 0..n {
             let col = &self.j[k * n..(k + 1) * n];
-            self.d[k] = col.iter().zip(p.a.iter()).map(|(j, a)| j * a).sum();
+            self.d[k] = dot(col, as_slice(&p.a));
         }
         self.x[..n].fill(0.0);
         for k in 0..n {
@@ -508,12 +521,7 @@ impl DenseQp {
     /// Slack `C_i x − d_i` of row `i`.
     fn slack(&self, i: usize) -> f64 {
         let n = self.n;
-        let col = &self.cn[i * n..(i + 1) * n];
-        col.iter()
-            .zip(&self.x[..n])
-            .map(|(c, x)| c * x)
-            .sum::<f64>()
-            - self.cb[i]
+        dot(&self.cn[i * n..(i + 1) * n], &self.x[..n]) - self.cb[i]
     }
 
     /// Whether a slack counts as satisfied for row `i` (see [`QpSettings::tolerance`]).
@@ -531,7 +539,7 @@ impl DenseQp {
         let mut d2_norm2 = 0.0;
         for k in 0..n {
             let col = &self.j[k * n..(k + 1) * n];
-            let dk: f64 = col.iter().zip(np).map(|(j, c)| j * c).sum();
+            let dk = dot(col, np);
             self.d[k] = dk;
             d_norm2 += dk * dk;
             if k >= q {
@@ -540,11 +548,7 @@ impl DenseQp {
         }
         self.z[..n].fill(0.0);
         for k in q..n {
-            let dk = self.d[k];
-            let col = &self.j[k * n..(k + 1) * n];
-            for (zi, jik) in self.z[..n].iter_mut().zip(col) {
-                *zi += jik * dk;
-            }
+            axpy(self.d[k], &self.j[k * n..(k + 1) * n], &mut self.z[..n]);
         }
         // r = R⁻¹ d₁, column-oriented back substitution.
         self.rv[..q].copy_from_slice(&self.d[..q]);
@@ -552,9 +556,7 @@ impl DenseQp {
             let col = &self.r[k * n..k * n + q];
             let rk = self.rv[k] / col[k];
             self.rv[k] = rk;
-            for i in 0..k {
-                self.rv[i] -= col[i] * rk;
-            }
+            axpy(-rk, &col[..k], &mut self.rv[..k]);
         }
         let dependent =
             d2_norm2 <= DEPENDENCE_TOLERANCE * DEPENDENCE_TOLERANCE * d_norm2 || d2_norm2 == 0.0;
@@ -562,14 +564,31 @@ impl DenseQp {
     }
 
     /// Appends row `p` with multiplier `up` to the active set (`d` from [`directions`]).
+    ///
+    /// One Householder reflection `H` maps `d₂` onto `α e₁` (`|α| = ‖d₂‖`) and `J₂ ← J₂ H`
+    /// keeps `Jᵀ N = [R; 0]`; `J₁` and the old columns of `R` are untouched. A rank-one update
+    /// of `J₂`, cheaper than a chain of `n − q − 1` Givens rotations.
     fn add(&mut self, p: usize, q: usize, up: f64) {
         let n = self.n;
-        // Rotate d₂ onto its first entry; J₂ rotates with it, J₁ and R are untouched.
-        for i in (q + 1..n).rev() {
-            let (g, len) = Givens::new(self.d[i - 1], self.d[i]);
-            self.d[i - 1] = len;
-            self.d[i] = 0.0;
-            rotate_columns(&mut self.j, n, n, i - 1, i, g);
+        if q + 1 < n {
+            let d2 = &mut self.d[q..n];
+            let norm = dot(d2, d2).sqrt();
+            if norm > 0.0 {
+                // Sign opposite to d₂[0] so that v₀ = d₂[0] − α does not cancel.
+                let alpha = if d2[0] >= 0.0 { -norm } else { norm };
+                d2[0] -= alpha; // d₂ now holds v
+                let beta = 2.0 / dot(d2, d2);
+                let w = &mut self.hw[..n];
+                w.fill(0.0);
+                for (k, &vk) in d2.iter().enumerate() {
+                    axpy(vk, &self.j[(q + k) * n..(q + k + 1) * n], w);
+                }
+                for (k, &vk) in d2.iter().enumerate() {
+                    axpy(-beta * vk, w, &mut self.j[(q + k) * n..(q + k + 1) * n]);
+                }
+                d2.fill(0.0);
+                d2[0] = alpha;
+            }
         }
         self.r[q * n..q * n + q + 1].copy_from_slice(&self.d[..q + 1]);
         self.active[q] = p;
@@ -624,9 +643,7 @@ impl DenseQp {
                 return Exit::Infeasible;
             }
             let t = -s / znp;
-            for k in 0..n {
-                self.x[k] += t * self.z[k];
-            }
+            axpy(t, &self.z[..n], &mut self.x[..n]);
             for k in 0..q {
                 self.u[k] -= t * self.rv[k];
             }
@@ -686,9 +703,7 @@ impl DenseQp {
                 }
                 let t = t1.min(t2);
                 if t2 < f64::INFINITY {
-                    for k in 0..n {
-                        self.x[k] += t * self.z[k];
-                    }
+                    axpy(t, &self.z[..n], &mut self.x[..n]);
                 }
                 for k in 0..q {
                     self.u[k] -= t * self.rv[k];
