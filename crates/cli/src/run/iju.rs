@@ -16,6 +16,7 @@ use super::error::RunError;
 use super::output::{Check, Log, Metrics};
 use super::plot::{Legend, Plot, Series};
 use super::progress::Progress;
+use super::scenario;
 use super::{Context, Outcome};
 
 /// The IJU's settings in a scenario (`[iju]`). The encoder resolution and the torque sensor's
@@ -305,17 +306,6 @@ fn points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     x.iter().copied().zip(y.iter().copied()).collect()
 }
 
-fn deserialize<T: for<'de> Deserialize<'de>>(table: &Table) -> Result<T, RunError> {
-    toml::Value::Table(table.clone())
-        .try_into()
-        .map_err(|e: toml::de::Error| RunError::invalid("scenario", e.message()))
-}
-
-fn to_table<T: Serialize>(value: &T) -> Table {
-    // Serializing plain structs of numbers cannot fail.
-    toml::Table::try_from(value).unwrap_or_default()
-}
-
 fn faults_check(name: &str, trace: &Trace, metrics: &mut Metrics) -> Check {
     let count = trace.fault.map_or(0.0, |_| 1.0);
     if let Some((t, f)) = trace.fault {
@@ -372,7 +362,7 @@ struct AngleChecks {
 
 /// Defaults of `iju-angle`.
 pub fn angle_defaults() -> Table {
-    to_table(&AngleScenario {
+    scenario::to_table(&AngleScenario {
         kind: "iju-angle".into(),
         description: String::new(),
         duration: 0.5,
@@ -424,7 +414,7 @@ pub fn relative_rms(y: &[f64], reference: &[f64], n: usize) -> f64 {
 
 /// Runs `iju-angle`.
 pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
-    let sc: AngleScenario = deserialize(table)?;
+    let sc: AngleScenario = scenario::from_table(table)?;
     let bench = Bench::new(&sc.iju, &sc.plant, sc.seed)?;
     if !(sc.load.inertia.is_finite() && sc.load.inertia > 0.0) {
         return Err(RunError::invalid("load.inertia", "must be > 0"));
@@ -666,7 +656,7 @@ struct StepChecks {
 
 /// Defaults of `iju-torque-step`.
 pub fn step_defaults() -> Table {
-    to_table(&StepScenario {
+    scenario::to_table(&StepScenario {
         kind: "iju-torque-step".into(),
         description: String::new(),
         duration: 0.3,
@@ -790,7 +780,7 @@ pub fn step_figures(
 
 /// Runs `iju-torque-step`.
 pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
-    let sc: StepScenario = deserialize(table)?;
+    let sc: StepScenario = scenario::from_table(table)?;
     let bench = Bench::new(&sc.iju, &sc.plant, sc.seed)?;
     let c = &sc.command;
     let ch = &sc.checks;

@@ -26,11 +26,10 @@ impl Progress {
         } else {
             ProgressBar::hidden()
         };
-        let style = ProgressStyle::with_template(
-            "{prefix:>16} [{bar:40.cyan/blue}] {percent:>3}%  {msg}  eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> ");
+        let style =
+            ProgressStyle::with_template("{prefix} [{bar:30.cyan/blue}] {percent:>3}%  {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> ");
         bar.set_style(style);
         bar.set_prefix(name.to_string());
         let now = Instant::now();
@@ -57,14 +56,14 @@ impl Progress {
     fn draw(&self, now: Instant) {
         let wall = now.duration_since(self.start).as_secs_f64();
         let fraction = (self.done / self.total).clamp(0.0, 1.0);
-        self.bar.set_position((fraction * STEPS as f64) as u64);
         if wall > 0.0 {
             self.bar.set_message(format!(
-                "{:.3} s simulated, {:.1}x real time",
+                "{:.2} s simulated, {:.0}x real time",
                 self.done,
                 self.done / wall
             ));
         }
+        self.bar.set_position((fraction * STEPS as f64) as u64);
     }
 
     /// Simulated seconds so far.

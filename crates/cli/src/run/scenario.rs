@@ -10,6 +10,7 @@
 
 use std::path::Path;
 
+use serde::{de::DeserializeOwned, Serialize};
 use toml::{Table, Value};
 
 use super::error::RunError;
@@ -31,6 +32,10 @@ pub const BUILTINS: &[Builtin] = &[
     Builtin {
         name: "iju-torque-step",
         text: include_str!("../../../../scenarios/iju-torque-step.toml"),
+    },
+    Builtin {
+        name: "interaction",
+        text: include_str!("../../../../scenarios/interaction.toml"),
     },
 ];
 
@@ -77,6 +82,21 @@ pub fn parse(scenario: &str, text: &str) -> Result<Table, RunError> {
         scenario: scenario.to_string(),
         message: e.to_string(),
     })
+}
+
+/// Deserializes a resolved scenario table into a kind's typed configuration (use
+/// `#[serde(deny_unknown_fields)]` on it); a mismatch is bad input naming the key.
+pub fn from_table<T: DeserializeOwned>(table: &Table) -> Result<T, RunError> {
+    Value::Table(table.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| RunError::invalid("scenario", e.message()))
+}
+
+/// Serializes a kind's default configuration into its default table.
+pub fn to_table<T: Serialize>(value: &T) -> Table {
+    // Plain structs of numbers, strings and tables always serialize; an empty table would make
+    // every scenario key unknown, which the kind's tests would catch at once.
+    Table::try_from(value).unwrap_or_default()
 }
 
 /// The one-sentence description of a scenario table (`description`), or an empty string.
