@@ -184,6 +184,29 @@ fn hidden_friction_changed_by_half_keeps_the_iju_angle_error_within_bounds() {
 }
 
 #[test]
+fn the_same_scenario_twice_gives_identical_logs() {
+    let a = temp_dir("det-a");
+    let b = temp_dir("det-b");
+    assert_eq!(run("iju-torque-step", &a, &[]).status.code(), Some(0));
+    assert_eq!(run("iju-torque-step", &b, &[]).status.code(), Some(0));
+    let la = std::fs::read(a.join("log.csv")).unwrap();
+    let lb = std::fs::read(b.join("log.csv")).unwrap();
+    assert!(la == lb, "logs differ between identical runs");
+    // A different noise seed gives a different (but still passing) run.
+    let c = temp_dir("det-c");
+    assert_eq!(
+        run("iju-torque-step", &c, &["--set", "seed=2"])
+            .status
+            .code(),
+        Some(0)
+    );
+    assert!(std::fs::read(c.join("log.csv")).unwrap() != la);
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
+
+#[test]
 fn a_failing_check_exits_with_status_one() {
     let dir = temp_dir("fail");
     let out = run("iju-angle", &dir, &["--set", "checks.max_rms_error=1e-6"]);

@@ -60,6 +60,15 @@
 //!   sensor, so a larger difference means the rotor is accelerating although the encoder does not
 //!   move), and overspeed.
 //!
+//! # A stalled joint is torque-controlled by the same law
+//! With the output locked (Fig. 5b), eq. 11 still holds for the gear side, whose only motion is
+//! the wind-up of the gear and sensor compliance `k`: `I_a θ̈ + ν_a θ̇ + k θ = τ_a` with
+//! `τ_s = k θ`. At rest `q̈_ref = 0` needs `τ_s = τ_a`, so the sensor torque converges to the
+//! target with no steady-state error (stiction cannot hold an error: the observer integrates it
+//! away), and the transient is that of the assigned impedance against the stiffness. A larger
+//! `ν_a` (the `iju-torque-step` scenario uses 5 N·m·s/rad) damps it. No separate torque mode
+//! is needed, and none is used.
+//!
 //! # Modes
 //! [`Mode::Iju`] is the controller above. [`Mode::ObserverOff`] sends `J_n q̈_ref` (the same
 //! reference without `τ̂_d`: what the observer buys). [`Mode::FeedForward`] sends `τ_a` itself (a

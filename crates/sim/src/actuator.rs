@@ -74,7 +74,7 @@ pub struct ActuatorParams {
     pub motor_stall_torque: f64,
     /// No-load speed of the motor at the supply voltage [rad/s] at the motor shaft.
     pub motor_no_load_speed: f64,
-    /// Integration substep [s].
+    /// Integration substep \[s\].
     pub substep: f64,
 }
 
@@ -337,7 +337,7 @@ pub struct Actuator {
     breakaway: f64,
     stribeck: f64,
     viscous: f64,
-    /// Gear output angle `θ` [rad] and velocity [rad/s] (joint side).
+    /// Gear output angle `θ` \[rad\] and velocity [rad/s] (joint side).
     theta: f64,
     omega: f64,
     /// Torque the motor produced over the last substep, at the joint side [N·m].
@@ -468,7 +468,7 @@ impl Actuator {
         counts as i64 as i32
     }
 
-    /// Gear output angle `θ` (joint side) [rad].
+    /// Gear output angle `θ` (joint side) \[rad\].
     pub fn angle(&self) -> f64 {
         self.theta
     }
@@ -568,11 +568,11 @@ pub struct Readings {
 /// Ground truth of the bench, for logs and checks only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Truth {
-    /// Link angle [rad].
+    /// Link angle \[rad\].
     pub q: f64,
     /// Link velocity [rad/s].
     pub qd: f64,
-    /// Gear output angle [rad].
+    /// Gear output angle \[rad\].
     pub theta: f64,
     /// Gear output velocity [rad/s].
     pub theta_d: f64,
@@ -688,7 +688,7 @@ impl SingleJoint {
         }
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
