@@ -142,6 +142,9 @@ pub enum LcpStatus {
     /// `A` is not positive semidefinite (a pivot of `A + δI` was not positive): `f` is `0`
     /// clipped to the box.
     NotConvex,
+    /// Round-off produced a non-finite value (data so badly scaled that `f` or `w` overflows):
+    /// `f` is `0` clipped to the box.
+    NumericalError,
 }
 
 impl LcpStatus {
@@ -356,12 +359,19 @@ impl BoxLcp {
         };
         let delta_reg = self.settings.regularization * scale;
 
-        let (status, iterations) = self.pivot(scale, delta_reg);
+        let (mut status, iterations) = self.pivot(scale, delta_reg);
+        if !self.f[..n]
+            .iter()
+            .chain(&self.w[..n])
+            .all(|v| v.is_finite())
+        {
+            status = LcpStatus::NumericalError;
+        }
 
         // Leave a consistent answer in every status: f inside the box, w = A f + b for the given
         // A. On convergence w is current unless clipping moved f.
         match status {
-            LcpStatus::NotConvex => {
+            LcpStatus::NotConvex | LcpStatus::NumericalError => {
                 for i in 0..n {
                     self.f[i] = 0.0;
                     self.state[i] = ActiveBound::Free;

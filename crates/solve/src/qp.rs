@@ -563,7 +563,7 @@ impl DenseQp {
         (!dependent).then_some(d2_norm2)
     }
 
-    /// Appends row `p` with multiplier `up` to the active set (`d` from [`directions`]).
+    /// Appends row `p` with multiplier `up` to the active set (`d` from [`Self::directions`]).
     ///
     /// One Householder reflection `H` maps `d₂` onto `α e₁` (`|α| = ‖d₂‖`) and `J₂ ← J₂ H`
     /// keeps `Jᵀ N = [R; 0]`; `J₁` and the old columns of `R` are untouched. A rank-one update

@@ -200,7 +200,7 @@ fn solve_does_not_allocate() {
                     gid_solve::LcpStatus::Solved => 0,
                     gid_solve::LcpStatus::SolvedRegularized { .. } => 1,
                     gid_solve::LcpStatus::MaxIterations => 2,
-                    gid_solve::LcpStatus::NotConvex => 3,
+                    gid_solve::LcpStatus::NotConvex | gid_solve::LcpStatus::NumericalError => 3,
                 }] += 1;
             }
         }

@@ -415,6 +415,22 @@ fn iteration_limit_is_reported_with_a_safe_answer() {
     assert!(((&a * &f + &c - &xdd) - w).amax() < 1e-14);
 }
 
+/// Data so badly scaled that the answer overflows (`f = 10²⁰⁰ / 10⁻²⁰⁰`): a status, and a
+/// finite `f` (0) rather than infinity or NaN.
+#[test]
+fn overflow_is_a_numerical_error_not_an_infinite_force() {
+    let a = dmatrix![1e-200];
+    let c = dvector![0.0];
+    let xdd = dvector![1e200];
+    let mut lcp = BoxLcp::new(1);
+    let sol = lcp
+        .solve(&LcpProblem::new(&a, &c, &xdd))
+        .expect("finite input");
+    assert_eq!(sol.status, LcpStatus::NumericalError);
+    assert_eq!(sol.f[0], 0.0);
+    assert_eq!(sol.w[0], -1e200);
+}
+
 #[test]
 fn input_errors_are_typed() {
     let mut lcp = BoxLcp::new(2);

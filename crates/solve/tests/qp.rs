@@ -386,6 +386,35 @@ fn indefinite_hessian_is_not_convex() {
     assert_eq!(sol.x.as_slice(), &[0.0, 0.0]);
 }
 
+/// Data so badly scaled that the minimizer overflows: NumericalError, `x = 0`, no NaN.
+#[test]
+fn overflow_is_a_numerical_error() {
+    let g = dmatrix![1e-200];
+    let a = dvector![-1e200];
+    let mut qp = DenseQp::new(1, 0, 0);
+    let sol = qp.solve(&QpProblem::new(&g, &a)).expect("finite input");
+    assert_eq!(sol.status, QpStatus::NumericalError);
+    assert_eq!(sol.x[0], 0.0);
+    assert!(sol.objective.is_finite());
+}
+
+/// No variables: feasible rows `0 ≥ −1` give Solved; `0 ≥ 1` gives Infeasible.
+#[test]
+fn empty_problem() {
+    let g = DMatrix::<f64>::zeros(0, 0);
+    let a = DVector::<f64>::zeros(0);
+    let c_in = DMatrix::<f64>::zeros(1, 0);
+    let mut qp = DenseQp::new(0, 0, 1);
+    let sol = qp
+        .solve(&QpProblem::new(&g, &a).with_inequalities(&c_in, &dvector![-1.0]))
+        .expect("valid");
+    assert_eq!(sol.status, QpStatus::Solved);
+    let sol = qp
+        .solve(&QpProblem::new(&g, &a).with_inequalities(&c_in, &dvector![1.0]))
+        .expect("valid");
+    assert_eq!(sol.status, QpStatus::Infeasible);
+}
+
 /// A tiny iteration budget gives MaxIterations and finite output.
 #[test]
 fn iteration_limit_is_reported() {
