@@ -6,7 +6,7 @@
 //! Run: `cargo bench -p gid-solve --bench solvers`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use gid_solve::{BoxLcp, DenseQp, LcpProblem, LcpSettings, QpProblem};
+use gid_solve::{BoxLcp, DenseQp, LcpProblem, LcpSettings, QpProblem, QpSettings};
 use nalgebra::{DMatrix, DVector};
 use std::hint::black_box;
 
@@ -107,9 +107,23 @@ fn qp(c: &mut Criterion) {
             assert_eq!(sol.status, gid_solve::QpStatus::Solved);
             sol.active_inequalities.len()
         };
+        // Warm: the same problem again, as in a control loop whose active set persists.
         let id = format!("n{n}_eq{meq}_in{min}_active{active}");
-        group.bench_function(BenchmarkId::new("solve", id), |b| {
+        group.bench_function(BenchmarkId::new("warm", &id), |b| {
             b.iter(|| black_box(solver.solve(black_box(&problem)).expect("valid").objective))
+        });
+        let mut cold = DenseQp::with_settings(
+            60,
+            12,
+            120,
+            QpSettings {
+                warm_start: false,
+                ..QpSettings::default()
+            },
+        )
+        .expect("valid settings");
+        group.bench_function(BenchmarkId::new("cold", &id), |b| {
+            b.iter(|| black_box(cold.solve(black_box(&problem)).expect("valid").objective))
         });
     }
     group.finish();

@@ -6,7 +6,7 @@
 //! counted regions there are only `solve` calls and reads of their borrowed answers, over every
 //! code path: cold and warm starts, binding bounds, the primal fallback on a rank-deficient
 //! matrix, regularization, NotConvex, iteration limit, input errors; for the QP, equalities,
-//! inequalities with drops, infeasibility, semidefinite and indefinite `G`.
+//! inequalities with drops, warm start, infeasibility, semidefinite and indefinite `G`.
 
 mod common;
 
@@ -214,7 +214,8 @@ fn solve_does_not_allocate() {
             let problem = QpProblem::new(&case.g, &case.a)
                 .with_equalities(&case.c_eq, &case.d_eq)
                 .with_inequalities(&case.c_in, &case.d_in);
-            for solver in [&mut qp, &mut qp_limited] {
+            // `qp` twice in a row: the second solve takes the warm-start path.
+            for solver in [&mut qp, &mut qp_limited, &mut qp] {
                 let sol = solver.solve(&problem).expect("valid");
                 checksum += sol.x.sum() + sol.objective + sol.lambda_in.sum();
                 statuses[4 + match sol.status {

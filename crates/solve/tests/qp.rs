@@ -375,6 +375,57 @@ fn semidefinite_hessian_is_regularized_and_reported() {
     }
 }
 
+/// Warm start in a control loop: a slowly drifting linear term, solved by a warm and a cold
+/// solver. Same answers; the warm one needs fewer active-set changes in total. A size change
+/// or `reset_warm_start` makes it cold again.
+#[test]
+fn warm_start_gives_the_same_answer_with_fewer_iterations() {
+    let mut rng = Rng::new(2);
+    let (g, mut a, c_eq, d_eq, c_in, d_in) = random_feasible(&mut rng, 30, 6, 40);
+    let mut warm = DenseQp::new(30, 6, 40);
+    let mut cold = DenseQp::with_settings(
+        30,
+        6,
+        40,
+        QpSettings {
+            warm_start: false,
+            ..QpSettings::default()
+        },
+    )
+    .expect("valid settings");
+    let (mut total_warm, mut total_cold) = (0, 0);
+    for step in 0..200 {
+        for v in a.iter_mut() {
+            *v += rng.uniform(-0.05, 0.05);
+        }
+        let w = run(&mut warm, &g, &a, &c_eq, &d_eq, &c_in, &d_in);
+        let c = run(&mut cold, &g, &a, &c_eq, &d_eq, &c_in, &d_in);
+        assert_eq!(w.status, QpStatus::Solved, "step {step}");
+        assert_eq!(c.status, QpStatus::Solved, "step {step}");
+        assert!((&w.x - &c.x).amax() < 1e-9, "step {step}");
+        assert_eq!(w.active, c.active, "step {step}");
+        total_warm += w.iterations;
+        total_cold += c.iterations;
+    }
+    assert!(
+        total_warm < total_cold,
+        "warm {total_warm} vs cold {total_cold}"
+    );
+
+    // After a reset, or for another size, the next solve is a cold one.
+    let first_cold = run(&mut cold, &g, &a, &c_eq, &d_eq, &c_in, &d_in).iterations;
+    warm.reset_warm_start();
+    assert_eq!(
+        run(&mut warm, &g, &a, &c_eq, &d_eq, &c_in, &d_in).iterations,
+        first_cold
+    );
+    let (g2, a2, ce2, de2, ci2, di2) = random_feasible(&mut rng, 20, 6, 40);
+    let w = run(&mut warm, &g2, &a2, &ce2, &de2, &ci2, &di2);
+    let c = run(&mut cold, &g2, &a2, &ce2, &de2, &ci2, &di2);
+    assert_eq!(w.iterations, c.iterations);
+    assert!((&w.x - &c.x).amax() < 1e-12);
+}
+
 /// An indefinite `G` is no convex QP: NotConvex, `x = 0`.
 #[test]
 fn indefinite_hessian_is_not_convex() {
