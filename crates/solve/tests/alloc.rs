@@ -215,7 +215,8 @@ fn solve_does_not_allocate() {
                 .with_equalities(&case.c_eq, &case.d_eq)
                 .with_inequalities(&case.c_in, &case.d_in);
             // `qp` twice in a row: the second solve takes the warm-start path.
-            for solver in [&mut qp, &mut qp_limited, &mut qp] {
+            for k in 0..3 {
+                let solver = if k == 1 { &mut qp_limited } else { &mut qp };
                 let sol = solver.solve(&problem).expect("valid");
                 checksum += sol.x.sum() + sol.objective + sol.lambda_in.sum();
                 statuses[4 + match sol.status {
