@@ -72,6 +72,9 @@ pub struct Contact {
     pub model: ContactModel,
     /// Largest normal force [N], if bounded.
     pub max_normal_force: Option<f64>,
+    /// Smallest normal force [N] (default 0: unilateral). A positive value keeps a grasp
+    /// squeezing with a margin beyond the friction limit.
+    pub min_normal_force: f64,
 }
 
 impl Contact {
@@ -83,6 +86,7 @@ impl Contact {
             placement: Se3::identity(),
             model,
             max_normal_force: None,
+            min_normal_force: 0.0,
         }
     }
     /// Number of inequality rows the contact adds to the QP.
@@ -114,15 +118,18 @@ fn put(
     d[row] = 0.0;
 }
 
-/// Unilateral contact `F_z ≥ 0`, with the normal force at variable `col + fz`. Returns 1.
+/// Unilateral contact `F_z ≥ F_min` (`F_min = 0` for plain unilateral contact), with the
+/// normal force at variable `col + fz`. Returns 1.
 pub fn unilateral_rows(
     c: &mut DMatrix<f64>,
     d: &mut DVector<f64>,
     row: usize,
     col: usize,
     fz: usize,
+    min: f64,
 ) -> usize {
     put(c, d, row, col, &[(fz, 1.0)]);
+    d[row] = min;
     1
 }
 
@@ -182,12 +189,13 @@ pub fn support_polygon_rows(
     6
 }
 
-/// Every row of a contact (eq. 10 in full for a surface: unilateral, friction pyramid,
-/// support polygon, rotational friction; then the maximum normal force if given), for its
-/// variables at `col`. The rows touched must be zero on entry outside the contact's columns.
+/// Every row of a contact (eq. 10 in full for a surface: unilateral `F_z ≥ min_normal`, friction
+/// pyramid, support polygon, rotational friction; then the maximum normal force if given), for
+/// its variables at `col`. The rows touched must be zero on entry outside the contact's columns.
 /// Returns the number of rows written ([`constraint_rows`]).
 pub fn write_contact_rows(
     model: &ContactModel,
+    min_normal: f64,
     max_normal: Option<f64>,
     c: &mut DMatrix<f64>,
     d: &mut DVector<f64>,
@@ -197,14 +205,14 @@ pub fn write_contact_rows(
     let mut r = row;
     match *model {
         ContactModel::Point { mu } => {
-            r += unilateral_rows(c, d, r, col, 2);
+            r += unilateral_rows(c, d, r, col, 2, min_normal);
             r += friction_pyramid_rows(c, d, r, col, 0, mu);
             if let Some(m) = max_normal {
                 r += max_force_rows(c, d, r, col, 2, m);
             }
         }
         ContactModel::Surface { mu_t, mu_r, dx, dy } => {
-            r += unilateral_rows(c, d, r, col, 5);
+            r += unilateral_rows(c, d, r, col, 5, min_normal);
             r += friction_pyramid_rows(c, d, r, col, 3, mu_t);
             r += support_polygon_rows(c, d, r, col, dx, dy, mu_r);
             if let Some(m) = max_normal {
@@ -218,12 +226,17 @@ pub fn write_contact_rows(
 /// Largest violation of eq. 10 (or the point-contact rows) by the wrench `w` (contact frame,
 /// `[M; F]` for a surface, `[F]` for a point): `max(0, −(C w − d))` over the rows. Zero when the
 /// wrench is admissible; for checks and reports.
-pub fn contact_violation(model: &ContactModel, max_normal: Option<f64>, w: &[f64]) -> f64 {
+pub fn contact_violation(
+    model: &ContactModel,
+    min_normal: f64,
+    max_normal: Option<f64>,
+    w: &[f64],
+) -> f64 {
     let rows = constraint_rows(model, max_normal.is_some());
     let n = model.dim();
     let mut c = DMatrix::zeros(rows, n);
     let mut d = DVector::zeros(rows);
-    write_contact_rows(model, max_normal, &mut c, &mut d, 0, 0);
+    write_contact_rows(model, min_normal, max_normal, &mut c, &mut d, 0, 0);
     let mut worst = 0.0f64;
     for r in 0..rows {
         let s: f64 = (0..n).map(|k| c[(r, k)] * w[k]).sum::<f64>() - d[r];

@@ -7,14 +7,14 @@ use gid_rbd::{
     body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
     centroidal_momentum_bias, centroidal_momentum_matrix, check_state, crba, factorize_mass_matrix,
     fill_joint_jacobians, forward_kinematics, forward_kinematics_with, gravity,
-    jacobian_center_of_mass, nonlinear_effects, Data, Force, JointKind, Model, OperationalSpace,
-    ReferenceFrame, Se3,
+    jacobian_center_of_mass, nonlinear_effects, Data, Force, JointKind, Model, ReferenceFrame, Se3,
 };
 use gid_solve::{ActiveBound, BoxLcp, LcpProblem, LcpSettings, LcpStatus, QpSettings};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
 use crate::contact::Contact;
 use crate::error::{check_task_vector, ConfigError, CycleError};
+use crate::opspace::{body_support, dof_support, OpSpace};
 use crate::realforce::RealForce;
 use crate::report::{
     LevelReport, Output, RealForceMethod, RealForceReport, Report, SafeReason, Saturation, Status,
@@ -52,6 +52,11 @@ pub struct Settings {
     pub singular_tolerance: f64,
     /// Settings of every level's LCP.
     pub lcp: LcpSettings,
+    /// Solve every level by its box LCP. When `false` (default), a level none of whose rows has
+    /// a finite force bound is solved directly with the Cholesky factors already computed for
+    /// the dependent-row test: with every variable free, the LCP's solution is exactly that
+    /// linear solve (eq. 2 with `w = 0`), at a fraction of the cost.
+    pub always_lcp: bool,
     /// Settings of the real-force QP.
     pub qp: QpSettings,
     /// Weight of the contact forces `f_e` in `Q₂` of eq. 6 (minimum-norm distribution).
@@ -80,6 +85,7 @@ impl Default for Settings {
             compensation: Compensation::GravityCoriolis,
             singular_tolerance: 1e-8,
             lcp: LcpSettings::default(),
+            always_lcp: false,
             qp: QpSettings::default(),
             contact_weight: 1e-3,
             adjustment_weight: 1.0,
@@ -154,7 +160,8 @@ pub(crate) struct LevelState {
     lo_eff: DVector<f64>,
     up_eff: DVector<f64>,
     motion: Vec<bool>,
-    os: OperationalSpace,
+    finite_bounds: bool,
+    os: OpSpace,
     lcp: BoxLcp,
     /// The level's virtual force `f_v` (LCP force plus force objectives).
     pub(crate) fv: DVector<f64>,
@@ -162,6 +169,10 @@ pub(crate) struct LevelState {
     resid: Vec<f64>,
     order: Vec<usize>,
     dependent: Vec<bool>,
+    scale: Vec<f64>,
+    y: Vec<f64>,
+    w: DVector<f64>,
+    rank: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -214,6 +225,7 @@ pub struct Controller {
     pub(crate) tau: DVector<f64>,
     force_tmp: DVector<f64>,
     scratch6: Matrix6xX<f64>,
+    dinv_sqrt: Vec<f64>,
     safe_damping: DVector<f64>,
     last_gravity: DVector<f64>,
     output: Output,
@@ -407,33 +419,56 @@ impl Controller {
                 lo_eff: DVector::zeros(rows),
                 up_eff: DVector::zeros(rows),
                 motion: vec![false; rows],
-                os: OperationalSpace::new(&model, rows),
+                finite_bounds: false,
+                os: OpSpace::new(nv, vec![Vec::new(); rows]),
                 lcp: BoxLcp::with_settings(rows, settings.lcp)?,
                 fv: DVector::zeros(rows),
                 chol: vec![0.0; rows * rows],
                 resid: vec![0.0; rows],
                 order: Vec::with_capacity(rows),
                 dependent: vec![false; rows],
+                scale: vec![0.0; rows],
+                y: vec![0.0; rows],
+                w: DVector::zeros(rows),
+                rank: 0,
             };
+            let mut support = vec![Vec::new(); rows];
             for t in task_states.iter().filter(|t| t.level == k) {
                 for (i, &s) in t.select.iter().enumerate() {
                     let r = t.row0 + i;
                     lvl.motion[r] = t.objective != ObjKind::None;
                     lvl.lower[r] = if lvl.motion[r] { t.lower[s] } else { 0.0 };
                     lvl.upper[r] = if lvl.motion[r] { t.upper[s] } else { 0.0 };
+                    lvl.finite_bounds |=
+                        lvl.motion[r] && (lvl.lower[r].is_finite() || lvl.upper[r].is_finite());
+                    support[r] = match &t.space {
+                        Resolved::Frame { body, .. } => body_support(&model, *body),
+                        Resolved::Joints { .. } => dof_support(&model, row_dof(&model, t, s)),
+                        Resolved::Com | Resolved::Momentum => (0..nv).collect(),
+                    };
                 }
             }
+            lvl.os = OpSpace::new(nv, support);
             levels.push(lvl);
         }
 
         let mut contact_states = Vec::with_capacity(contacts.len());
         for c in contacts {
             c.model.validate(&c.name)?;
+            if !(c.min_normal_force.is_finite() && c.min_normal_force >= 0.0) {
+                return Err(ConfigError::invalid(
+                    &c.name,
+                    format!(
+                        "min normal force {} must be finite and non-negative",
+                        c.min_normal_force
+                    ),
+                ));
+            }
             if let Some(m) = c.max_normal_force {
-                if !(m.is_finite() && m >= 0.0) {
+                if !(m.is_finite() && m >= c.min_normal_force) {
                     return Err(ConfigError::invalid(
                         &c.name,
-                        format!("max normal force {m} must be finite and non-negative"),
+                        format!("max normal force {m} must be finite and at least the minimum"),
                     ));
                 }
             }
@@ -524,6 +559,7 @@ impl Controller {
             tau: DVector::zeros(nv),
             force_tmp: DVector::zeros(nv),
             scratch6: Matrix6xX::zeros(nv),
+            dinv_sqrt: vec![0.0; nv],
             safe_damping,
             last_gravity: DVector::zeros(nv),
             output,
@@ -786,6 +822,9 @@ impl Controller {
             self.output.report.timings.total_ns = elapsed(t_start);
             return Ok(&self.output);
         }
+        for k in 0..self.model.nv {
+            self.dinv_sqrt[k] = 1.0 / self.data.ltdl[(k, k)].sqrt();
+        }
         self.b
             .copy_from(nonlinear_effects(&self.model, &mut self.data, q, v));
         match self.settings.compensation {
@@ -914,17 +953,37 @@ impl Controller {
             self.force_tmp[i] = self.tau[i] - self.b[i];
         }
         lvl.os
-            .compute_inverse_inertia(&self.model, &self.data, &lvl.jac);
-        lvl.os.compute_bias(
+            .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+        lvl.os.bias(
             &self.model,
             &self.data,
             &lvl.jac,
             self.force_tmp.as_slice(),
-            lvl.jdot.as_slice(),
+            &lvl.jdot,
         );
         let dependent = find_dependent_rows(lvl, self.settings.singular_tolerance);
         let ok;
-        {
+        if !lvl.finite_bounds && !self.settings.always_lcp {
+            // Every variable free: the LCP's solution is the linear solve on the kept rows.
+            solve_free(lvl);
+            ok = true;
+            rep.status = LcpStatus::Solved;
+            rep.iterations = 0;
+            let mut resid = 0.0f64;
+            for r in 0..lvl.rows {
+                let free = !lvl.dependent[r] && lvl.lower[r] != lvl.upper[r];
+                rep.active[r] = if free {
+                    ActiveBound::Free
+                } else {
+                    ActiveBound::Fixed
+                };
+                if lvl.motion[r] {
+                    resid = resid.max(lvl.w[r].abs());
+                }
+            }
+            rep.bound_rows = 0;
+            rep.max_residual = resid;
+        } else {
             let problem = LcpProblem::new(&lvl.os.lambda_inv, &lvl.os.bias, &lvl.xdd)
                 .with_bounds(&lvl.lo_eff, &lvl.up_eff);
             match lvl.lcp.solve(&problem) {
@@ -1358,19 +1417,9 @@ fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut 
         iq += nq;
         iv += nv;
     }
-    // Row s of the space is DOF dofs[s]; find it by walking the joints.
     for (i, &s) in t.select.iter().enumerate() {
         let r = t.row0 + i;
-        let mut off = 0;
-        let mut dof = 0;
-        for &j in joints {
-            let jt = &model.joints[j];
-            if s < off + jt.nv() {
-                dof = jt.v_index + (s - off);
-                break;
-            }
-            off += jt.nv();
-        }
+        let dof = row_dof(model, t, s);
         for k in 0..model.nv {
             lvl.jac[(r, k)] = 0.0;
         }
@@ -1452,8 +1501,12 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64) -> usize {
         lvl.order.push(i);
         lvl.resid[i] = 1.0;
     }
-    // Pivoted Cholesky on M = D^{-1/2} Λ⁻¹ D^{-1/2}; column `step` of L stored at chol[step*n..].
+    // Pivoted Cholesky on M = D^{-1/2} Λ⁻¹ D^{-1/2}; column `step` of L stored at chol[step*n..],
+    // the row scales 1/√Λ⁻¹_ii in lo_eff (overwritten below).
     let m = lvl.order.len();
+    for &i in &lvl.order {
+        lvl.scale[i] = 1.0 / a[(i, i)].sqrt();
+    }
     let mut step = 0;
     while step < m {
         // Largest residual pivot among the rows not yet chosen (order[step..]).
@@ -1472,22 +1525,22 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64) -> usize {
         }
         lvl.order.swap(step, best);
         let p = lvl.order[step];
-        let sp = 1.0 / a[(p, p)].sqrt();
-        let lpp = best_r.sqrt();
+        let sp = lvl.scale[p];
+        let inv_lpp = 1.0 / best_r.sqrt();
         for pos in step + 1..m {
             let i = lvl.order[pos];
-            let si = 1.0 / a[(i, i)].sqrt();
-            let mut x = a[(i, p)] * si * sp;
+            let mut x = a[(i, p)] * lvl.scale[i] * sp;
             for s in 0..step {
                 x -= lvl.chol[s * n + i] * lvl.chol[s * n + p];
             }
-            let l = x / lpp;
+            let l = x * inv_lpp;
             lvl.chol[step * n + i] = l;
             lvl.resid[i] -= l * l;
         }
-        lvl.chol[step * n + p] = lpp;
+        lvl.chol[step * n + p] = 1.0 / inv_lpp;
         step += 1;
     }
+    lvl.rank = step;
     let mut count = 0;
     for i in 0..n {
         if lvl.dependent[i] {
@@ -1500,4 +1553,53 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64) -> usize {
         }
     }
     count
+}
+
+/// Solves `Λ⁻¹ f = ẍ − c` on the kept rows with the pivoted factors of
+/// [`find_dependent_rows`] (`M = S Λ⁻¹ S = L Lᵀ`, `f = S z`, `M z = S (ẍ − c)`), the other rows'
+/// force zero; then `w = Λ⁻¹ f + c − ẍ`.
+fn solve_free(lvl: &mut LevelState) {
+    let n = lvl.rows;
+    let m = lvl.rank;
+    lvl.fv.fill(0.0);
+    for s in 0..m {
+        let p = lvl.order[s];
+        let mut y = lvl.scale[p] * (lvl.xdd[p] - lvl.os.bias[p]);
+        for t in 0..s {
+            y -= lvl.chol[t * n + p] * lvl.y[t];
+        }
+        lvl.y[s] = y / lvl.chol[s * n + p];
+    }
+    for s in (0..m).rev() {
+        let p = lvl.order[s];
+        let mut z = lvl.y[s];
+        for t in s + 1..m {
+            z -= lvl.chol[s * n + lvl.order[t]] * lvl.y[t];
+        }
+        lvl.y[s] = z / lvl.chol[s * n + p];
+        lvl.fv[p] = lvl.scale[p] * lvl.y[s];
+    }
+    for r in 0..n {
+        let mut w = lvl.os.bias[r] - lvl.xdd[r];
+        for k in 0..n {
+            w += lvl.os.lambda_inv[(r, k)] * lvl.fv[k];
+        }
+        lvl.w[r] = w;
+    }
+}
+
+/// The DOF of row `s` (full dimension) of a joint-space task.
+fn row_dof(model: &Model, t: &TaskState, s: usize) -> usize {
+    let Resolved::Joints { joints } = &t.space else {
+        return 0;
+    };
+    let mut off = 0;
+    for &j in joints {
+        let jt = &model.joints[j];
+        if s < off + jt.nv() {
+            return jt.v_index + (s - off);
+        }
+        off += jt.nv();
+    }
+    0
 }

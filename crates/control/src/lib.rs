@@ -33,6 +33,7 @@ pub mod contact;
 mod controller;
 mod error;
 pub mod grasp;
+mod opspace;
 mod realforce;
 mod report;
 pub mod robot;

@@ -98,6 +98,7 @@ impl RealForce {
         for (c, &col) in contacts.iter().zip(&contact_col) {
             row += write_contact_rows(
                 &c.spec.model,
+                c.spec.min_normal_force,
                 c.spec.max_normal_force,
                 &mut cin,
                 &mut din,

@@ -1,1 +1,375 @@
-//! robot (in progress)
+//! The two-armed two-wheeled robot of the paper (`robots/mobile21.urdf` + `robots/mobile21.toml`):
+//! its controller model and the task set of section VI-B.
+//!
+//! The controller model has the wheel-equivalent joint of eq. 8 as its root (`root_joint`,
+//! `q = [x, y, θ]`, `v = [ω_z, v_x]`) with both wheels locked into the base: nv = 21. Joint
+//! dynamics of eq. 11 (armature on `H`'s diagonal, viscosity in `b`):
+//! - IJU joints (neck and arms): the assigned `I_a`, `ν_a` of the TOML.
+//! - Other geared joints (waist, grippers): no IJU makes them ideal, so the model carries what
+//!   the joint really has: the reflected rotor inertia `N² J_m` of their actuator class as
+//!   armature (waist 1.79 kg m², gripper 14.2 kg), and no viscosity (their friction is unknown
+//!   to the controller, as on the real robot).
+//! - The base joint: the spin inertia of both wheels with their reflected rotors,
+//!   `I_w = I_wheel,axle + N² J_m`, seen through eq. 9's kinematics
+//!   (`φ̇_L,R = (v_x ∓ W ω_z)/R`): armature `2 I_w / R²` on `v_x` and `2 W² I_w / R²` on `ω_z`,
+//!   no viscosity. The wheels' mass is merged into the base body as a rigid part.
+//!
+//! A TOML joint entry may give `inertia` / `viscosity` for a non-IJU joint too; they then
+//! replace the values above.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use gid_rbd::{BaseKind, JointKind, Model, UrdfOptions};
+use nalgebra::Vector3;
+
+use crate::controller::{Controller, ControllerBuilder};
+use crate::error::ConfigError;
+use crate::task::{JointSet, Objective, Space, Task, TaskId};
+use crate::wheels::{WheelConfig, WheelGeometry};
+
+#[derive(serde::Deserialize)]
+struct RobotToml {
+    wheels: WheelsToml,
+    joints: BTreeMap<String, JointToml>,
+    #[serde(default)]
+    actuators: BTreeMap<String, ActuatorToml>,
+}
+
+#[derive(serde::Deserialize)]
+struct WheelsToml {
+    left_joint: String,
+    right_joint: String,
+    radius: f64,
+    half_track: f64,
+}
+
+#[derive(serde::Deserialize)]
+struct JointToml {
+    actuator: Option<String>,
+    iju: bool,
+    inertia: Option<f64>,
+    viscosity: Option<f64>,
+}
+
+#[derive(serde::Deserialize)]
+struct ActuatorToml {
+    gear_ratio: f64,
+    rotor_inertia: f64,
+    max_effort: Option<f64>,
+}
+
+/// The joint dynamics the loader gave one joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointDynamics {
+    /// The joint.
+    pub name: String,
+    /// Whether it is an IJU.
+    pub iju: bool,
+    /// Armature per DOF [kg m² or kg].
+    pub armature: Vec<f64>,
+    /// Viscosity per DOF [N m s or N s/m].
+    pub viscosity: Vec<f64>,
+}
+
+/// The robot's controller model and parameters.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    /// The controller model (wheel-equivalent root, wheels locked, joint dynamics set).
+    pub model: Model,
+    /// Eq. 9's geometry and the wheel torque limit.
+    pub wheels: WheelConfig,
+    /// What each joint was given.
+    pub dynamics: Vec<JointDynamics>,
+    /// The URDF it was read from.
+    pub urdf: PathBuf,
+}
+
+fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        file: path.into(),
+        source,
+    })
+}
+
+impl Robot {
+    /// Loads the controller model from the URDF and the robot's TOML (`[wheels]`, `[joints]`,
+    /// `[actuators]` of `robots/mobile21.toml`).
+    pub fn load(urdf: impl AsRef<Path>, params: impl AsRef<Path>) -> Result<Robot, ConfigError> {
+        let (urdf, params) = (urdf.as_ref(), params.as_ref());
+        let text = read(params)?;
+        let cfg: RobotToml = toml::from_str(&text).map_err(|e| ConfigError::Toml {
+            file: params.into(),
+            message: e.to_string(),
+        })?;
+        let owner = params.display().to_string();
+        let w = &cfg.wheels;
+        if !(w.radius > 0.0
+            && w.radius.is_finite()
+            && w.half_track > 0.0
+            && w.half_track.is_finite())
+        {
+            return Err(ConfigError::invalid(
+                &owner,
+                format!(
+                    "[wheels] radius {} and half_track {} must be positive",
+                    w.radius, w.half_track
+                ),
+            ));
+        }
+        // The full tree (wheels free, fixed base) gives the wheels' own spin inertia.
+        let full = Model::from_urdf_file(urdf, &UrdfOptions::default())?;
+        let mut model = Model::from_urdf_file(
+            urdf,
+            &UrdfOptions {
+                base: BaseKind::Planar,
+                locked_joints: vec![w.left_joint.clone(), w.right_joint.clone()],
+            },
+        )?;
+        let reflected = |name: &str, j: &JointToml| -> Result<f64, ConfigError> {
+            match &j.actuator {
+                None => Ok(0.0),
+                Some(a) => {
+                    let act = cfg.actuators.get(a).ok_or_else(|| {
+                        ConfigError::invalid(
+                            &owner,
+                            format!("joint '{name}' names actuator class '{a}', which [actuators] lacks"),
+                        )
+                    })?;
+                    Ok(act.gear_ratio * act.gear_ratio * act.rotor_inertia)
+                }
+            }
+        };
+        let mut dynamics = Vec::new();
+        let mut wheel_inertia = [0.0; 2];
+        let mut wheel_limit: Option<f64> = None;
+        for (name, j) in &cfg.joints {
+            let jid = full
+                .joint_id(name)
+                .ok_or_else(|| ConfigError::UnknownName {
+                    owner: format!("{owner} [joints]"),
+                    what: "joint",
+                    name: name.clone(),
+                    model: full.name.clone(),
+                })?;
+            for (what, x) in [("inertia", j.inertia), ("viscosity", j.viscosity)] {
+                if let Some(x) = x {
+                    if !(x.is_finite() && x >= 0.0) {
+                        return Err(ConfigError::invalid(
+                            &owner,
+                            format!("joint '{name}': {what} {x} must be finite and non-negative"),
+                        ));
+                    }
+                }
+            }
+            let side = [&w.left_joint, &w.right_joint]
+                .iter()
+                .position(|s| *s == name);
+            if let Some(side) = side {
+                let jt = &full.joints[jid];
+                let axis = match jt.kind {
+                    JointKind::Revolute { axis } => axis,
+                    _ => Vector3::y(),
+                };
+                let spin = axis.dot(&(full.inertias[jid].rot_about_origin() * axis));
+                wheel_inertia[side] = j.inertia.unwrap_or(spin + reflected(name, j)?);
+                if let Some(a) = j.actuator.as_ref().and_then(|a| cfg.actuators.get(a)) {
+                    wheel_limit = a.max_effort.or(jt.effort);
+                } else {
+                    wheel_limit = jt.effort;
+                }
+                continue;
+            }
+            let (arm, visc) = if j.iju {
+                match (j.inertia, j.viscosity) {
+                    (Some(i), Some(v)) => (i, v),
+                    _ => {
+                        return Err(ConfigError::invalid(
+                            &owner,
+                            format!("IJU joint '{name}' needs both inertia and viscosity"),
+                        ))
+                    }
+                }
+            } else {
+                (
+                    j.inertia.map_or_else(|| reflected(name, j), Ok)?,
+                    j.viscosity.unwrap_or(0.0),
+                )
+            };
+            model = model.with_joint_dynamics(name, arm, visc)?;
+            dynamics.push(JointDynamics {
+                name: name.clone(),
+                iju: j.iju,
+                armature: vec![arm],
+                viscosity: vec![visc],
+            });
+        }
+        // The base joint: both wheels' spin through eq. 9 (v = [ω_z, v_x]).
+        let (r, hw) = (w.radius, w.half_track);
+        let iw = wheel_inertia[0] + wheel_inertia[1];
+        let base_arm = [hw * hw * iw / (r * r), iw / (r * r)];
+        let root = model.require_joint("root_joint")?;
+        let iv = model.joints[root].v_index;
+        model.armature[iv] = base_arm[0];
+        model.armature[iv + 1] = base_arm[1];
+        model.damping[iv] = 0.0;
+        model.damping[iv + 1] = 0.0;
+        dynamics.push(JointDynamics {
+            name: "root_joint".into(),
+            iju: false,
+            armature: base_arm.to_vec(),
+            viscosity: vec![0.0, 0.0],
+        });
+        Ok(Robot {
+            model,
+            wheels: WheelConfig {
+                geometry: WheelGeometry {
+                    radius: r,
+                    half_track: hw,
+                },
+                max_torque: wheel_limit,
+            },
+            dynamics,
+            urdf: urdf.into(),
+        })
+    }
+
+    /// The robot of this repository: `robots/mobile21.urdf` and `robots/mobile21.toml` under
+    /// `root` (the checkout).
+    pub fn load_default(root: impl AsRef<Path>) -> Result<Robot, ConfigError> {
+        let r = root.as_ref().join("robots");
+        Robot::load(r.join("mobile21.urdf"), r.join("mobile21.toml"))
+    }
+
+    /// A configuration with both arms reaching forward, elbows bent, hands in front of the
+    /// torso (no kinematic singularity of the arms), base at the origin.
+    pub fn reaching_posture(&self) -> Vec<f64> {
+        let mut q = gid_rbd::neutral(&self.model);
+        for (name, value) in [
+            ("l_shoulder_pitch", -0.6),
+            ("r_shoulder_pitch", -0.6),
+            ("l_elbow_pitch", -1.1),
+            ("r_elbow_pitch", -1.1),
+            ("l_shoulder_roll", 0.15),
+            ("r_shoulder_roll", -0.15),
+            ("l_wrist_pitch", 0.3),
+            ("r_wrist_pitch", 0.3),
+        ] {
+            if let Some(j) = self.model.joint_id(name) {
+                q[self.model.joints[j].q_index] = value;
+            }
+        }
+        q
+    }
+
+    /// The task set of section VI-B (whole-body physical interaction):
+    /// - level 2: `head`, `l_hand`, `r_hand`: 6D impedance (eq. 4) of the head and both palms
+    ///   in world coordinates, stiffness `k` [1/s²] and damping `d` [1/s] on every axis;
+    /// - level 1: `posture`: weak joint-space position (eq. 4, `k_posture`, `d_posture`) over
+    ///   every joint of the body, and `base`: a weak velocity objective (`v̄ = 0`, gain
+    ///   `d_posture`) on the wheel-equivalent joint, so that the redundancy converges to the
+    ///   neutral posture and the base rests when nothing pushes it;
+    /// - below them, gravity compensation (the controller's [`crate::Compensation`]).
+    pub fn interaction_tasks(gains: &InteractionGains) -> Vec<Task> {
+        let g = gains;
+        let top = |name: &str, frame: &str| {
+            Task::new(name, Space::pose(frame))
+                .level(2)
+                .objective(Objective::impedance(g.k, g.d))
+        };
+        vec![
+            top("head", "head"),
+            top("l_hand", "l_palm"),
+            top("r_hand", "r_palm"),
+            Task::new("posture", Space::Joints(JointSet::Body))
+                .level(1)
+                .objective(Objective::impedance(g.k_posture, g.d_posture)),
+            Task::new("base", Space::joints(&["root_joint"]))
+                .level(1)
+                .objective(Objective::Velocity {
+                    gain: g.d_posture.into(),
+                }),
+        ]
+    }
+
+    /// A controller with the section VI-B task set, every target set from `q0` (head and hands
+    /// held where they are at `q0`, posture toward `q0`), and the wheel map.
+    pub fn interaction_controller(
+        &self,
+        q0: &[f64],
+    ) -> Result<(Controller, InteractionTasks), ConfigError> {
+        self.interaction_controller_with(q0, &InteractionGains::default())
+    }
+
+    /// [`interaction_controller`](Self::interaction_controller) with other gains.
+    pub fn interaction_controller_with(
+        &self,
+        q0: &[f64],
+        gains: &InteractionGains,
+    ) -> Result<(Controller, InteractionTasks), ConfigError> {
+        let mut b = self.builder();
+        let ids: Vec<TaskId> = Robot::interaction_tasks(gains)
+            .into_iter()
+            .map(|t| b.add_task(t))
+            .collect();
+        let mut ctrl = b.build()?;
+        ctrl.set_targets_from_state(q0)
+            .map_err(|e| ConfigError::invalid("initial state", e.to_string()))?;
+        Ok((
+            ctrl,
+            InteractionTasks {
+                head: ids[0],
+                left_hand: ids[1],
+                right_hand: ids[2],
+                posture: ids[3],
+                base: ids[4],
+            },
+        ))
+    }
+
+    /// A controller builder for this robot's model with its wheel map.
+    pub fn builder(&self) -> ControllerBuilder {
+        let mut b = ControllerBuilder::new(self.model.clone());
+        b.wheels(self.wheels);
+        b
+    }
+}
+
+/// Gains of the section VI-B task set (per unit operational inertia, eq. 4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InteractionGains {
+    /// Head and hands stiffness [1/s²]. Default 50 (about 7 rad/s).
+    pub k: f64,
+    /// Head and hands damping [1/s]. Default 14 (damping ratio 1).
+    pub d: f64,
+    /// Posture stiffness [1/s²]. Default 4.
+    pub k_posture: f64,
+    /// Posture damping [1/s], also the base velocity gain. Default 4.
+    pub d_posture: f64,
+}
+
+impl Default for InteractionGains {
+    fn default() -> Self {
+        InteractionGains {
+            k: 50.0,
+            d: 14.0,
+            k_posture: 4.0,
+            d_posture: 4.0,
+        }
+    }
+}
+
+/// Handles of the section VI-B tasks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InteractionTasks {
+    /// Head pose (level 2).
+    pub head: TaskId,
+    /// Left palm pose (level 2).
+    pub left_hand: TaskId,
+    /// Right palm pose (level 2).
+    pub right_hand: TaskId,
+    /// Body joints (level 1).
+    pub posture: TaskId,
+    /// Base velocity (level 1).
+    pub base: TaskId,
+}
