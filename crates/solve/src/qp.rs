@@ -17,10 +17,10 @@
 //! proves infeasibility when a violated constraint can be neither reached nor made reachable by
 //! dropping others. With `G = L Lᵀ` it keeps `J = L⁻ᵀ Q` and the triangular `R` of
 //! `Jᵀ N = [R; 0]` (`N` the active normals), updated by a Householder reflection on every add and
-//! by Givens rotations on every drop, so
-//! a step costs `O(n²)` and the solve one Cholesky factorization. Equality rows are added first and
-//! never dropped; an equality row that depends linearly on earlier ones is skipped when consistent
-//! and reported infeasible when not.
+//! by Givens rotations on every drop, so a step costs `O(n²)` (plus `O(n m)` to find the next
+//! violated row) and the solve one Cholesky factorization. Equality rows are added first and never
+//! dropped; an equality row that depends linearly on earlier ones is skipped when consistent and
+//! reported infeasible when not.
 //!
 //! # Semidefinite `G`
 //! The caller should pass a positive definite `G` (GID adds a small weight on the variables when
@@ -103,8 +103,8 @@ pub enum QpStatus {
     /// `x` is the optimum; the multipliers satisfy the KKT conditions.
     Solved,
     /// No `x` satisfies all rows (proved by the dual method: the dual is unbounded). `x` is the
-    /// last iterate, the minimizer over the rows that could be met together; do not apply it as
-    /// if it were feasible.
+    /// last iterate (the minimizer subject to the rows active when infeasibility was proved),
+    /// which violates some row: do not apply it as if it were feasible.
     Infeasible,
     /// The iteration limit was reached; `x` is the last iterate.
     MaxIterations,
@@ -343,8 +343,9 @@ impl DenseQp {
 
     /// Solves `problem`. Never allocates.
     ///
-    /// Errors (checked before any work): sizes above capacity, shape mismatches, non-finite
-    /// entries, asymmetric `G`.
+    /// Errors (checked before any work): sizes above capacity, shape mismatches, a non-finite
+    /// or asymmetric `G`, non-finite entries of `a`, `C_eq`, `d_eq`, `C_in`, `d_in`. After an
+    /// error the solver is unchanged and usable.
     pub fn solve(&mut self, problem: &QpProblem<'_>) -> Result<QpSolution<'_>, SolveError> {
         self.load(problem)?;
         let (n, meq, min) = (self.n, self.meq, self.min);
@@ -371,7 +372,16 @@ impl DenseQp {
                 self.lambda[self.active[k]] = self.u[k];
             }
         }
-        let finite = self.x[..n].iter().all(|v| v.is_finite())
+        // ½ xᵀGx + aᵀx with G as given, one contiguous column of G at a time.
+        let objective = |x: &[f64]| {
+            let a = as_slice(&problem.a);
+            (0..n)
+                .map(|jj| x[jj] * (0.5 * dot(column(&problem.g, jj), x) + a[jj]))
+                .sum::<f64>()
+        };
+        let mut value = objective(&self.x[..n]);
+        let finite = value.is_finite()
+            && self.x[..n].iter().all(|v| v.is_finite())
             && self.lambda[..m].iter().all(|v| v.is_finite());
         let status = if finite || status == QpStatus::NotConvex {
             status
@@ -381,6 +391,7 @@ impl DenseQp {
         if matches!(status, QpStatus::NotConvex | QpStatus::NumericalError) {
             self.x[..n].fill(0.0);
             self.lambda[..m].fill(0.0);
+            value = 0.0;
         }
         self.active_in.clear();
         self.warm_rows.clear();
@@ -392,19 +403,11 @@ impl DenseQp {
         }
         self.warm_sizes = (status == QpStatus::Solved).then_some((n, meq, min));
 
-        // ½ xᵀGx + aᵀx with G as given, one contiguous column of G at a time.
-        let x = &self.x[..n];
-        let mut objective = 0.0;
-        let a = as_slice(&problem.a);
-        for jj in 0..n {
-            objective += x[jj] * (0.5 * dot(column(&problem.g, jj), x) + a[jj]);
-        }
-
         Ok(QpSolution {
             status,
             iterations,
             x: DVectorView::from_slice(&self.x[..n], n),
-            objective,
+            objective: value,
             lambda_eq: DVectorView::from_slice(&self.lambda[..meq], meq),
             lambda_in: DVectorView::from_slice(&self.lambda[meq..m], min),
             active_inequalities: &self.active_in,
