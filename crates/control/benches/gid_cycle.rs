@@ -38,7 +38,7 @@ fn bench(c: &mut Criterion) {
     // Time split, from the controller's own stage timers.
     let n = 20_000;
     let mut sum = [0u64; 5];
-    let mut levels = vec![0u64; 3];
+    let mut levels = [0u64; 3];
     for i in 0..n {
         let (q, v) = &states[i % states.len()];
         let out = ctrl.compute(q, v).unwrap();

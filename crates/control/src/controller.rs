@@ -50,6 +50,10 @@ pub struct Settings {
     /// fraction of its own norm is treated as dependent: its force is held at zero and it
     /// yields (see [`Controller`]). Default `1e-8`.
     pub singular_tolerance: f64,
+    /// A row whose `Λ⁻¹_ii` is at or below this fraction of the level's largest diagonal entry
+    /// moves (almost) nothing: an acceleration along it would take an unbounded force, so it
+    /// is treated as dependent too. Default `1e-6`.
+    pub weak_row_tolerance: f64,
     /// Settings of every level's LCP.
     pub lcp: LcpSettings,
     /// Solve every level by its box LCP. When `false` (default), a level none of whose rows has
@@ -84,6 +88,7 @@ impl Default for Settings {
         Settings {
             compensation: Compensation::GravityCoriolis,
             singular_tolerance: 1e-8,
+            weak_row_tolerance: 1e-6,
             lcp: LcpSettings::default(),
             always_lcp: false,
             qp: QpSettings::default(),
@@ -202,7 +207,9 @@ pub(crate) struct ContactState {
 /// with fewer than 6 DOFs, two tasks asking the same thing) make `Λ⁻¹` singular. Before the LCP,
 /// the level's `Λ⁻¹`, scaled to a unit diagonal, is factorized by Cholesky with diagonal
 /// pivoting (best-conditioned rows first); rows whose remaining pivot is at or below
-/// [`Settings::singular_tolerance`] are dependent on the rows kept. Their force is fixed at zero
+/// [`Settings::singular_tolerance`] are dependent on the rows kept, and rows whose own
+/// `Λ⁻¹_ii` is negligible ([`Settings::weak_row_tolerance`]: an apparent mass so large that any
+/// acceleration would take an unbounded force) are set aside the same way. Their force is fixed at zero
 /// (`L = U = 0`), so the LCP's free block is regular; a consistent dependent row is met anyway
 /// through the others, a conflicting one yields (its `w ≠ 0` in the report). The LCP's own
 /// Tikhonov fallback stays as a last resort.
@@ -961,7 +968,11 @@ impl Controller {
             self.force_tmp.as_slice(),
             &lvl.jdot,
         );
-        let dependent = find_dependent_rows(lvl, self.settings.singular_tolerance);
+        let dependent = find_dependent_rows(
+            lvl,
+            self.settings.singular_tolerance,
+            self.settings.weak_row_tolerance,
+        );
         let ok;
         if !lvl.finite_bounds && !self.settings.always_lcp {
             // Every variable free: the LCP's solution is the linear solve on the kept rows.
@@ -1130,6 +1141,12 @@ fn elapsed(t: Instant) -> u64 {
 
 fn validate_settings(s: &Settings) -> Result<(), ConfigError> {
     let pos = |x: f64| x.is_finite() && x > 0.0;
+    if !(pos(s.weak_row_tolerance) && s.weak_row_tolerance < 1.0) {
+        return Err(ConfigError::invalid(
+            "settings",
+            "weak_row_tolerance must be in (0, 1)",
+        ));
+    }
     if !(pos(s.singular_tolerance) && s.singular_tolerance < 1.0) {
         return Err(ConfigError::invalid(
             "settings",
@@ -1482,7 +1499,7 @@ fn target_acceleration(t: &TaskState, lvl: &mut LevelState) {
 /// Finds the level's rows that depend linearly on others (singular Λ⁻¹) by a diagonally
 /// pivoted Cholesky factorization of the row-scaled Λ⁻¹, and sets the effective bounds: the
 /// task bounds, or `L = U = 0` for dependent rows. Returns the number of dependent rows.
-fn find_dependent_rows(lvl: &mut LevelState, tol: f64) -> usize {
+fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
     let n = lvl.rows;
     let a = &lvl.os.lambda_inv;
     let max_diag = (0..n).fold(0.0f64, |m, i| m.max(a[(i, i)]));
@@ -1493,7 +1510,7 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64) -> usize {
         if fixed {
             continue;
         }
-        if a[(i, i)].is_nan() || a[(i, i)] <= 1e-14 * max_diag {
+        if a[(i, i)].is_nan() || a[(i, i)] <= weak * max_diag {
             // A row of J that moves nothing (or nearly): no force can act on it.
             lvl.dependent[i] = true;
             continue;

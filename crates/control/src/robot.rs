@@ -264,7 +264,11 @@ impl Robot {
 
     /// The task set of section VI-B (whole-body physical interaction):
     /// - level 2: `head`, `l_hand`, `r_hand`: 6D impedance (eq. 4) of the head and both palms
-    ///   in world coordinates, stiffness `k` [1/s²] and damping `d` [1/s] on every axis;
+    ///   in world coordinates, stiffness `k` [1/s²] and damping `d` [1/s] on every axis. The
+    ///   head has only 5 DOFs under it (base yaw and x, waist pitch, neck yaw and pitch): its
+    ///   roll is reachable only through the neck yaw of a pitched waist, a near-singular
+    ///   direction that would ask for very large forces; the head's moments are therefore
+    ///   bounded by `head_max_moment` (eq. 3), and that level is solved by the box LCP;
     /// - level 1: `posture`: weak joint-space position (eq. 4, `k_posture`, `d_posture`) over
     ///   every joint of the body, and `base`: a weak velocity objective (`v̄ = 0`, gain
     ///   `d_posture`) on the wheel-equivalent joint, so that the redundancy converges to the
@@ -277,8 +281,10 @@ impl Robot {
                 .level(2)
                 .objective(Objective::impedance(g.k, g.d))
         };
+        let inf = f64::INFINITY;
+        let m = g.head_max_moment;
         vec![
-            top("head", "head"),
+            top("head", "head").max_force(vec![m, m, m, inf, inf, inf]),
             top("l_hand", "l_palm"),
             top("r_hand", "r_palm"),
             Task::new("posture", Space::Joints(JointSet::Body))
@@ -346,6 +352,8 @@ pub struct InteractionGains {
     pub k_posture: f64,
     /// Posture damping [1/s], also the base velocity gain. Default 4.
     pub d_posture: f64,
+    /// Bound on each component of the head task's moment [N m] (eq. 3). Default 1.
+    pub head_max_moment: f64,
 }
 
 impl Default for InteractionGains {
@@ -355,6 +363,7 @@ impl Default for InteractionGains {
             d: 14.0,
             k_posture: 4.0,
             d_posture: 4.0,
+            head_max_moment: 1.0,
         }
     }
 }

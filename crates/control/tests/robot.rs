@@ -1,0 +1,222 @@
+//! The robot (mobile21): its controller model from URDF + TOML, the section VI-B task set with
+//! its singular top level, a centre-of-mass objective, torque limits, and the wheel map.
+
+mod common;
+
+use common::*;
+use gid_control::robot::Robot;
+use gid_control::{Objective, Saturation, Space, Status, Task, WheelGeometry};
+use gid_rbd::{ReferenceFrame, Rng};
+use nalgebra::Vector6;
+
+fn robot() -> Robot {
+    Robot::load(robot_path("mobile21.urdf"), robot_path("mobile21.toml")).unwrap()
+}
+
+#[test]
+fn loader_sets_joint_dynamics_from_the_toml() {
+    let r = robot();
+    let m = &r.model;
+    assert_eq!(m.nv, 21);
+    let dof = |n: &str| m.joints[m.joint_id(n).unwrap()].v_index;
+    // IJU: the assigned values of the TOML.
+    assert_eq!(m.armature[dof("l_shoulder_pitch")], 0.015);
+    assert_eq!(m.damping[dof("l_shoulder_pitch")], 0.1);
+    assert_eq!(m.armature[dof("r_wrist_roll")], 0.0015);
+    // Geared non-IJU joints: reflected rotor inertia N² J_m, no viscosity.
+    assert!((m.armature[dof("waist_pitch")] - 160.0f64.powi(2) * 7.0e-5).abs() < 1e-12);
+    assert_eq!(m.damping[dof("waist_pitch")], 0.0);
+    assert!((m.armature[dof("l_gripper")] - 12566.0f64.powi(2) * 9.0e-8).abs() < 1e-9);
+    // Base: both wheels' spin inertia through eq. 9; ratio ω/v_x armature is W².
+    let (aw, ax) = (m.armature[0], m.armature[1]);
+    assert!(ax > 2.0 * 1e-3 / 0.07f64.powi(2), "v_x armature {ax}");
+    assert!((aw / ax - 0.12f64.powi(2)).abs() < 1e-12);
+    assert_eq!(
+        r.wheels.geometry,
+        WheelGeometry {
+            radius: 0.07,
+            half_track: 0.12
+        }
+    );
+    assert_eq!(r.wheels.max_torque, Some(5.0));
+}
+
+/// The VI-B task set: the head's 6D task has only 5 DOFs (base yaw and x, waist pitch, neck yaw
+/// and pitch), so the top level's Λ⁻¹ is singular. Dependent rows are set aside and yield; the
+/// hands' 6D accelerations are still met exactly, as ABA shows, with no torque saturated.
+#[test]
+fn interaction_task_set_handles_the_singular_top_level() {
+    let r = robot();
+    let m = &r.model;
+    let q0 = r.reaching_posture();
+    let (mut ctrl, ids) = r.interaction_controller(&q0).unwrap();
+    let mut rng = Rng::new(9);
+    for _ in 0..5 {
+        let q: Vec<f64> = q0.iter().map(|x| x + rng.uniform(-0.02, 0.02)).collect();
+        let v = rng.vector(m.nv, -0.05, 0.05);
+        let out = ctrl.compute(&q, &v).unwrap().clone();
+        assert_eq!(out.report.status, Status::Ok);
+        let top = out.report.levels.last().unwrap();
+        assert_eq!(top.rows, 18);
+        // At least one head row is dependent (5 DOFs under a 6D task); near the upright posture
+        // the head origin sits on the base's yaw axis above the waist axis, so its lateral and
+        // vertical rows move almost nothing and are set aside too.
+        assert!(
+            (1..=3).contains(&top.dependent_rows),
+            "{}",
+            top.dependent_rows
+        );
+        assert!(out.tau.iter().all(|x| x.is_finite()));
+        assert!(
+            out.report.saturations.is_empty(),
+            "{:?}",
+            out.report.saturations
+        );
+        let qdd = forward_dynamics(m, &q, &v, out.tau.as_slice(), None);
+        for (id, frame_name) in [(ids.left_hand, "l_palm"), (ids.right_hand, "r_palm")] {
+            let (body, pl) = frame(m, frame_name);
+            let xdd = frame_acceleration(
+                m,
+                &q,
+                &v,
+                qdd.as_slice(),
+                body,
+                &pl,
+                ReferenceFrame::LocalWorldAligned,
+            );
+            // Eq. 4 with the targets set from q0.
+            let target = ctrl.task_pose(id, &q0).unwrap();
+            let now = ctrl.task_pose(id, &q).unwrap();
+            let e_rot = gid_control::log3(&(target.rot * now.rot.transpose()));
+            let e_pos = target.trans - now.trans;
+            let mut data = gid_rbd::Data::new(m);
+            gid_rbd::forward_kinematics_velocity(m, &mut data, &q, &v);
+            let vel =
+                gid_rbd::body_point_velocity(&data, body, &pl, ReferenceFrame::LocalWorldAligned)
+                    .to_vector();
+            let mut want = Vector6::zeros();
+            for i in 0..3 {
+                want[i] = 50.0 * e_rot[i] - 14.0 * vel[i];
+                want[3 + i] = 50.0 * e_pos[i] - 14.0 * vel[3 + i];
+            }
+            let err = (xdd - want).amax();
+            assert!(err < 1e-8, "{frame_name}: {err:e}");
+        }
+    }
+}
+
+/// A centre-of-mass acceleration objective (momentum space) on the robot: met exactly, the
+/// CoM acceleration computed independently as the rate of change of linear momentum over the
+/// mass, by finite differences of the CoM velocity along the ABA motion.
+#[test]
+fn com_acceleration_target_is_met() {
+    let r = robot();
+    let m = r.model.clone();
+    let mut b = r.builder();
+    let com = b.add_task(
+        Task::new("com", Space::CenterOfMass)
+            .level(1)
+            .objective(Objective::Acceleration),
+    );
+    b.add_task(
+        Task::new("posture", Space::Joints(gid_control::JointSet::Body))
+            .objective(Objective::impedance(4.0, 4.0)),
+    );
+    let mut ctrl = b.build().unwrap();
+    let q = r.reaching_posture();
+    let mut rng = Rng::new(2);
+    let v = rng.vector(m.nv, -0.2, 0.2);
+    let target = [0.4, -0.1, 0.3];
+    ctrl.set_acceleration_target(com, &target).unwrap();
+    let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+    let qdd = forward_dynamics(&m, &q, &v, tau.as_slice(), None);
+    // c̈ by central differences of ċ = J_c(q) q̇ along q(t) = q ⊕ (v t + ½ q̈ t²).
+    let h = 1e-5;
+    let com_vel = |t: f64| {
+        let dq: Vec<f64> = (0..m.nv).map(|k| v[k] * t + 0.5 * qdd[k] * t * t).collect();
+        let vt: Vec<f64> = (0..m.nv).map(|k| v[k] + qdd[k] * t).collect();
+        let mut qt = q.clone();
+        gid_rbd::integrate(&m, &q, &dq, &mut qt);
+        let mut data = gid_rbd::Data::new(&m);
+        let j = gid_rbd::jacobian_center_of_mass(&m, &mut data, &qt).clone();
+        j * nalgebra::DVector::from_vec(vt)
+    };
+    let cdd = (com_vel(h) - com_vel(-h)) / (2.0 * h);
+    for i in 0..3 {
+        assert!((cdd[i] - target[i]).abs() < 1e-5, "c̈ = {cdd}");
+    }
+    // And the linear momentum rate equals M c̈ through the centroidal bias (momentum space).
+    let mut b = r.builder();
+    let mom = b.add_task(
+        Task::new("momentum", Space::Momentum)
+            .select(&[3, 4, 5])
+            .level(1)
+            .objective(Objective::Acceleration),
+    );
+    let mut ctrl2 = b.build().unwrap();
+    let mass = m.moving_mass();
+    ctrl2
+        .set_acceleration_target(
+            mom,
+            &[
+                0.0,
+                0.0,
+                0.0,
+                mass * target[0],
+                mass * target[1],
+                mass * target[2],
+            ],
+        )
+        .unwrap();
+    let tau2 = ctrl2.compute(&q, &v).unwrap().tau.clone();
+    let qdd2 = forward_dynamics(&m, &q, &v, tau2.as_slice(), None);
+    let mut data = gid_rbd::Data::new(&m);
+    let j = gid_rbd::jacobian_center_of_mass(&m, &mut data, &q).clone();
+    let hb = gid_rbd::centroidal_momentum_bias(&m, &mut data, &q, &v);
+    let cdd2 = j * qdd2 + hb.lin / mass;
+    for i in 0..3 {
+        assert!(
+            (cdd2[i] - target[i]).abs() < 1e-9,
+            "momentum space c̈ = {cdd2}"
+        );
+    }
+}
+
+/// Torque limits are never exceeded, and every clamp is reported.
+#[test]
+fn torque_limits_clamp_and_report() {
+    let r = robot();
+    let m = &r.model;
+    let mut b = r.builder();
+    let hand = b.add_task(
+        Task::new("hand", Space::position("l_palm"))
+            .level(1)
+            .objective(Objective::Acceleration),
+    );
+    let mut ctrl = b.build().unwrap();
+    let q = r.reaching_posture();
+    let v = vec![0.0; m.nv];
+    ctrl.set_acceleration_target(hand, &[0.0, 0.0, 500.0])
+        .unwrap();
+    let out = ctrl.compute(&q, &v).unwrap();
+    assert!(!out.report.saturations.is_empty());
+    for s in &out.report.saturations {
+        assert!(s.applied.abs() < s.requested.abs());
+        if s.dof < m.nv {
+            assert_eq!(out.tau[s.dof], s.applied);
+        }
+    }
+    for j in m.joints.iter().skip(1) {
+        if let Some(e) = j.effort {
+            assert!(
+                out.tau[j.v_index].abs() <= e + 1e-12,
+                "{}: {}",
+                j.name,
+                out.tau[j.v_index]
+            );
+        }
+    }
+    let [tl, tr] = out.wheel_torques.unwrap();
+    assert!(tl.abs() <= 5.0 + 1e-12 && tr.abs() <= 5.0 + 1e-12);
+    let _ = Saturation::LEFT_WHEEL;
+}
