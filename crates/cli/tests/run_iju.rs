@@ -207,6 +207,22 @@ fn the_same_scenario_twice_gives_identical_logs() {
 }
 
 #[test]
+fn hidden_friction_changed_by_half_keeps_the_torque_step_within_its_checks() {
+    for scale in ["0.5", "1.5"] {
+        let dir = temp_dir("step-friction");
+        let set = format!("plant.friction_scale={scale}");
+        let out = run("iju-torque-step", &dir, &["--set", &set]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "friction x{scale}: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
 fn a_failing_check_exits_with_status_one() {
     let dir = temp_dir("fail");
     let out = run("iju-angle", &dir, &["--set", "checks.max_rms_error=1e-6"]);

@@ -66,7 +66,8 @@
 //! `τ_s = k θ`. At rest `q̈_ref = 0` needs `τ_s = τ_a`, so the sensor torque converges to the
 //! target with no steady-state error (stiction cannot hold an error: the observer integrates it
 //! away), and the transient is that of the assigned impedance against the stiffness. A larger
-//! `ν_a` (the `iju-torque-step` scenario uses 5 N·m·s/rad) damps it. No separate torque mode
+//! `ν_a` damps it (the `iju-torque-step` scenario uses `I_a = 0.008`, `ν_a = 10`: overdamped
+//! against 3000 N·m/rad, so the rotor does not stick at an overshoot). No separate torque mode
 //! is needed, and none is used.
 //!
 //! # Modes
