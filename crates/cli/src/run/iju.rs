@@ -858,7 +858,6 @@ pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         "feed_forward_steady_state_error",
         ((plain_fig.final_value - c.tau_after) / c.tau_after).abs(),
     );
-    m.set("feed_forward_time_constant_s", plain_fig.time_constant);
     m.set("average_window_s", n_avg as f64 * p.dt);
     let mut checks = vec![
         Check::at_most(
