@@ -72,6 +72,11 @@ pub struct Settings {
     pub adjustment_weight: f64,
     /// See [`adjustment_weight`](Self::adjustment_weight).
     pub level_weight_ratio: f64,
+    /// Allow the virtual-force adjustments `Δf_v` of eq. 5 when the contacts alone cannot
+    /// realize the virtual forces. Default `true`. With `false` that case is reported
+    /// infeasible (the object GID of grasping uses this: its task spans all 6 DOFs, so an
+    /// adjustment could cancel even its weight).
+    pub allow_adjustment: bool,
     /// `Q₁` of eq. 6: `None` (default) makes the upper row of eq. 5 a hard equality
     /// (`ε = 0`, infeasibility reported); `Some(w)` the paper's soft form with weight `w`.
     pub residual_weight: Option<f64>,
@@ -95,6 +100,7 @@ impl Default for Settings {
             contact_weight: 1e-3,
             adjustment_weight: 1.0,
             level_weight_ratio: 1e3,
+            allow_adjustment: true,
             residual_weight: None,
             torque_limits_in_qp: true,
             safe_damping_rate: 10.0,
@@ -518,6 +524,7 @@ impl Controller {
 
         let output = Output {
             tau: DVector::zeros(nv),
+            virtual_tau: DVector::zeros(nv),
             wheel_torques: wheels.map(|_| [0.0; 2]),
             contact_wrenches: vec![Force::zero(); contact_states.len()],
             contact_wrenches_world: vec![Force::zero(); contact_states.len()],
@@ -858,6 +865,7 @@ impl Controller {
         self.output.report.timings.levels_ns = (t_lev - t_dyn).as_nanos() as u64;
 
         // 4. Real forces.
+        self.output.virtual_tau.copy_from(&self.tau);
         if let Some(rf) = self.realforce.as_mut() {
             let res = rf.solve(
                 &self.model,
@@ -1122,6 +1130,7 @@ impl Controller {
 
     fn finish_safe(&mut self, reason: SafeReason) {
         self.output.report.status = Status::Safe(reason);
+        self.output.virtual_tau.fill(0.0);
         self.output.report.saturations.clear();
         for w in self
             .output

@@ -72,7 +72,8 @@ impl GraspGid {
         Self::with_settings(object, contacts, k, d, Settings::default())
     }
 
-    /// [`new`](Self::new) with other controller settings.
+    /// [`new`](Self::new) with other controller settings (`allow_adjustment` is forced off: the
+    /// object's wrench must be realized by the hands exactly, or the grasp is infeasible).
     pub fn with_settings(
         object: &ObjectSpec,
         contacts: Vec<Contact>,
@@ -100,7 +101,10 @@ impl GraspGid {
         for c in contacts {
             b.add_contact(c);
         }
-        b.settings(settings);
+        b.settings(Settings {
+            allow_adjustment: false,
+            ..settings
+        });
         let ctrl = b.build()?;
         let mut q = [0.0; 7];
         q[6] = 1.0;

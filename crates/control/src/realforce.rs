@@ -219,7 +219,7 @@ impl RealForce {
         let mut status = QpStatus::Infeasible;
         let hard = settings.residual_weight.is_none();
         for (stage, m) in [(0, ne), (1, n)] {
-            if stage == 1 && (nd == 0 || status == QpStatus::Solved) {
+            if stage == 1 && (nd == 0 || status == QpStatus::Solved || !settings.allow_adjustment) {
                 break;
             }
             if m == 0 {

@@ -138,6 +138,9 @@ pub struct Output {
     /// Joint forces, one per DOF of `v` (nv): for the wheel-equivalent base joint its
     /// `(m_z, f_x)`; zero on unactuated DOFs (a free floating base).
     pub tau: DVector<f64>,
+    /// The virtual generalized force `τ_v = τ₀ + Σ_l J_lᵀ f_v,l` the levels asked for, before
+    /// the real-force transformation and the limits (zero in the safe output).
+    pub virtual_tau: DVector<f64>,
     /// Wheel torques `[τ_L, τ_R]` by eq. 9, when the controller has a wheel map.
     pub wheel_torques: Option<[f64; 2]>,
     /// Contact wrenches `f_e` exerted on the model at each contact, in the contact frame

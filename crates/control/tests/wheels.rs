@@ -77,7 +77,7 @@ fn base_acceleration_statics() {
     );
     let mut ctrl: Controller = b.build().unwrap();
     ctrl.set_acceleration_target(base, &[0.0, 1.0]).unwrap();
-    ctrl.set_acceleration_target(body, &vec![0.0; 19]).unwrap();
+    ctrl.set_acceleration_target(body, &[0.0; 19]).unwrap();
     let q = gid_rbd::neutral(m);
     let v = vec![0.0; m.nv];
     let out = ctrl.compute(&q, &v).unwrap();

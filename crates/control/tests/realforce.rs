@@ -1,0 +1,275 @@
+//! The real-force transformation (eq. 5-7) and grasp-force determination (section III-C):
+//! contact wrenches under eq. 10, checked against independent statics and forward dynamics.
+
+mod common;
+
+use common::*;
+use gid_control::contact::contact_violation;
+use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
+use gid_control::robot::Robot;
+use gid_control::{
+    Contact, ContactModel, ControllerBuilder, JointSet, Objective, RealForceMethod, SafeReason,
+    Space, Status, Task,
+};
+use gid_rbd::{BaseKind, Force, Motion, ReferenceFrame, Se3};
+use nalgebra::{Matrix3, Vector3};
+
+const FOOT: ContactModel = ContactModel::Surface {
+    mu_t: 0.7,
+    mu_r: 0.02,
+    dx: 0.12,
+    dy: 0.065,
+};
+
+/// A humanoid (humanoid38, 38 DOF, free floating base) standing on both feet: feet held, CoM
+/// impedance toward a shifted target, posture below. The QP of eq. 5-6 finds foot wrenches that
+/// satisfy eq. 10 and realize the virtual forces exactly (Δf_v = 0): forward dynamics with the
+/// output torques and the foot wrenches as external forces equal forward dynamics under the
+/// virtual forces, so the CoM meets its target and the feet do not accelerate.
+#[test]
+fn humanoid_on_two_feet() {
+    let model = humanoid(BaseKind::Free);
+    let mut b = ControllerBuilder::new(model.clone());
+    for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
+        b.add_task(
+            Task::new(name, Space::pose(frame))
+                .level(2)
+                .objective(Objective::impedance(100.0, 20.0)),
+        );
+        b.add_contact(Contact::new(name, frame, FOOT));
+    }
+    let com = b.add_task(
+        Task::new("com", Space::CenterOfMass)
+            .level(1)
+            .objective(Objective::impedance(20.0, 9.0)),
+    );
+    b.add_task(
+        Task::new("posture", Space::Joints(JointSet::Actuated))
+            .objective(Objective::impedance(10.0, 6.0)),
+    );
+    let mut ctrl = b.build().unwrap();
+    let mut q = gid_rbd::neutral(&model);
+    q[2] = 1.0; // pelvis 1 m above the ground: soles on it
+    ctrl.set_targets_from_state(&q).unwrap();
+    let c0 = ctrl.task_pose(com, &q).unwrap().trans;
+    ctrl.set_position_target(com, &(c0 + Vector3::new(0.02, -0.01, -0.01)))
+        .unwrap();
+    let mut rng = gid_rbd::Rng::new(4);
+    let v: Vec<f64> = rng.vector(model.nv, -0.05, 0.05);
+    let out = ctrl.compute(&q, &v).unwrap().clone();
+    assert_eq!(out.report.status, Status::Ok, "{:?}", out.report);
+    assert_eq!(out.report.real_force.method, RealForceMethod::Qp);
+    assert!(out.tau.rows(0, 6).iter().all(|&x| x == 0.0));
+    for w in &out.contact_wrenches {
+        let wv = w.to_vector();
+        assert!(
+            contact_violation(&FOOT, 0.0, None, wv.as_slice()) < 1e-9,
+            "{wv}"
+        );
+        assert!(w.lin.z > 100.0, "each foot carries weight: {}", w.lin.z);
+    }
+    // Total normal force ≈ weight + M c̈_z (the CoM target asks for a small drop).
+    let fz: f64 = out.contact_wrenches_world.iter().map(|w| w.lin.z).sum();
+    assert!((fz - 90.7 * 9.81).abs() < 0.1 * 90.7 * 9.81, "Σ F_z = {fz}");
+    // Forward dynamics with the real forces = forward dynamics with the virtual ones.
+    let mut fext = vec![Force::zero(); model.nbodies()];
+    for (c, name) in ["left_sole", "right_sole"].iter().enumerate() {
+        let (body, pl) = frame(&model, name);
+        fext[body] += pl.act_force(&out.contact_wrenches[c]);
+    }
+    let qdd_real = forward_dynamics(&model, &q, &v, out.tau.as_slice(), Some(&fext));
+    let qdd_virtual = forward_dynamics(&model, &q, &v, out.virtual_tau.as_slice(), None);
+    assert!(
+        (&qdd_real - &qdd_virtual).amax() < 1e-7,
+        "{}",
+        (&qdd_real - &qdd_virtual).amax()
+    );
+    // And the top level (feet) is met: zero error and velocity targets → ẍ = −D ẋ.
+    let (body, pl) = frame(&model, "left_sole");
+    let xdd = frame_acceleration(
+        &model,
+        &q,
+        &v,
+        qdd_real.as_slice(),
+        body,
+        &pl,
+        ReferenceFrame::LocalWorldAligned,
+    );
+    let mut data = gid_rbd::Data::new(&model);
+    gid_rbd::forward_kinematics_velocity(&model, &mut data, &q, &v);
+    let vel = gid_rbd::body_point_velocity(&data, body, &pl, ReferenceFrame::LocalWorldAligned)
+        .to_vector();
+    assert!(
+        (xdd + 20.0 * vel).amax() < 1e-7,
+        "{}",
+        (xdd + 20.0 * vel).amax()
+    );
+}
+
+/// Lifting a foot target out of reach of the contacts: a sideways CoM acceleration far beyond
+/// what friction allows (μ = 0.05) cannot be realized by the feet alone: the QP adjusts the
+/// virtual forces (Δf_v ≠ 0) and still satisfies eq. 10.
+#[test]
+fn humanoid_adjusts_virtual_forces_when_contacts_cannot_realize_them() {
+    let model = humanoid(BaseKind::Free);
+    let slippery = ContactModel::Surface {
+        mu_t: 0.05,
+        mu_r: 0.01,
+        dx: 0.12,
+        dy: 0.065,
+    };
+    let mut b = ControllerBuilder::new(model.clone());
+    for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
+        b.add_contact(Contact::new(name, frame, slippery));
+    }
+    let com = b.add_task(
+        Task::new("com", Space::CenterOfMass)
+            .level(1)
+            .objective(Objective::Acceleration),
+    );
+    b.add_task(
+        Task::new("posture", Space::Joints(JointSet::Actuated))
+            .objective(Objective::impedance(10.0, 6.0)),
+    );
+    let mut ctrl = b.build().unwrap();
+    let mut q = gid_rbd::neutral(&model);
+    q[2] = 1.0;
+    ctrl.set_targets_from_state(&q).unwrap();
+    ctrl.set_acceleration_target(com, &[0.0, 3.0, 0.0]).unwrap();
+    let v = vec![0.0; model.nv];
+    let out = ctrl.compute(&q, &v).unwrap();
+    assert_eq!(out.report.status, Status::Ok);
+    assert_eq!(out.report.real_force.method, RealForceMethod::QpAdjusted);
+    assert!(out.report.real_force.adjustment_norm > 1.0);
+    for w in &out.contact_wrenches {
+        assert!(contact_violation(&slippery, 0.0, None, w.to_vector().as_slice()) < 1e-9);
+    }
+    let fy: f64 = out.contact_wrenches_world.iter().map(|w| w.lin.y).sum();
+    assert!(fy.abs() <= 0.05 * 90.7 * 9.81 * 1.05, "Σ F_y = {fy}");
+}
+
+fn palm(side: f64) -> Se3 {
+    // Contact frame on the ±y face of the box, z into the object (∓y), x forward.
+    let z = Vector3::new(0.0, -side, 0.0);
+    let x = Vector3::x();
+    let y = z.cross(&x);
+    Se3::new(
+        Matrix3::from_columns(&[x, y, z]),
+        Vector3::new(0.0, side * 0.075, 0.0),
+    )
+}
+
+fn grasp(mu: f64) -> GraspGid {
+    let hand = ContactModel::Surface {
+        mu_t: mu,
+        mu_r: 0.01,
+        dx: 0.03,
+        dy: 0.03,
+    };
+    let mut contacts = Vec::new();
+    for (name, side) in [("left", 1.0), ("right", -1.0)] {
+        let mut c = Contact::new(name, OBJECT_FRAME, hand);
+        c.placement = palm(side);
+        c.max_normal_force = Some(20.0); // the most a palm may squeeze
+        contacts.push(c);
+    }
+    GraspGid::new(
+        &ObjectSpec::uniform_box(0.3, [0.2, 0.15, 0.1]),
+        contacts,
+        20.0,
+        9.0,
+    )
+    .unwrap()
+}
+
+/// The paper's 300 g box held between two palms: the wrenches satisfy eq. 10 and sum to the
+/// wrench the object needs (hand-computed: its weight at rest; plus m K e for a position error).
+#[test]
+fn grasp_wrenches_satisfy_eq10_and_sum_to_the_required_wrench() {
+    let mut g = grasp(0.5);
+    let pose = Se3::from_translation(Vector3::new(0.3, 0.0, 0.4));
+    for (dx, label) in [(0.0, "at rest on target"), (0.01, "1 cm behind target")] {
+        let target = Se3::from_translation(pose.trans + Vector3::new(dx, 0.0, 0.0));
+        g.set_target(&target).unwrap();
+        let out = g.solve(&pose, &Motion::zero()).unwrap().clone();
+        assert_eq!(out.report.status, Status::Ok, "{label}");
+        let hand = ContactModel::Surface {
+            mu_t: 0.5,
+            mu_r: 0.01,
+            dx: 0.03,
+            dy: 0.03,
+        };
+        let mut total = Force::zero();
+        for c in 0..2 {
+            let w = out.contact_wrenches[c].to_vector();
+            assert!(
+                contact_violation(&hand, 0.0, Some(20.0), w.as_slice()) < 1e-9,
+                "{label}: {w}"
+            );
+            // Moved to the object origin, world axes (object axes = world here).
+            let p = palm(if c == 0 { 1.0 } else { -1.0 });
+            total += p.act_force(&out.contact_wrenches[c]);
+        }
+        let m = 0.3;
+        let want = Vector3::new(m * 20.0 * dx, 0.0, m * 9.81);
+        assert!(
+            (total.lin - want).norm() < 1e-9,
+            "{label}: Σ F = {}",
+            total.lin
+        );
+        assert!(total.ang.norm() < 1e-9, "{label}: Σ M = {}", total.ang);
+        // Each palm squeezes at least enough for friction to carry half the weight.
+        for c in 0..2 {
+            let w = &out.contact_wrenches[c];
+            assert!(w.lin.z * 0.5 >= (w.lin.x.powi(2)).sqrt() - 1e-9);
+        }
+        let h = g.hand_force_objective(0).unwrap();
+        assert_eq!(h, out.contact_wrenches_world[0]);
+    }
+}
+
+/// A friction coefficient too small to hold the weight: with μ = 0.01 each palm would have to
+/// squeeze mg / (2μ) = 147 N, beyond its 20 N maximum. The QP reports infeasibility and the
+/// output carries no wrench, instead of a wrench that violates eq. 10.
+#[test]
+fn too_little_friction_is_reported_infeasible() {
+    let mut g = grasp(0.01);
+    let pose = Se3::from_translation(Vector3::new(0.3, 0.0, 0.4));
+    g.set_target(&pose).unwrap();
+    let out = g.solve(&pose, &Motion::zero()).unwrap();
+    assert_eq!(out.report.status, Status::Safe(SafeReason::Infeasible));
+    assert!(out.contact_wrenches.iter().all(|w| *w == Force::zero()));
+    assert!(!g.feasible());
+    assert!(g.hand_force_objective(0).is_none());
+    assert!(g.hand_force_objective(1).is_none());
+}
+
+/// Grasp wrenches become force objectives on the robot's hands: the joint torques change by
+/// exactly Jᵀ w (added after the top level's LCP, paper III-A).
+#[test]
+fn hand_force_objective_adds_jacobian_transpose_wrench() {
+    let r = Robot::load(robot_path("mobile21.urdf"), robot_path("mobile21.toml")).unwrap();
+    let q0 = r.reaching_posture();
+    let (mut ctrl, ids) = r.interaction_controller(&q0).unwrap();
+    let v = vec![0.0; r.model.nv];
+    let before = ctrl.compute(&q0, &v).unwrap().tau.clone();
+    let w = Force::new(
+        Vector3::new(0.01, -0.02, 0.03),
+        Vector3::new(0.0, -2.0, 1.5),
+    );
+    ctrl.set_force(ids.left_hand, w.to_vector().as_slice())
+        .unwrap();
+    let after = ctrl.compute(&q0, &v).unwrap().tau.clone();
+    let mut data = gid_rbd::Data::new(&r.model);
+    gid_rbd::compute_joint_jacobians(&r.model, &mut data, &q0);
+    let mut j = nalgebra::Matrix6xX::zeros(r.model.nv);
+    gid_rbd::frame_jacobian(
+        &r.model,
+        &data,
+        r.model.frame_id("l_palm").unwrap(),
+        ReferenceFrame::LocalWorldAligned,
+        &mut j,
+    );
+    let expect = j.transpose() * w.to_vector();
+    assert!((after - before - expect).amax() < 1e-12);
+}
