@@ -589,3 +589,22 @@ fn views_into_larger_buffers_are_accepted() {
         .solve(&(buffer_x.rows(0, n) - buffer_c.rows(0, n)));
     assert!((sol.f - expected).amax() < 1e-12);
 }
+
+/// Fixed-size nalgebra types (as a 6D task gives) convert into the views directly.
+#[test]
+fn fixed_size_matrices_are_accepted() {
+    let a = nalgebra::Matrix3::new(2.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 1.0);
+    let c = nalgebra::Vector3::new(0.0, 0.0, 1.0);
+    let xdd = nalgebra::Vector3::new(2.0, 2.0, 1.0);
+    let upper = nalgebra::Vector3::new(0.25, 10.0, 10.0);
+    let mut lcp = BoxLcp::new(3);
+    let sol = lcp
+        .solve(&LcpProblem::new(&a, &c, &xdd).with_upper(&upper))
+        .expect("valid");
+    assert_eq!(sol.status, LcpStatus::Solved);
+    assert_eq!(sol.f.as_slice(), &[0.25, 0.5, 0.0]);
+    assert_eq!(
+        sol.active,
+        [ActiveBound::Upper, ActiveBound::Free, ActiveBound::Free]
+    );
+}
