@@ -859,7 +859,14 @@ impl Controller {
         // 3. Levels, lowest first.
         let mut degraded = false;
         for k in 0..self.levels.len() {
-            degraded |= !self.solve_level(k);
+            match self.solve_level(k) {
+                Some(ok) => degraded |= !ok,
+                None => {
+                    self.safe_output(q, v, SafeReason::NonFinite);
+                    self.output.report.timings.total_ns = elapsed(t_start);
+                    return Ok(&self.output);
+                }
+            }
         }
         let t_lev = Instant::now();
         self.output.report.timings.levels_ns = (t_lev - t_dyn).as_nanos() as u64;
@@ -953,15 +960,16 @@ impl Controller {
     }
 
     /// Level `k`: Λ⁻¹, c with everything chosen so far, dependent rows, the LCP, force
-    /// objectives, τ += Jᵀ f_v. Returns whether the LCP solved.
-    fn solve_level(&mut self, k: usize) -> bool {
+    /// objectives, τ += Jᵀ f_v. Returns whether the LCP solved, or `None` when the level's data
+    /// is not finite (absurd gains or targets).
+    fn solve_level(&mut self, k: usize) -> Option<bool> {
         let t0 = Instant::now();
         let nv = self.model.nv;
         let lvl = &mut self.levels[k];
         let rep = &mut self.output.report.levels[k];
         if lvl.rows == 0 {
             rep.time_ns = elapsed(t0);
-            return true;
+            return Some(true);
         }
         // c = J H⁻¹ (τ − b) + J̇q̇: lower levels' forces are known forces here.
         for i in 0..nv {
@@ -1028,13 +1036,12 @@ impl Controller {
                     rep.max_residual = resid;
                 }
                 Err(_) => {
-                    // Inputs are validated at build and on every target; a rejection here
-                    // means non-finite kinematics: no force from this level.
-                    ok = false;
+                    // Sizes and bounds are checked at build: a rejection here means
+                    // non-finite data (overflowing gains or targets).
                     rep.status = LcpStatus::NotConvex;
                     rep.iterations = 0;
-                    lvl.fv.fill(0.0);
-                    rep.max_residual = f64::INFINITY;
+                    rep.time_ns = elapsed(t0);
+                    return None;
                 }
             }
         }
@@ -1047,7 +1054,10 @@ impl Controller {
         }
         self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);
         rep.time_ns = elapsed(t0);
-        ok
+        if lvl.fv.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        Some(ok)
     }
 
     /// Clamps actuated DOFs to their effort limits and maps the base to the wheels.

@@ -240,3 +240,103 @@ fn gravity_compensation_holds_still() {
         }
     }
 }
+
+/// Redundant and conflicting rows in one level make Λ⁻¹ singular. Redundant consistent rows
+/// are all met; of two conflicting ones, one is set aside (force zero, it yields) and the other
+/// is met exactly; torques stay finite and the report counts the dependent rows.
+#[test]
+fn singular_level_redundant_and_conflicting_rows() {
+    let model = panda();
+    let mut rng = Rng::new(21);
+    let q = random_configuration(&model, &mut rng);
+    let v = rng.vector(model.nv, -0.3, 0.3);
+    let tasks = vec![
+        Task::new("a", Space::position("panda_hand")).objective(Objective::Acceleration),
+        Task::new("b", Space::position("panda_hand")).objective(Objective::Acceleration),
+    ];
+    let mut ctrl = Controller::new(model.clone(), tasks).unwrap();
+    let (a, b) = (ctrl.task("a").unwrap(), ctrl.task("b").unwrap());
+    let (body, pl) = frame(&model, "panda_hand");
+    for (ta, tb) in [
+        ([0.5, -0.2, 0.1], [0.5, -0.2, 0.1]),
+        ([0.5, -0.2, 0.1], [-1.0, 0.3, 0.0]),
+    ] {
+        ctrl.set_acceleration_target(a, &ta).unwrap();
+        ctrl.set_acceleration_target(b, &tb).unwrap();
+        let out = ctrl.compute(&q, &v).unwrap().clone();
+        assert_eq!(out.report.status, gid_control::Status::Ok);
+        assert_eq!(out.report.levels[0].dependent_rows, 3);
+        assert!(out.tau.iter().all(|x| x.is_finite()));
+        let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
+        let xdd = frame_acceleration(
+            &model,
+            &q,
+            &v,
+            qdd.as_slice(),
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+        );
+        let err_a = (0..3)
+            .map(|i| (xdd[3 + i] - ta[i]).abs())
+            .fold(0.0, f64::max);
+        let err_b = (0..3)
+            .map(|i| (xdd[3 + i] - tb[i]).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            err_a.min(err_b) < 1e-9,
+            "one of the two is met: {err_a:e} {err_b:e}"
+        );
+        if ta == tb {
+            assert!(err_a.max(err_b) < 1e-9);
+        } else {
+            assert!(err_a.max(err_b) > 0.1);
+            assert!(out.report.levels[0].max_residual > 0.1);
+        }
+    }
+}
+
+/// Orientation errors are the log map of SO(3): a target rotated by θ about an axis gives,
+/// from rest with zero damping and no velocity, the angular acceleration K θ · axis, even for
+/// θ near π (where Euler angles or the matrix skew part break down).
+#[test]
+fn orientation_error_is_the_so3_log() {
+    let model = panda();
+    let mut rng = Rng::new(13);
+    let q = random_configuration(&model, &mut rng);
+    let v = vec![0.0; model.nv];
+    let mut ctrl = Controller::new(
+        model.clone(),
+        vec![Task::new("rot", Space::orientation("panda_hand"))
+            .objective(Objective::impedance(10.0, 0.0))],
+    )
+    .unwrap();
+    let id = ctrl.task("rot").unwrap();
+    let now = ctrl.task_pose(id, &q).unwrap();
+    let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8));
+    for theta in [0.2, 1.5, 3.1] {
+        let r = nalgebra::Rotation3::from_axis_angle(&axis, theta);
+        let target = gid_rbd::Se3::new(r.matrix() * now.rot, now.trans);
+        ctrl.set_pose_target(id, &target).unwrap();
+        let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+        let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
+        let (body, pl) = frame(&model, "panda_hand");
+        let xdd = frame_acceleration(
+            &model,
+            &q,
+            &v,
+            qdd.as_slice(),
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+        );
+        let want = axis.into_inner() * (10.0 * theta);
+        for i in 0..3 {
+            assert!(
+                (xdd[i] - want[i]).abs() < 1e-8,
+                "θ = {theta}: {} vs {want}",
+                xdd.fixed_rows::<3>(0)
+            );
+        }
+    }
+}
