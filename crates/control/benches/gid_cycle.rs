@@ -1,23 +1,35 @@
 //! One whole GID cycle of the 21-DOF robot with the section VI-B task set (head and both hands
 //! 6D impedance on top, weak joint-space position below, gravity compensation lowest), from the
-//! sensed state to joint and wheel torques. Also prints the time split measured by the
-//! controller's own stage timers, averaged over the run.
+//! sensed state to joint and wheel torques, on 64 seeded states near the reaching posture.
+//!
+//! - `gid_cycle/mobile21_interaction`: default settings (each level first solved directly,
+//!   the box LCP only when a bound binds);
+//! - `gid_cycle/mobile21_interaction_always_lcp`: every level through the box LCP.
+//!
+//! Then prints the time split measured by the controller's own stage timers.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use gid_control::robot::Robot;
+use gid_control::robot::{InteractionGains, Robot};
+use gid_control::{Controller, Settings};
 use gid_rbd::Rng;
 
-fn robot() -> Robot {
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-    Robot::load_default(root).expect("robots/mobile21.urdf + .toml")
+fn controller(robot: &Robot, q0: &[f64], always_lcp: bool) -> Controller {
+    let (mut b, _) = robot.interaction_builder(&InteractionGains::default());
+    b.settings(Settings {
+        always_lcp,
+        ..Settings::default()
+    });
+    let mut c = b.build().unwrap();
+    c.set_targets_from_state(q0).unwrap();
+    c
 }
 
 fn bench(c: &mut Criterion) {
-    let robot = robot();
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let robot = Robot::load_default(root).expect("robots/mobile21.urdf + .toml");
     let q0 = robot.reaching_posture();
-    let (mut ctrl, _tasks) = robot.interaction_controller(&q0).unwrap();
     let nv = robot.model.nv;
-    // Seeded states near the reaching posture: the hands and head off their targets, moving.
+    // Seeded states near the reaching posture: head and hands off their targets, moving.
     let mut rng = Rng::new(42);
     let states: Vec<(Vec<f64>, Vec<f64>)> = (0..64)
         .map(|_| {
@@ -25,20 +37,30 @@ fn bench(c: &mut Criterion) {
             (q, rng.vector(nv, -0.3, 0.3))
         })
         .collect();
-    let mut k = 0;
-    c.bench_function("gid_cycle/mobile21_interaction", |b| {
-        b.iter(|| {
-            let (q, v) = &states[k % states.len()];
-            k += 1;
-            let out = ctrl.compute(black_box(q), black_box(v)).unwrap();
-            black_box(out.tau[0]);
-        })
-    });
+    for (name, always) in [
+        ("gid_cycle/mobile21_interaction", false),
+        ("gid_cycle/mobile21_interaction_always_lcp", true),
+    ] {
+        let mut ctrl = controller(&robot, &q0, always);
+        let mut k = 0;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let (q, v) = &states[k % states.len()];
+                k += 1;
+                let out = ctrl.compute(black_box(q), black_box(v)).unwrap();
+                black_box(out.tau[0]);
+            })
+        });
+        split(name, &mut ctrl, &states);
+    }
+}
 
-    // Time split, from the controller's own stage timers.
+/// Mean stage times over many cycles, from the controller's own timers.
+fn split(name: &str, ctrl: &mut Controller, states: &[(Vec<f64>, Vec<f64>)]) {
     let n = 20_000;
     let mut sum = [0u64; 5];
     let mut levels = [0u64; 3];
+    let mut lcp_cycles = [0usize; 3];
     for i in 0..n {
         let (q, v) = &states[i % states.len()];
         let out = ctrl.compute(q, v).unwrap();
@@ -52,34 +74,36 @@ fn bench(c: &mut Criterion) {
         ]) {
             *s += x;
         }
-        for (l, r) in levels.iter_mut().zip(&out.report.levels) {
-            *l += r.time_ns;
+        for (l, r) in out.report.levels.iter().enumerate() {
+            levels[l] += r.time_ns;
+            lcp_cycles[l] += usize::from(r.iterations > 0);
         }
     }
     let us = |x: u64| x as f64 / n as f64 / 1000.0;
+    let rep = &ctrl.output().report;
+    let per_level: Vec<String> = rep
+        .levels
+        .iter()
+        .enumerate()
+        .map(|(l, r)| {
+            format!(
+                "level {} ({} rows, {} dependent, LCP in {:.0}% of cycles): {:.2}",
+                r.level,
+                r.rows,
+                r.dependent_rows,
+                100.0 * lcp_cycles[l] as f64 / n as f64,
+                us(levels[l])
+            )
+        })
+        .collect();
     println!(
-        "time split (mean µs): kinematics+Jacobians {:.2}, dynamics (CRBA, LTDL, RNEA) {:.2}, levels {:.2} [{}], real force + limits + wheels {:.2}, total {:.2}",
+        "{name} time split (mean µs over {n} cycles): kinematics + Jacobians + J̇q̇ {:.2} | dynamics (CRBA, LᵀDL, RNEA, τ₀) {:.2} | levels {:.2} [{}] | eq. 7 + limits + wheels {:.2} | total {:.2}",
         us(sum[0]),
         us(sum[1]),
         us(sum[2]),
-        levels
-            .iter()
-            .zip(&ctrl.output().report.levels)
-            .map(|(t, r)| format!("level {} ({} rows): {:.2}", r.level, r.rows, us(*t)))
-            .collect::<Vec<_>>()
-            .join(", "),
+        per_level.join("; "),
         us(sum[3]),
         us(sum[4]),
-    );
-    let rep = &ctrl.output().report;
-    println!(
-        "last cycle: status {:?}, dependent rows per level {:?}, LCP iterations {:?}",
-        rep.status,
-        rep.levels
-            .iter()
-            .map(|l| l.dependent_rows)
-            .collect::<Vec<_>>(),
-        rep.levels.iter().map(|l| l.iterations).collect::<Vec<_>>()
     );
 }
 

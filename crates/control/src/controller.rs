@@ -56,10 +56,11 @@ pub struct Settings {
     pub weak_row_tolerance: f64,
     /// Settings of every level's LCP.
     pub lcp: LcpSettings,
-    /// Solve every level by its box LCP. When `false` (default), a level none of whose rows has
-    /// a finite force bound is solved directly with the Cholesky factors already computed for
-    /// the dependent-row test: with every variable free, the LCP's solution is exactly that
-    /// linear solve (eq. 2 with `w = 0`), at a fraction of the cost.
+    /// Solve every level by its box LCP. When `false` (default), each level is first solved
+    /// directly with the Cholesky factors already computed for the dependent-row test; if that
+    /// force lies within every bound it is exactly the LCP's solution (every variable free,
+    /// `w = 0`: eq. 2 holds), else the box LCP is solved. Same answer, a fraction of the cost
+    /// when no bound binds.
     pub always_lcp: bool,
     /// Settings of the real-force QP.
     pub qp: QpSettings,
@@ -990,9 +991,14 @@ impl Controller {
             self.settings.weak_row_tolerance,
         );
         let ok;
-        if !lvl.finite_bounds && !self.settings.always_lcp {
-            // Every variable free: the LCP's solution is the linear solve on the kept rows.
+        // The linear solve on the kept rows is the LCP's solution whenever it lies inside every
+        // bound (all variables free, w = 0): try it first, and pivot only when a bound binds.
+        let free_ok = !self.settings.always_lcp && {
             solve_free(lvl);
+            !lvl.finite_bounds
+                || (0..lvl.rows).all(|r| lvl.fv[r] >= lvl.lo_eff[r] && lvl.fv[r] <= lvl.up_eff[r])
+        };
+        if free_ok {
             ok = true;
             rep.status = LcpStatus::Solved;
             rep.iterations = 0;

@@ -313,16 +313,26 @@ impl Robot {
         q0: &[f64],
         gains: &InteractionGains,
     ) -> Result<(Controller, InteractionTasks), ConfigError> {
+        let (b, ids) = self.interaction_builder(gains);
+        let mut ctrl = b.build()?;
+        ctrl.set_targets_from_state(q0)
+            .map_err(|e| ConfigError::invalid("initial state", e.to_string()))?;
+        Ok((ctrl, ids))
+    }
+
+    /// A builder holding the section VI-B task set (add tasks or contacts, change settings,
+    /// then build and call [`Controller::set_targets_from_state`]).
+    pub fn interaction_builder(
+        &self,
+        gains: &InteractionGains,
+    ) -> (ControllerBuilder, InteractionTasks) {
         let mut b = self.builder();
         let ids: Vec<TaskId> = Robot::interaction_tasks(gains)
             .into_iter()
             .map(|t| b.add_task(t))
             .collect();
-        let mut ctrl = b.build()?;
-        ctrl.set_targets_from_state(q0)
-            .map_err(|e| ConfigError::invalid("initial state", e.to_string()))?;
-        Ok((
-            ctrl,
+        (
+            b,
             InteractionTasks {
                 head: ids[0],
                 left_hand: ids[1],
@@ -330,7 +340,7 @@ impl Robot {
                 posture: ids[3],
                 base: ids[4],
             },
-        ))
+        )
     }
 
     /// A controller builder for this robot's model with its wheel map.
