@@ -244,3 +244,48 @@ pub fn contact_violation(
     }
     worst
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const S: ContactModel = ContactModel::Surface {
+        mu_t: 0.5,
+        mu_r: 0.02,
+        dx: 0.1,
+        dy: 0.05,
+    };
+
+    /// Eq. 10 row by row: a wrench on every boundary at once is admissible; stepping past any
+    /// one inequality is caught by exactly that amount.
+    #[test]
+    fn eq10_rows_are_the_paper_inequalities() {
+        let fz = 10.0;
+        // [Mx, My, Mz, Fx, Fy, Fz] with |Mx| = dy Fz, |My| = dx Fz, |Mz| = μr Fz, |Fx| = |Fy| = μ Fz.
+        let edge = [0.5, -1.0, 0.2, -5.0, 5.0, fz];
+        assert!(contact_violation(&S, 0.0, None, &edge) < 1e-15);
+        for k in 0..5 {
+            let mut w = edge;
+            w[k] *= 1.1;
+            let v = contact_violation(&S, 0.0, None, &w);
+            assert!(
+                (v - 0.1 * edge[k].abs()).abs() < 1e-12,
+                "component {k}: {v}"
+            );
+        }
+        assert!(
+            (contact_violation(&S, 0.0, None, &[0.0, 0.0, 0.0, 0.0, 0.0, -1.0]) - 1.0).abs()
+                < 1e-15
+        );
+        // Normal force bounds.
+        assert!(
+            (contact_violation(&S, 2.0, None, &[0.0, 0.0, 0.0, 0.0, 0.0, 1.5]) - 0.5).abs() < 1e-15
+        );
+        assert!((contact_violation(&S, 0.0, Some(8.0), &edge) - 2.0).abs() < 1e-15);
+        assert_eq!(constraint_rows(&S, true), 12);
+        let p = ContactModel::Point { mu: 0.3 };
+        assert_eq!(constraint_rows(&p, false), 5);
+        assert!(contact_violation(&p, 0.0, None, &[3.0, -3.0, 10.0]) < 1e-15);
+        assert!((contact_violation(&p, 0.0, None, &[3.5, 0.0, 10.0]) - 0.5).abs() < 1e-12);
+    }
+}

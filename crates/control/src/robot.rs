@@ -6,9 +6,9 @@
 //! dynamics of eq. 11 (armature on `H`'s diagonal, viscosity in `b`):
 //! - IJU joints (neck and arms): the assigned `I_a`, `ν_a` of the TOML.
 //! - Other geared joints (waist, grippers): no IJU makes them ideal, so the model carries what
-//!   the joint really has: the reflected rotor inertia `N² J_m` of their actuator class as
-//!   armature (waist 1.79 kg m², gripper 14.2 kg), and no viscosity (their friction is unknown
-//!   to the controller, as on the real robot).
+//!   the joint really has: the reflected rotor inertia `N² J_m` of their actuator class
+//!   (`[actuators.*] gear_ratio`, `rotor_inertia`) as armature, and no viscosity (their friction
+//!   is unknown to the controller, as on the real robot).
 //! - The base joint: the spin inertia of both wheels with their reflected rotors,
 //!   `I_w = I_wheel,axle + N² J_m`, seen through eq. 9's kinematics
 //!   (`φ̇_L,R = (v_x ∓ W ω_z)/R`): armature `2 I_w / R²` on `v_x` and `2 W² I_w / R²` on `ω_z`,
@@ -391,4 +391,103 @@ pub struct InteractionTasks {
     pub posture: TaskId,
     /// Base velocity (level 1).
     pub base: TaskId,
+}
+
+/// The base state from odometry: the wheel-equivalent joint's `q = [x, y, θ]` and
+/// `v = [ω_z, v_x]` (eq. 8; integrate the wheel speeds through
+/// [`WheelGeometry::base_velocity`](crate::WheelGeometry::base_velocity)).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Odometry {
+    /// Position and heading in the world plane `[x, y, θ]` [m, m, rad].
+    pub pose: [f64; 3],
+    /// `[ω_z, v_x]` in the base frame [rad/s, m/s].
+    pub velocity: [f64; 2],
+}
+
+/// Builds the controller's sensed state from a plant's joint readings by joint name: every
+/// 1-DOF joint of the controller model is read from the plant joint of the same name, the
+/// controller's wheel-equivalent root joint from [`Odometry`]. Made once; [`fill`](Self::fill)
+/// never allocates.
+#[derive(Clone, Debug)]
+pub struct StateMap {
+    /// `(plant q index, controller q index)`.
+    q: Vec<(usize, usize)>,
+    /// `(plant v index, controller v index)`.
+    v: Vec<(usize, usize)>,
+    root: Option<(usize, usize)>,
+    nq: usize,
+    nv: usize,
+}
+
+impl StateMap {
+    /// Maps `plant` (any base, e.g. the simulator's free-floating robot with its wheel joints)
+    /// to `controller`. Fails if a controller joint is missing from the plant.
+    pub fn new(plant: &Model, controller: &Model) -> Result<StateMap, ConfigError> {
+        let mut q = Vec::new();
+        let mut v = Vec::new();
+        let mut root = None;
+        for j in controller.joints.iter().skip(1) {
+            if matches!(j.kind, JointKind::Planar) {
+                root = Some((j.q_index, j.v_index));
+                continue;
+            }
+            let pj = plant
+                .joint_id(&j.name)
+                .ok_or_else(|| ConfigError::UnknownName {
+                    owner: "state map".into(),
+                    what: "joint",
+                    name: j.name.clone(),
+                    model: plant.name.clone(),
+                })?;
+            let p = &plant.joints[pj];
+            if p.nq() != j.nq() || p.nv() != j.nv() {
+                return Err(ConfigError::invalid(
+                    "state map",
+                    format!(
+                        "joint '{}' has different sizes in the plant and the controller",
+                        j.name
+                    ),
+                ));
+            }
+            q.extend((0..j.nq()).map(|k| (p.q_index + k, j.q_index + k)));
+            v.extend((0..j.nv()).map(|k| (p.v_index + k, j.v_index + k)));
+        }
+        Ok(StateMap {
+            q,
+            v,
+            root,
+            nq: controller.nq,
+            nv: controller.nv,
+        })
+    }
+
+    /// Writes the controller's `q` (nq) and `v` (nv) from the plant's `q`, `v` and the
+    /// odometry. Slices of the wrong size are left untouched and reported as `false`.
+    pub fn fill(
+        &self,
+        plant_q: &[f64],
+        plant_v: &[f64],
+        odometry: &Odometry,
+        q: &mut [f64],
+        v: &mut [f64],
+    ) -> bool {
+        let fits = q.len() == self.nq
+            && v.len() == self.nv
+            && self.q.iter().all(|&(p, _)| p < plant_q.len())
+            && self.v.iter().all(|&(p, _)| p < plant_v.len());
+        if !fits {
+            return false;
+        }
+        for &(p, c) in &self.q {
+            q[c] = plant_q[p];
+        }
+        for &(p, c) in &self.v {
+            v[c] = plant_v[p];
+        }
+        if let Some((iq, iv)) = self.root {
+            q[iq..iq + 3].copy_from_slice(&odometry.pose);
+            v[iv..iv + 2].copy_from_slice(&odometry.velocity);
+        }
+        true
+    }
 }

@@ -23,13 +23,22 @@ fn loader_sets_joint_dynamics_from_the_toml() {
     assert_eq!(m.armature[dof("l_shoulder_pitch")], 0.015);
     assert_eq!(m.damping[dof("l_shoulder_pitch")], 0.1);
     assert_eq!(m.armature[dof("r_wrist_roll")], 0.0015);
-    // Geared non-IJU joints: reflected rotor inertia N² J_m, no viscosity.
-    assert!((m.armature[dof("waist_pitch")] - 160.0f64.powi(2) * 7.0e-5).abs() < 1e-12);
+    // Geared non-IJU joints: reflected rotor inertia N² J_m of their class, no viscosity.
+    let text = std::fs::read_to_string(robot_path("mobile21.toml")).unwrap();
+    let t: toml::Value = toml::from_str(&text).unwrap();
+    let reflected = |class: &str| {
+        let a = &t["actuators"][class];
+        a["gear_ratio"].as_float().unwrap().powi(2) * a["rotor_inertia"].as_float().unwrap()
+    };
+    assert!((m.armature[dof("waist_pitch")] - reflected("waist_drive")).abs() < 1e-12);
     assert_eq!(m.damping[dof("waist_pitch")], 0.0);
-    assert!((m.armature[dof("l_gripper")] - 12566.0f64.powi(2) * 9.0e-8).abs() < 1e-9);
+    assert!((m.armature[dof("l_gripper")] - reflected("gripper_drive")).abs() < 1e-9);
     // Base: both wheels' spin inertia through eq. 9; ratio ω/v_x armature is W².
     let (aw, ax) = (m.armature[0], m.armature[1]);
-    assert!(ax > 2.0 * 1e-3 / 0.07f64.powi(2), "v_x armature {ax}");
+    assert!(
+        ax > 2.0 * reflected("wheel_drive") / 0.07f64.powi(2),
+        "v_x armature {ax}"
+    );
     assert!((aw / ax - 0.12f64.powi(2)).abs() < 1e-12);
     assert_eq!(
         r.wheels.geometry,
@@ -219,4 +228,74 @@ fn torque_limits_clamp_and_report() {
     let [tl, tr] = out.wheel_torques.unwrap();
     assert!(tl.abs() <= 5.0 + 1e-12 && tr.abs() <= 5.0 + 1e-12);
     let _ = Saturation::LEFT_WHEEL;
+}
+
+/// The state map reads the body joints from a plant model by name (here the robot's URDF with
+/// a free base and its wheels, as a simulator has it) and the base from odometry.
+#[test]
+fn state_map_from_a_free_base_plant() {
+    let r = robot();
+    let plant = gid_rbd::Model::from_urdf_file(
+        robot_path("mobile21.urdf"),
+        &gid_rbd::UrdfOptions {
+            base: gid_rbd::BaseKind::Free,
+            locked_joints: vec![],
+        },
+    )
+    .unwrap();
+    assert_eq!(plant.nv, 27);
+    let map = gid_control::robot::StateMap::new(&plant, &r.model).unwrap();
+    let mut rng = Rng::new(3);
+    let pq = rng.vector(plant.nq, -1.0, 1.0);
+    let pv = rng.vector(plant.nv, -1.0, 1.0);
+    let odo = gid_control::robot::Odometry {
+        pose: [1.0, 2.0, 0.3],
+        velocity: [0.1, 0.4],
+    };
+    let (mut q, mut v) = (vec![0.0; r.model.nq], vec![0.0; r.model.nv]);
+    assert!(map.fill(&pq, &pv, &odo, &mut q, &mut v));
+    assert_eq!(&q[..3], &[1.0, 2.0, 0.3]);
+    assert_eq!(&v[..2], &[0.1, 0.4]);
+    for j in r.model.joints.iter().skip(2) {
+        let p = &plant.joints[plant.joint_id(&j.name).unwrap()];
+        assert_eq!(q[j.q_index], pq[p.q_index], "{}", j.name);
+        assert_eq!(v[j.v_index], pv[p.v_index], "{}", j.name);
+    }
+    assert!(!map.fill(&pq[..3], &pv, &odo, &mut q, &mut v));
+}
+
+/// The direct solve taken when no bound binds gives the LCP's answer: the same torques with
+/// `always_lcp`, on states where the head's moment bound binds and where it does not.
+#[test]
+fn direct_solve_equals_the_lcp() {
+    let r = robot();
+    let q0 = r.reaching_posture();
+    let build = |always_lcp| {
+        let (mut b, _) = r.interaction_builder(&gid_control::robot::InteractionGains::default());
+        b.settings(gid_control::Settings {
+            always_lcp,
+            ..Default::default()
+        });
+        let mut c = b.build().unwrap();
+        c.set_targets_from_state(&q0).unwrap();
+        c
+    };
+    let (mut fast, mut lcp) = (build(false), build(true));
+    let mut rng = Rng::new(17);
+    let mut bound_seen = false;
+    for k in 0..20 {
+        let amp = if k % 2 == 0 { 0.002 } else { 0.05 };
+        let q: Vec<f64> = q0.iter().map(|x| x + rng.uniform(-amp, amp)).collect();
+        let v = rng.vector(21, -amp, amp);
+        let a = fast.compute(&q, &v).unwrap().clone();
+        let b = lcp.compute(&q, &v).unwrap().clone();
+        bound_seen |= b.report.levels[1].bound_rows > 0;
+        let scale = 1.0 + b.tau.amax();
+        assert!(
+            (&a.tau - &b.tau).amax() < 1e-9 * scale,
+            "state {k}: {}",
+            (&a.tau - &b.tau).amax()
+        );
+    }
+    assert!(bound_seen, "some state must make a bound bind");
 }
