@@ -23,11 +23,11 @@ pub enum ContactModel {
     Surface {
         /// Translational friction `μ_t`.
         mu_t: f64,
-        /// Rotational friction `μ_r` [m]: `|M_z| ≤ μ_r F_z`.
+        /// Rotational friction `μ_r` \[m\]: `|M_z| ≤ μ_r F_z`.
         mu_r: f64,
-        /// `d_x` [m]: half the patch length along x, `|M_y| ≤ d_x F_z`.
+        /// `d_x` \[m\]: half the patch length along x, `|M_y| ≤ d_x F_z`.
         dx: f64,
-        /// `d_y` [m]: half the patch width along y, `|M_x| ≤ d_y F_z`.
+        /// `d_y` \[m\]: half the patch width along y, `|M_x| ≤ d_y F_z`.
         dy: f64,
     },
 }
@@ -70,9 +70,9 @@ pub struct Contact {
     pub placement: Se3,
     /// Point or surface.
     pub model: ContactModel,
-    /// Largest normal force [N], if bounded.
+    /// Largest normal force \[N\], if bounded.
     pub max_normal_force: Option<f64>,
-    /// Smallest normal force [N] (default 0: unilateral). A positive value keeps a grasp
+    /// Smallest normal force \[N\] (default 0: unilateral). A positive value keeps a grasp
     /// squeezing with a margin beyond the friction limit.
     pub min_normal_force: f64,
 }

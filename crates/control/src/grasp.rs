@@ -22,9 +22,9 @@ use crate::task::{Objective, Space, Task, TaskId};
 /// The grasped object's inertial properties (paper: known to the controller).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjectSpec {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Centre of mass in the object frame [m].
+    /// Centre of mass in the object frame \[m\].
     pub com: Vector3<f64>,
     /// Rotational inertia about the centre of mass, object axes [kg m²].
     pub inertia: Matrix3<f64>,

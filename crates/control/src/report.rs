@@ -54,7 +54,7 @@ pub struct LevelReport {
     pub max_residual: f64,
     /// Where each row's force sits (`Fixed` for dependent and force-only rows).
     pub active: Vec<ActiveBound>,
-    /// Wall time of the level [ns] (Jacobian stacking excluded).
+    /// Wall time of the level \[ns\] (Jacobian stacking excluded).
     pub time_ns: u64,
 }
 
@@ -102,7 +102,7 @@ impl Saturation {
     pub const RIGHT_WHEEL: usize = usize::MAX;
 }
 
-/// Wall times of the cycle's stages [ns], measured with `Instant` (about 20 ns each).
+/// Wall times of the cycle's stages \[ns\], measured with `Instant` (about 20 ns each).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Timings {
     /// Kinematics, Jacobians, `J̇q̇` and task errors.

@@ -68,7 +68,7 @@ pub enum Space {
     Frame {
         /// The frame (link) name.
         frame: String,
-        /// The point in the frame's coordinates [m]; the task frame has the frame's axes.
+        /// The point in the frame's coordinates \[m\]; the task frame has the frame's axes.
         offset: Vector3<f64>,
         /// Position, orientation or both.
         part: FramePart,

@@ -17,9 +17,9 @@
 /// Wheel geometry of a two-wheeled base (eq. 9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WheelGeometry {
-    /// Wheel radius `R` [m].
+    /// Wheel radius `R` \[m\].
     pub radius: f64,
-    /// Half the distance between the wheels `W` [m].
+    /// Half the distance between the wheels `W` \[m\].
     pub half_track: f64,
 }
 

@@ -340,3 +340,58 @@ fn orientation_error_is_the_so3_log() {
         }
     }
 }
+
+/// Velocity and position objectives in joint space (eq. 4 and its kin): `q̈ = K_v (v̄ − q̇)` and
+/// `q̈ = ā + ω² (q̄ − q) + 2ω (v̄ − q̇)`, checked joint by joint through ABA.
+#[test]
+fn velocity_and_position_objectives() {
+    let model = panda();
+    let names: Vec<String> = model
+        .joints
+        .iter()
+        .skip(1)
+        .map(|j| j.name.clone())
+        .collect();
+    let mut rng = Rng::new(31);
+    let q = random_configuration(&model, &mut rng);
+    let v = rng.vector(model.nv, -0.5, 0.5);
+    let vbar = rng.vector(model.nv, -0.5, 0.5);
+    let abar = rng.vector(model.nv, -0.5, 0.5);
+    let qbar: Vec<f64> = q.iter().map(|x| x + rng.uniform(-0.1, 0.1)).collect();
+    // Velocity objective, gain 3.
+    let mut ctrl = Controller::new(
+        model.clone(),
+        vec![Task::new("v", Space::joints(&names))
+            .objective(Objective::Velocity { gain: 3.0.into() })],
+    )
+    .unwrap();
+    let id = ctrl.task("v").unwrap();
+    ctrl.set_velocity_target(id, &vbar).unwrap();
+    let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+    let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
+    for k in 0..model.nv {
+        assert!((qdd[k] - 3.0 * (vbar[k] - v[k])).abs() < 1e-8, "dof {k}");
+    }
+    // Position objective, bandwidth 5 rad/s, with feed-forward.
+    let mut ctrl = Controller::new(
+        model.clone(),
+        vec![
+            Task::new("p", Space::joints(&names)).objective(Objective::Position { bandwidth: 5.0 })
+        ],
+    )
+    .unwrap();
+    let id = ctrl.task("p").unwrap();
+    ctrl.set_joint_target(id, &qbar).unwrap();
+    ctrl.set_velocity_target(id, &vbar).unwrap();
+    ctrl.set_acceleration_target(id, &abar).unwrap();
+    let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+    let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
+    for k in 0..model.nv {
+        let want = abar[k] + 25.0 * (qbar[k] - q[k]) + 10.0 * (vbar[k] - v[k]);
+        assert!(
+            (qdd[k] - want).abs() < 1e-8,
+            "dof {k}: {} vs {want}",
+            qdd[k]
+        );
+    }
+}
