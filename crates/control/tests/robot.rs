@@ -299,3 +299,64 @@ fn direct_solve_equals_the_lcp() {
     }
     assert!(bound_seen, "some state must make a bound bind");
 }
+
+/// Closed loop on the controller's own model (ABA at 1 kHz, semi-implicit Euler): the section
+/// VI-B controller with a 20 N push on the base for 0.3 s. The base gives way while the hands
+/// stay near their world targets, and once released everything settles back: bounded, finite,
+/// hands within a few millimetres of their targets after 3 s.
+#[test]
+fn interaction_closed_loop_on_the_model_is_stable() {
+    let r = robot();
+    let m = &r.model;
+    let q0 = r.reaching_posture();
+    let (mut ctrl, ids) = r.interaction_controller(&q0).unwrap();
+    let base_body = m
+        .joints
+        .iter()
+        .position(|j| j.name == "root_joint")
+        .unwrap();
+    let mut q = q0.clone();
+    let mut v = vec![0.0; m.nv];
+    let dt = 1e-3;
+    let hand_target = ctrl.task_pose(ids.left_hand, &q0).unwrap().trans;
+    let mut max_hand_err = 0.0f64;
+    let mut base_moved = 0.0f64;
+    for step in 0..3000 {
+        let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+        let mut fext = vec![gid_rbd::Force::zero(); m.nbodies()];
+        if (100..400).contains(&step) {
+            // 20 N forward on the base, at its origin, in its own frame.
+            fext[base_body] = gid_rbd::Force::new(
+                nalgebra::Vector3::zeros(),
+                nalgebra::Vector3::new(20.0, 0.0, 0.0),
+            );
+        }
+        let qdd = forward_dynamics(m, &q, &v, tau.as_slice(), Some(&fext));
+        for k in 0..m.nv {
+            v[k] += dt * qdd[k];
+        }
+        let dq: Vec<f64> = v.iter().map(|x| x * dt).collect();
+        let mut next = q.clone();
+        gid_rbd::integrate(m, &q, &dq, &mut next);
+        q = next;
+        assert!(q.iter().chain(&v).all(|x| x.is_finite()), "step {step}");
+        let e = (ctrl.task_pose(ids.left_hand, &q).unwrap().trans - hand_target).norm();
+        max_hand_err = max_hand_err.max(e);
+        base_moved = base_moved.max(q[0].abs());
+    }
+    let e_end = (ctrl.task_pose(ids.left_hand, &q).unwrap().trans - hand_target).norm();
+    println!(
+        "base moved {base_moved:.4} m, hand error max {max_hand_err:.4} m, final {e_end:.2e} m"
+    );
+    assert!(
+        base_moved > 0.005,
+        "the base gives way to the push: {base_moved}"
+    );
+    assert!(
+        max_hand_err < 0.05,
+        "hands held softly during the push: {max_hand_err}"
+    );
+    let e = (ctrl.task_pose(ids.left_hand, &q).unwrap().trans - hand_target).norm();
+    assert!(e < 0.005, "hand back on target: {e}");
+    assert!(v.iter().all(|x| x.abs() < 0.05), "settled: {v:?}");
+}
