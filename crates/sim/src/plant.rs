@@ -7,12 +7,15 @@
 //!    at the step's start; the mean spring (gear + sensor) torque acts on the link.
 //! 2. **Smooth dynamics**: `v* = v + dt H⁻¹ (τ − b + Σ Jᵢᵀ fᵢ)` with `H` by CRBA and its sparse
 //!    factorization, the human forces `fᵢ` included.
-//! 3. **Contacts** (velocity level, as in Anitescu's time-stepping): the contact impulses `λ`
-//!    solve the convex QP `min ½ λᵀ(G + εI)λ + λᵀ b`, with `G = J_c H⁻¹ J_cᵀ` and `b` the contact
-//!    velocities of `v*` plus the gap over `dt`, under `λ_n ≥ 0` and the friction pyramid
-//!    `|λ_t| ≤ μ λ_n` at each wheel (longitudinal and lateral); the casters are frictionless
-//!    balls. Where friction holds, the wheel's contact point ends the step at rest: rolling
-//!    without slipping. `v = v* + H⁻¹ J_cᵀ λ`.
+//!    The ball casters are sprung (a stiff suspension, `caster_stiffness`, `caster_damping`) and
+//!    frictionless: their push on the base is one of these forces. A rigid four-point support
+//!    would leave the load split between wheels and casters undetermined (and with it the
+//!    wheels' traction); the suspension fixes it as on a real base.
+//! 3. **Wheel contacts** (velocity level, as in Anitescu's time-stepping): the contact impulses
+//!    `λ` solve the convex QP `min ½ λᵀ(G + εI)λ + λᵀ b`, with `G = J_c H⁻¹ J_cᵀ` and `b` the
+//!    contact velocities of `v*` plus the gap over `dt`, under `λ_n ≥ 0` and the friction
+//!    pyramid `|λ_t| ≤ μ λ_n` (longitudinal and lateral). Where friction holds, the wheel's
+//!    contact point ends the step at rest: rolling without slipping. `v = v* + H⁻¹ J_cᵀ λ`.
 //! 4. **Positions**: `q ← q ⊕ dt v` (semi-implicit Euler), quaternion renormalized.
 
 use std::path::Path;
@@ -46,6 +49,10 @@ pub struct PlantSettings {
     pub softness: f64,
     /// Seed of the sensors' noise.
     pub seed: u64,
+    /// Stiffness of each caster's suspension [N/m].
+    pub caster_stiffness: f64,
+    /// Damping of each caster's suspension [N·s/m].
+    pub caster_damping: f64,
 }
 
 impl Default for PlantSettings {
@@ -58,6 +65,8 @@ impl Default for PlantSettings {
             baumgarte: 0.2,
             softness: 1e-4,
             seed: 1,
+            caster_stiffness: 3e5,
+            caster_damping: 3000.0,
         }
     }
 }
@@ -166,8 +175,6 @@ struct Drive {
 enum Contact {
     /// A wheel (body, radius): a rolling contact with friction.
     Wheel { body: usize, radius: f64 },
-    /// A ball caster (frame, radius): frictionless.
-    Caster { frame: usize, radius: f64 },
 }
 
 /// What the sensors read this step: the only output the controllers get.
@@ -189,6 +196,8 @@ pub struct RobotPlant {
     t: f64,
     drives: Vec<Drive>,
     contacts: Vec<Contact>,
+    /// Suspended ball casters: (frame at the ball centre, ball radius).
+    casters: Vec<(usize, f64)>,
     interactions: Vec<ResolvedInteraction>,
     fext: Vec<Force>,
     tau: Vec<f64>,
@@ -214,7 +223,6 @@ pub struct RobotPlant {
 fn rows_of(c: &Contact) -> usize {
     match c {
         Contact::Wheel { .. } => 3,
-        Contact::Caster { .. } => 1,
     }
 }
 
@@ -281,6 +289,7 @@ impl RobotPlant {
         }
         // Contacts from the collision primitives: the wheels' cylinders, the casters' spheres.
         let mut contacts = Vec::new();
+        let mut casters = Vec::new();
         for wheel in [&rf.wheels.left_joint, &rf.wheels.right_joint] {
             let body = model.joint_id(wheel).ok_or_else(|| {
                 PlantError::Setup(format!("wheel joint '{wheel}' is not in the URDF"))
@@ -300,10 +309,7 @@ impl RobotPlant {
                 let frame = model.frame_id(&c.link).ok_or_else(|| {
                     PlantError::Setup(format!("caster '{}' has no frame", c.link))
                 })?;
-                contacts.push(Contact::Caster {
-                    frame,
-                    radius: *radius,
-                });
+                casters.push((frame, *radius));
             }
         }
         let rows: usize = contacts.iter().map(rows_of).sum();
@@ -330,6 +336,7 @@ impl RobotPlant {
             t: 0.0,
             drives,
             contacts,
+            casters,
             interactions: Vec::new(),
             fext: vec![Force::zero(); nb],
             tau: vec![0.0; nv],
@@ -364,13 +371,11 @@ impl RobotPlant {
         for c in &self.contacts {
             self.cin[(row, col)] = 1.0;
             row += 1;
-            if let Contact::Wheel { .. } = c {
-                for k in 1..3 {
-                    for s in [1.0, -1.0] {
-                        self.cin[(row, col)] = mu;
-                        self.cin[(row, col + k)] = -s;
-                        row += 1;
-                    }
+            for k in 1..3 {
+                for s in [1.0, -1.0] {
+                    self.cin[(row, col)] = mu;
+                    self.cin[(row, col + k)] = -s;
+                    row += 1;
                 }
             }
             col += rows_of(c);
@@ -487,6 +492,29 @@ impl RobotPlant {
             let wb = x.inv_act_force(&w);
             self.fext[i.body] += wb;
         }
+        // Casters: a sprung ball pressed on the floor pushes the base up at its contact point.
+        for (n, &(frame, radius)) in self.casters.iter().enumerate() {
+            let f = &m.frames[frame];
+            let x = self.data.o_m_i[f.body];
+            let p = x.act_point(&f.placement.trans) - Vector3::z() * radius;
+            let depth = -p.z;
+            let at = Se3::from_translation(x.inv_act_point(&p));
+            let vz =
+                body_point_velocity(&self.data, f.body, &at, ReferenceFrame::LocalWorldAligned)
+                    .lin
+                    .z;
+            let fz = if depth > 0.0 {
+                (self.settings.caster_stiffness * depth - self.settings.caster_damping * vz)
+                    .max(0.0)
+            } else {
+                0.0
+            };
+            let force = Vector3::new(0.0, 0.0, fz);
+            self.fext[f.body] += x.inv_act_force(&Force::new(p.cross(&force), force));
+            if let Some(slot) = self.contact_forces.get_mut(self.contacts.len() + n) {
+                *slot = Vector3::new(fz, 0.0, 0.0);
+            }
+        }
         // 2. Smooth dynamics.
         crba(m, &mut self.data, &self.q);
         factorize_mass_matrix(m, &mut self.data);
@@ -562,25 +590,6 @@ impl RobotPlant {
                     self.b[row + 1] = 0.0;
                     self.b[row + 2] = 0.0;
                     row += 3;
-                }
-                Contact::Caster { frame, radius } => {
-                    let f = &m.frames[frame];
-                    let c_world = self.data.o_m_f[frame].trans;
-                    let p = c_world - Vector3::z() * radius;
-                    let local = Se3::from_translation(self.data.o_m_i[f.body].inv_act_point(&p));
-                    body_point_jacobian(
-                        m,
-                        &self.data,
-                        f.body,
-                        &local,
-                        ReferenceFrame::LocalWorldAligned,
-                        &mut self.j6,
-                    );
-                    for col in 0..m.nv {
-                        self.jc[(row, col)] = self.j6[(5, col)];
-                    }
-                    self.b[row] = gap_term(p.z, h, self.settings.baumgarte);
-                    row += 1;
                 }
             }
         }

@@ -152,8 +152,9 @@ impl RobotFile {
             stribeck_velocity: base.stribeck_velocity,
             viscous_friction: friction_scale * c.viscous_friction / (n * n),
             sensor_stiffness: c.stiffness,
-            // About 2 % of critical damping of the rotor on the spring: gears are lightly damped.
-            sensor_damping: 0.04 * (c.stiffness * c.rotor_inertia * n * n).sqrt(),
+            // 10 % of critical damping of the rotor on the spring (harmonic drives and planetary
+            // gears show damping ratios of a few to ten percent).
+            sensor_damping: 0.2 * (c.stiffness * c.rotor_inertia * n * n).sqrt(),
             sensor_noise: base.sensor_noise * c.max_effort / 5.0,
             sensor_bias: base.sensor_bias * c.max_effort / 5.0,
             sensor_range: 1.5 * c.max_effort,

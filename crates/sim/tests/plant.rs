@@ -68,3 +68,77 @@ fn a_push_rolls_the_base_forward_without_sideslip() {
     assert!(q[1].abs() < 2e-3, "no sideslip: y = {}", q[1]);
     assert_eq!(p.contact_failures(), 0);
 }
+
+#[test]
+fn wheel_encoders_agree_with_the_rolling_base() {
+    // Rolling without slipping: the wheel contact points stay at rest, so the base's forward
+    // speed is R times the mean wheel speed, and odometry integrated from the wheel encoders
+    // follows the true path (up to the counts and the drives' spring twist).
+    let mut p = RobotPlant::new(&robot_file(), PlantSettings::default(), &[]).unwrap();
+    p.add_interaction(&Interaction {
+        link: "base_link".into(),
+        point: Vector3::new(0.15, 0.0, 0.05),
+        push: Push::Wrench {
+            force: Vector3::new(40.0, 0.0, 0.0),
+            torque: Vector3::new(0.0, 0.0, 2.0),
+        },
+        profile: Profile {
+            start: 0.05,
+            duration: 1.0,
+            ramp: 0.05,
+        },
+    })
+    .unwrap();
+    let names = p
+        .drive_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>();
+    let il = names.iter().position(|n| n == "l_wheel_joint").unwrap();
+    let ir = names.iter().position(|n| n == "r_wheel_joint").unwrap();
+    let jl = p.model().joint_id("l_wheel_joint").unwrap();
+    let jr = p.model().joint_id("r_wheel_joint").unwrap();
+    let (vl, vr) = (p.model().joints[jl].v_index, p.model().joints[jr].v_index);
+    let per_count = std::f64::consts::TAU / (8000.0 * 10.0);
+    let (r, w) = (0.07, 0.12);
+    let mut prev = (
+        p.sensors().encoder_counts[il],
+        p.sensors().encoder_counts[ir],
+    );
+    let (mut x, mut y, mut th) = (0.0, 0.0, 0.0);
+    let mut worst: f64 = 0.0;
+    for _ in 0..(1.5 / p.dt()) as usize {
+        p.step();
+        let v = p.v();
+        // The wheels turn with the base's pitch rate too (v[1], body frame).
+        worst = worst.max((v[3] - r * (v[vl] + v[vr] + 2.0 * v[1]) / 2.0).abs());
+        let c = (
+            p.sensors().encoder_counts[il],
+            p.sensors().encoder_counts[ir],
+        );
+        let (dl, dr) = (
+            (c.0 - prev.0) as f64 * per_count,
+            (c.1 - prev.1) as f64 * per_count,
+        );
+        prev = c;
+        let (ds, dth) = (r * (dl + dr) / 2.0, r * (dr - dl) / (2.0 * w));
+        x += ds * (th + 0.5 * dth).cos();
+        y += ds * (th + 0.5 * dth).sin();
+        th += dth;
+    }
+    assert!(
+        worst < 1e-5,
+        "contact points slip: forward speed differs from R·ω by {worst} m/s"
+    );
+    let q = p.q();
+    let yaw = 2.0 * q[5].atan2(q[6]);
+    let err = ((q[0] - x).powi(2) + (q[1] - y).powi(2)).sqrt();
+    assert!(q[0] > 0.5, "the push moves the robot: x = {}", q[0]);
+    assert!(
+        err < 2e-3,
+        "odometry ({x}, {y}) vs true ({}, {})",
+        q[0],
+        q[1]
+    );
+    assert!((yaw - th).abs() < 2e-3, "odometry yaw {th} vs true {yaw}");
+}

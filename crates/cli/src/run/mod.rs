@@ -26,9 +26,11 @@ use toml::{Table, Value};
 
 pub mod error;
 pub mod iju;
+pub mod interaction;
 pub mod output;
 pub mod plot;
 pub mod progress;
+pub mod robot_loop;
 pub mod scenario;
 
 use error::RunError;
@@ -93,6 +95,11 @@ pub const KINDS: &[Kind] = &[
         name: "iju-torque-step",
         defaults: iju::step_defaults,
         run: iju::run_step,
+    },
+    Kind {
+        name: "interaction",
+        defaults: interaction::defaults,
+        run: interaction::run,
     },
 ];
 

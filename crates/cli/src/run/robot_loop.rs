@@ -31,6 +31,10 @@ pub struct LoopSettings {
     pub observer: bool,
     /// Cut-off of the controller's joint-velocity estimate from the encoders [rad/s].
     pub velocity_cutoff: f64,
+    /// Cut-off of the wheel-speed estimate of the odometry [rad/s]: lower than the joints', as
+    /// the wheel encoders sit on the motors behind a compliant gear whose resonance must stay
+    /// out of the base's velocity feedback.
+    pub wheel_velocity_cutoff: f64,
     /// The plant.
     pub plant: PlantSettings,
 }
@@ -43,6 +47,7 @@ impl Default for LoopSettings {
             observer_cutoff: 630.0,
             observer: true,
             velocity_cutoff: 300.0,
+            wheel_velocity_cutoff: 60.0,
             plant: PlantSettings::default(),
         }
     }
@@ -74,7 +79,6 @@ struct Odometry {
     w: f64,
 }
 
-
 /// The whole robot in closed loop.
 pub struct RobotLoop {
     /// The plant (truth: evaluation only).
@@ -102,6 +106,8 @@ pub struct RobotLoop {
     pub gid_safe: u64,
     /// IJU periods in which some unit saturated its torque.
     pub iju_saturations: u64,
+    /// Per drive, the periods in which its IJU saturated.
+    pub drive_saturations: Vec<u64>,
 }
 
 impl RobotLoop {
@@ -117,7 +123,10 @@ impl RobotLoop {
         let rf = RobotFile::read(robot_toml).map_err(|e| RunError::invalid("robot", e))?;
         let cm = &robot.model;
         if q0.len() != cm.nq {
-            return Err(RunError::invalid("initial posture", format!("{} values for nq = {}", q0.len(), cm.nq)));
+            return Err(RunError::invalid(
+                "initial posture",
+                format!("{} values for nq = {}", q0.len(), cm.nq),
+            ));
         }
         // The plant starts at the same posture (body joints by name), base at the origin.
         let initial: Vec<(String, f64)> = cm
@@ -127,15 +136,26 @@ impl RobotLoop {
             .filter(|j| j.nq() == 1)
             .map(|j| (j.name.clone(), q0[j.q_index]))
             .collect();
-        let plant = RobotPlant::new(robot_toml, settings.plant.clone(), &initial).map_err(|e| RunError::invalid("plant", e))?;
+        let plant = RobotPlant::new(robot_toml, settings.plant.clone(), &initial)
+            .map_err(|e| RunError::invalid("plant", e))?;
         let steps = settings.board_dt / plant.dt();
         if (steps - steps.round()).abs() > 1e-6 || steps.round() < 1.0 {
-            return Err(RunError::invalid("plant.dt", format!("{} s must divide the board period {} s", plant.dt(), settings.board_dt)));
+            return Err(RunError::invalid(
+                "plant.dt",
+                format!(
+                    "{} s must divide the board period {} s",
+                    plant.dt(),
+                    settings.board_dt
+                ),
+            ));
         }
         let mut boards = Vec::new();
         let mut wheels = [usize::MAX; 2];
         for (k, name) in plant.drive_names().iter().enumerate() {
-            let entry = rf.joints.get(*name).ok_or_else(|| RunError::invalid("robot", format!("joint '{name}' missing")))?;
+            let entry = rf
+                .joints
+                .get(*name)
+                .ok_or_else(|| RunError::invalid("robot", format!("joint '{name}' missing")))?;
             let class = &rf.actuators[&entry.actuator];
             let counts_per_rev = class.encoder_counts as f64 * class.gear_ratio;
             let ctrl_joint = cm.joint_id(name);
@@ -150,10 +170,14 @@ impl RobotLoop {
                     inertia: entry.inertia.unwrap_or(0.01),
                     viscosity: entry.viscosity.unwrap_or(0.0),
                     // The designer's catalogue value of the reflected rotor inertia, 10 % off.
-                    nominal_inertia: 0.9 * class.rotor_inertia * class.gear_ratio * class.gear_ratio,
+                    nominal_inertia: 0.9
+                        * class.rotor_inertia
+                        * class.gear_ratio
+                        * class.gear_ratio,
                     observer_cutoff: settings.observer_cutoff,
                     velocity_filter_cutoff: 2000.0,
-                    encoder_counts_per_rev: (class.encoder_counts as f64 * class.gear_ratio).round() as u32,
+                    encoder_counts_per_rev: (class.encoder_counts as f64 * class.gear_ratio).round()
+                        as u32,
                     torque_limit: class.max_effort,
                     velocity_limit: class.max_velocity,
                     velocity_limit_gain: 100.0,
@@ -163,7 +187,8 @@ impl RobotLoop {
                     stuck_time: 0.05,
                     safe_damping: 0.1 * class.max_effort,
                 };
-                let mut u = Iju::new(p).map_err(|e| RunError::invalid(format!("IJU of {name}"), e))?;
+                let mut u =
+                    Iju::new(p).map_err(|e| RunError::invalid(format!("IJU of {name}"), e))?;
                 if !settings.observer {
                     u.set_mode(gid_iju::Mode::ObserverOff);
                 }
@@ -182,7 +207,10 @@ impl RobotLoop {
             });
         }
         if wheels.contains(&usize::MAX) {
-            return Err(RunError::invalid("robot", "the wheel joints have no drives"));
+            return Err(RunError::invalid(
+                "robot",
+                "the wheel joints have no drives",
+            ));
         }
         let nd = boards.len();
         let mut lp = RobotLoop {
@@ -210,6 +238,7 @@ impl RobotLoop {
             gid_cycles: 0,
             gid_safe: 0,
             iju_saturations: 0,
+            drive_saturations: vec![0; nd],
             ctrl,
             robot,
         };
@@ -226,11 +255,6 @@ impl RobotLoop {
     /// The controller's estimate of its configuration (encoders and odometry).
     pub fn estimated_q(&self) -> &[f64] {
         &self.q
-    }
-
-    /// The controller's estimate of its velocity.
-    pub fn estimated_v(&self) -> &[f64] {
-        &self.v
     }
 
     /// Last GID joint torques (controller order).
@@ -252,7 +276,7 @@ impl RobotLoop {
     pub fn tick(&mut self) {
         let dt = self.settings.board_dt;
         self.estimate(dt);
-        if self.ticks % self.settings.gid_every as u64 == 0 {
+        if self.ticks.is_multiple_of(self.settings.gid_every as u64) {
             let t0 = Instant::now();
             match self.ctrl.compute(&self.q, &self.v) {
                 Ok(out) => {
@@ -281,9 +305,11 @@ impl RobotLoop {
     }
 
     fn estimate(&mut self, dt: f64) {
-        let a = (-self.settings.velocity_cutoff * dt).exp();
+        let a_joint = (-self.settings.velocity_cutoff * dt).exp();
+        let a_wheel = (-self.settings.wheel_velocity_cutoff * dt).exp();
         let sensors: &Sensors = self.plant.sensors();
         for (k, b) in self.boards.iter_mut().enumerate() {
+            let a = if b.ctrl_v.is_some() { a_joint } else { a_wheel };
             let c = sensors.encoder_counts[k];
             let delta = c.wrapping_sub(b.prev_counts) as f64;
             b.prev_counts = c;
@@ -331,6 +357,9 @@ impl RobotLoop {
                         joint_torque: sensors.joint_torque[k],
                     });
                     saturated |= out.saturated;
+                    if out.saturated {
+                        self.drive_saturations[k] += 1;
+                    }
                     out.torque
                 }
                 None => tau_a,
@@ -339,5 +368,59 @@ impl RobotLoop {
         if saturated {
             self.iju_saturations += 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::interaction::{build_loop, defaults, InteractionScenario};
+    use gid_sim::plant::{Interaction, Profile, Push};
+    use nalgebra::Vector3;
+
+    #[test]
+    fn odometry_follows_the_true_base_in_closed_loop() {
+        let sc: InteractionScenario = toml::Value::Table(defaults()).try_into().unwrap();
+        let (mut lp, _) = build_loop(&sc.robot, &sc.gains, &sc.plant, true, vec![]).unwrap();
+        lp.plant
+            .add_interaction(&Interaction {
+                link: "base_link".into(),
+                point: Vector3::new(0.2, 0.0, 0.05),
+                push: Push::Wrench {
+                    force: Vector3::new(40.0, 0.0, 0.0),
+                    torque: Vector3::zeros(),
+                },
+                profile: Profile {
+                    start: 0.2,
+                    duration: 1.0,
+                    ramp: 0.1,
+                },
+            })
+            .unwrap();
+        for k in 0..6000 {
+            lp.tick();
+            if k % 500 == 0 {
+                let q = lp.plant.q();
+                let yaw = 2.0 * q[5].atan2(q[6]);
+                let e = lp.estimated_q();
+                eprintln!(
+                    "t {:.3} true ({:.5}, {:.5}, {:.5}) odom ({:.5}, {:.5}, {:.5})",
+                    lp.time(),
+                    q[0],
+                    q[1],
+                    yaw,
+                    e[0],
+                    e[1],
+                    e[2]
+                );
+            }
+        }
+        let q = lp.plant.q();
+        let e = lp.estimated_q();
+        assert!(
+            (q[0] - e[0]).abs() < 2e-3 && (q[1] - e[1]).abs() < 2e-3,
+            "odometry {:?} vs true {:?}",
+            &e[..3],
+            &q[..3]
+        );
     }
 }

@@ -33,6 +33,10 @@ pub const BUILTINS: &[Builtin] = &[
         name: "iju-torque-step",
         text: include_str!("../../../../scenarios/iju-torque-step.toml"),
     },
+    Builtin {
+        name: "interaction",
+        text: include_str!("../../../../scenarios/interaction.toml"),
+    },
 ];
 
 /// A scenario as read, before defaults and overrides.

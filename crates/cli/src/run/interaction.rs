@@ -1,0 +1,735 @@
+//! The experiment of section VI-B: whole-body cooperative physical interaction. The head and
+//! both hands are softly held in world coordinates by impedance (top level), a weak joint-space
+//! position objective over the body and the base holds the redundancy near the initial posture
+//! (below), gravity compensation lowest. A human pushes the base, twists it, and pulls the right
+//! hand; the checks say whether the base yields while the hands and head keep their poses, and
+//! whether everything comes back and settles.
+
+use std::path::PathBuf;
+
+use gid_control::robot::Robot;
+use gid_control::{JointSet, Objective, PerAxis, Space, Task, TaskId};
+use gid_rbd::Se3;
+use gid_sim::plant::{Interaction, PlantSettings, Profile, Push};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use toml::Table;
+
+use super::error::RunError;
+use super::output::{Check, Log, Metrics};
+use super::plot::{Legend, Plot, Series};
+use super::progress::Progress;
+use super::robot_loop::{LoopSettings, RobotLoop};
+use super::{Context, Outcome};
+
+/// Gains of the controller's tasks (eq. 4, per unit operational inertia).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gains {
+    /// Hands: stiffness [1/s²] and damping [1/s].
+    pub k_hand: f64,
+    /// Hands damping [1/s].
+    pub d_hand: f64,
+    /// Hands: orientation stiffness [1/s²].
+    pub k_hand_rot: f64,
+    /// Hands: orientation damping [1/s].
+    pub d_hand_rot: f64,
+    /// Head position stiffness [1/s²].
+    pub k_head: f64,
+    /// Head position damping [1/s].
+    pub d_head: f64,
+    /// Head orientation stiffness [1/s²].
+    pub k_head_rot: f64,
+    /// Head orientation damping [1/s].
+    pub d_head_rot: f64,
+    /// Largest head force of the impedance (eq. 3) [N].
+    pub head_max_force: f64,
+    /// Largest head moment of the impedance (eq. 3) [N·m].
+    pub head_max_moment: f64,
+    /// Body joints' weak position objective: stiffness [1/s²].
+    pub k_posture: f64,
+    /// Body joints' damping [1/s].
+    pub d_posture: f64,
+    /// Base (wheel-equivalent joint) position objective, `[yaw, forward]` stiffness [1/s²].
+    pub k_base: [f64; 2],
+    /// Base damping `[yaw, forward]` [1/s].
+    pub d_base: [f64; 2],
+}
+
+/// The plant's settings in a scenario (`[plant]`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Multibody step [s] (divides the 250 µs board period).
+    pub dt: f64,
+    /// Wheel-floor friction coefficient.
+    pub wheel_friction: f64,
+    /// Scale of every link's mass and inertia in the plant only.
+    pub mass_scale: f64,
+    /// Scale of every drive's hidden friction.
+    pub friction_scale: f64,
+    /// Sensor noise seed.
+    pub seed: u64,
+}
+
+impl PlantConfig {
+    fn settings(&self) -> PlantSettings {
+        PlantSettings {
+            dt: self.dt,
+            wheel_friction: self.wheel_friction,
+            mass_scale: self.mass_scale,
+            friction_scale: self.friction_scale,
+            seed: self.seed,
+            ..PlantSettings::default()
+        }
+    }
+}
+
+/// A scripted push: a force, a moment, or both, on a link at a point, with a time profile.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushConfig {
+    /// The link pushed.
+    pub link: String,
+    /// Point of application in the link frame [m].
+    pub point: [f64; 3],
+    /// Force, world axes [N].
+    pub force: [f64; 3],
+    /// Moment, world axes [N·m].
+    pub torque: [f64; 3],
+    /// Start [s].
+    pub start: f64,
+    /// Duration [s].
+    pub duration: f64,
+    /// Ramp at each end [s].
+    pub ramp: f64,
+}
+
+impl PushConfig {
+    fn interaction(&self) -> Interaction {
+        Interaction {
+            link: self.link.clone(),
+            point: Vector3::from(self.point),
+            push: Push::Wrench {
+                force: Vector3::from(self.force),
+                torque: Vector3::from(self.torque),
+            },
+            profile: Profile {
+                start: self.start,
+                duration: self.duration,
+                ramp: self.ramp,
+            },
+        }
+    }
+    fn end(&self) -> f64 {
+        self.start + self.duration
+    }
+}
+
+/// Thresholds of the checks.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checks {
+    /// Largest hand position error while the base is pushed or twisted [m].
+    pub hand_position: f64,
+    /// Largest hand orientation error then [deg].
+    pub hand_orientation_deg: f64,
+    /// Largest head position error during every event [m].
+    pub head_position: f64,
+    /// Largest head orientation error then [deg].
+    pub head_orientation_deg: f64,
+    /// Smallest base travel under the push [m].
+    pub push_base_travel: f64,
+    /// Smallest base rotation under the twist [deg].
+    pub twist_base_rotation_deg: f64,
+    /// Smallest right-hand displacement under the pull [m].
+    pub pull_hand_travel: f64,
+    /// Smallest base travel under the pull [m].
+    pub pull_base_travel: f64,
+    /// Largest hand position error `return_time` after each release [m].
+    pub return_position: f64,
+    /// Time after each release at which the hands must be back [s].
+    pub return_time: f64,
+    /// Largest ratio of the kinetic energy at `return_time` after a release to its peak after it.
+    pub settle_energy_ratio: f64,
+    /// Smallest real-time factor of the whole closed loop.
+    pub real_time_factor: f64,
+}
+
+/// The `interaction` scenario.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionScenario {
+    /// `interaction`.
+    pub kind: String,
+    /// One sentence.
+    pub description: String,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// The robot file (relative to the working directory or the repository).
+    pub robot: String,
+    /// Whether the IJUs' disturbance observers run.
+    pub observer: bool,
+    /// Log rate [Hz].
+    pub log_rate: f64,
+    /// Controller gains.
+    pub gains: Gains,
+    /// Plant settings.
+    pub plant: PlantConfig,
+    /// The push on the base.
+    pub push: PushConfig,
+    /// The twist of the base.
+    pub twist: PushConfig,
+    /// The pull on the right hand.
+    pub pull: PushConfig,
+    /// Check thresholds.
+    pub checks: Checks,
+}
+
+/// Defaults of `interaction`.
+pub fn defaults() -> Table {
+    let s = InteractionScenario {
+        kind: "interaction".into(),
+        description: String::new(),
+        duration: 16.0,
+        robot: "robots/mobile21.toml".into(),
+        observer: true,
+        log_rate: 100.0,
+        gains: Gains {
+            k_hand: 100.0,
+            d_hand: 20.0,
+            k_hand_rot: 100.0,
+            d_hand_rot: 20.0,
+            k_head: 100.0,
+            d_head: 20.0,
+            k_head_rot: 100.0,
+            d_head_rot: 20.0,
+            head_max_force: 10.0,
+            head_max_moment: 1.0,
+            k_posture: 4.0,
+            d_posture: 4.0,
+            k_base: [20.0, 10.0],
+            d_base: [9.0, 6.0],
+        },
+        plant: PlantConfig {
+            dt: 250e-6,
+            wheel_friction: 0.9,
+            mass_scale: 1.0,
+            friction_scale: 1.0,
+            seed: 1,
+        },
+        push: PushConfig {
+            link: "base_link".into(),
+            point: [0.2, 0.0, 0.05],
+            force: [40.0, 0.0, 0.0],
+            torque: [0.0; 3],
+            start: 1.0,
+            duration: 2.0,
+            ramp: 0.1,
+        },
+        twist: PushConfig {
+            link: "base_link".into(),
+            point: [0.0; 3],
+            force: [0.0; 3],
+            torque: [0.0, 0.0, 6.0],
+            start: 6.0,
+            duration: 2.0,
+            ramp: 0.1,
+        },
+        pull: PushConfig {
+            link: "r_palm".into(),
+            point: [0.0; 3],
+            force: [15.0, 0.0, 0.0],
+            torque: [0.0; 3],
+            start: 11.0,
+            duration: 2.0,
+            ramp: 0.1,
+        },
+        checks: Checks {
+            hand_position: 0.02,
+            hand_orientation_deg: 3.0,
+            head_position: 0.02,
+            head_orientation_deg: 3.0,
+            push_base_travel: 0.05,
+            twist_base_rotation_deg: 5.0,
+            pull_hand_travel: 0.03,
+            pull_base_travel: 0.01,
+            return_position: 0.005,
+            return_time: 3.0,
+            settle_energy_ratio: 0.25,
+            real_time_factor: 10.0,
+        },
+    };
+    toml::Table::try_from(&s).unwrap_or_default()
+}
+
+/// A path as given, or else relative to the repository this binary was built from.
+pub fn resolve_path(p: &str) -> PathBuf {
+    let given = PathBuf::from(p);
+    if given.exists() || given.is_absolute() {
+        return given;
+    }
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(p);
+    if repo.exists() {
+        repo
+    } else {
+        given
+    }
+}
+
+/// The section VI-B task set with the scenario's gains.
+fn tasks(g: &Gains) -> Vec<Task> {
+    // Pose rows are [rx, ry, rz, x, y, z]: orientation gains first.
+    let pose = |name: &str, frame: &str, k: f64, d: f64, kr: f64, dr: f64| {
+        Task::new(name, Space::pose(frame))
+            .level(2)
+            .objective(Objective::Impedance {
+                stiffness: PerAxis::Each(vec![kr, kr, kr, k, k, k]),
+                damping: PerAxis::Each(vec![dr, dr, dr, d, d, d]),
+            })
+    };
+    let (mf, mm) = (g.head_max_force, g.head_max_moment);
+    let head_bound = vec![mm, mm, mm, mf, mf, mf];
+    vec![
+        pose(
+            "head",
+            "head",
+            g.k_head,
+            g.d_head,
+            g.k_head_rot,
+            g.d_head_rot,
+        )
+        .bounds(
+            PerAxis::Each(head_bound.iter().map(|x| -x).collect()),
+            PerAxis::Each(head_bound.clone()),
+        ),
+        pose(
+            "l_hand",
+            "l_palm",
+            g.k_hand,
+            g.d_hand,
+            g.k_hand_rot,
+            g.d_hand_rot,
+        ),
+        pose(
+            "r_hand",
+            "r_palm",
+            g.k_hand,
+            g.d_hand,
+            g.k_hand_rot,
+            g.d_hand_rot,
+        ),
+        Task::new("posture", Space::Joints(JointSet::Body))
+            .level(1)
+            .objective(Objective::impedance(g.k_posture, g.d_posture)),
+        Task::new("base", Space::joints(&["root_joint"]))
+            .level(1)
+            .objective(Objective::Impedance {
+                stiffness: PerAxis::Each(g.k_base.to_vec()),
+                damping: PerAxis::Each(g.d_base.to_vec()),
+            }),
+    ]
+}
+
+/// Position and orientation error [m, deg] of `pose` from `target`.
+fn pose_error(pose: &Se3, target: &Se3) -> (f64, f64) {
+    let dp = (pose.trans - target.trans).norm();
+    let r = target.rot.transpose() * pose.rot;
+    let angle = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0).acos();
+    (dp, angle.to_degrees())
+}
+
+fn yaw(rot: &nalgebra::Matrix3<f64>) -> f64 {
+    rot[(1, 0)].atan2(rot[(0, 0)])
+}
+
+/// Builds the closed loop for a scenario's robot, gains and plant.
+pub fn build_loop(
+    robot_file: &str,
+    gains: &Gains,
+    plant: &PlantConfig,
+    observer: bool,
+    extra: Vec<Task>,
+) -> Result<(RobotLoop, Vec<f64>), RunError> {
+    let toml_path = resolve_path(robot_file);
+    let rf =
+        gid_sim::robot::RobotFile::read(&toml_path).map_err(|e| RunError::invalid("robot", e))?;
+    let urdf = toml_path
+        .parent()
+        .unwrap_or(std::path::Path::new("."))
+        .join(&rf.urdf);
+    let robot = Robot::load(&urdf, &toml_path).map_err(|e| RunError::invalid("robot", e))?;
+    let q0 = robot.reaching_posture();
+    let mut b = robot.builder();
+    for t in tasks(gains).into_iter().chain(extra) {
+        b.add_task(t);
+    }
+    let mut ctrl = b.build().map_err(|e| RunError::invalid("controller", e))?;
+    ctrl.set_targets_from_state(&q0)
+        .map_err(|e| RunError::invalid("controller", e))?;
+    let settings = LoopSettings {
+        observer,
+        plant: plant.settings(),
+        ..LoopSettings::default()
+    };
+    let lp = RobotLoop::new(&toml_path, settings, &q0, robot, ctrl)?;
+    Ok((lp, q0))
+}
+
+/// Runs `interaction`.
+pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
+    let sc: InteractionScenario = toml::Value::Table(table.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| RunError::invalid("scenario", e.message()))?;
+    let (mut lp, q0) = build_loop(&sc.robot, &sc.gains, &sc.plant, sc.observer, vec![])?;
+    for p in [&sc.push, &sc.twist, &sc.pull] {
+        lp.plant
+            .add_interaction(&p.interaction())
+            .map_err(|e| RunError::invalid("interaction", e))?;
+    }
+    let id = |name: &str| -> Result<TaskId, RunError> {
+        lp.ctrl
+            .task(name)
+            .ok_or_else(|| RunError::invalid("controller", format!("no task {name}")))
+    };
+    let (head_id, lh_id, rh_id) = (id("head")?, id("l_hand")?, id("r_hand")?);
+    // Targets in the world: where the controller put them from its initial estimate.
+    let mut target = |tid| {
+        lp.ctrl
+            .task_pose(tid, &q0)
+            .map_err(|e| RunError::invalid("controller", e))
+    };
+    let (mut t_head, mut t_lh, mut t_rh) = (target(head_id)?, target(lh_id)?, target(rh_id)?);
+    let pm = lp.plant.model();
+    let frame = |n: &str| {
+        pm.frame_id(n)
+            .ok_or_else(|| RunError::invalid("robot", format!("no frame {n}")))
+    };
+    let (f_head, f_lh, f_rh, f_base) = (
+        frame("head")?,
+        frame("l_palm")?,
+        frame("r_palm")?,
+        frame("base_link")?,
+    );
+
+    let headers = [
+        "t [s]",
+        "base_x [m]",
+        "base_y [m]",
+        "base_yaw [rad]",
+        "odom_x [m]",
+        "odom_y [m]",
+        "odom_yaw [rad]",
+        "l_hand_err [m]",
+        "l_hand_rot_err [deg]",
+        "r_hand_err [m]",
+        "r_hand_rot_err [deg]",
+        "head_err [m]",
+        "head_rot_err [deg]",
+        "r_hand_disp [m]",
+        "kinetic_energy [J]",
+        "push_force [N]",
+        "twist_torque [N m]",
+        "pull_force [N]",
+        "tau_waist [N m]",
+        "tau_l_shoulder_pitch [N m]",
+        "tau_r_shoulder_pitch [N m]",
+        "tau_l_wheel [N m]",
+        "tau_r_wheel [N m]",
+        "base_pitch [rad]",
+        "base_z [m]",
+        "head_err_est [m]",
+        "head_rot_err_est [deg]",
+    ];
+    let mut log = Log::new(headers);
+    let board_dt = 250e-6;
+    let steps = (sc.duration / board_dt).round() as usize;
+    let log_every = ((1.0 / sc.log_rate) / board_dt).round().max(1.0) as usize;
+    log.reserve(steps / log_every + 1);
+    let waist = lp
+        .robot
+        .model
+        .joint_id("waist_pitch")
+        .map(|j| lp.robot.model.joints[j].v_index);
+    let lsp = lp
+        .robot
+        .model
+        .joint_id("l_shoulder_pitch")
+        .map(|j| lp.robot.model.joints[j].v_index);
+    let rsp = lp
+        .robot
+        .model
+        .joint_id("r_shoulder_pitch")
+        .map(|j| lp.robot.model.joints[j].v_index);
+    let mut progress = Progress::new(&ctx.name, sc.duration);
+    let wall = std::time::Instant::now();
+    let base0 = lp.plant.frame_pose(f_base);
+    // The controller's wheel-equivalent joint lives in the floor plane at the axle height: its
+    // world is the plant's lowered by the base height.
+    for t in [&mut t_head, &mut t_lh, &mut t_rh] {
+        t.trans.z += base0.trans.z;
+    }
+    let mut rows: Vec<[f64; 27]> = Vec::with_capacity(steps / log_every + 1);
+    for k in 0..steps {
+        lp.tick();
+        if k % log_every == 0 || k + 1 == steps {
+            let t = lp.time();
+            let base = lp.plant.frame_pose(f_base);
+            let (eh, rh_) = pose_error(&lp.plant.frame_pose(f_head), &t_head);
+            let (el, rl) = pose_error(&lp.plant.frame_pose(f_lh), &t_lh);
+            let rpose = lp.plant.frame_pose(f_rh);
+            let (er, rr) = pose_error(&rpose, &t_rh);
+            let ke = lp.plant.kinetic_energy();
+            let qe = lp.estimated_q().to_vec();
+            let mut hp = lp.ctrl.task_pose(head_id, &qe).unwrap_or(Se3::identity());
+            hp.trans.z += base0.trans.z;
+            let est_head = pose_error(&hp, &t_head);
+            let q = lp.estimated_q();
+            let tau = lp.gid_torques();
+            let pick = |i: Option<usize>| i.map_or(f64::NAN, |i| tau[i]);
+            let w = lp.wheel_torques();
+            let row = [
+                t,
+                base.trans.x,
+                base.trans.y,
+                yaw(&base.rot),
+                q[0],
+                q[1],
+                q[2],
+                el,
+                rl,
+                er,
+                rr,
+                eh,
+                rh_,
+                (rpose.trans - t_rh.trans).norm(),
+                ke,
+                sc.push.force[0] * sc.push.interaction().profile.at(t),
+                sc.twist.torque[2] * sc.twist.interaction().profile.at(t),
+                sc.pull.force[0] * sc.pull.interaction().profile.at(t),
+                pick(waist),
+                pick(lsp),
+                pick(rsp),
+                w[0],
+                w[1],
+                (-base.rot[(2, 0)]).asin(),
+                base.trans.z,
+                est_head.0,
+                est_head.1,
+            ];
+            log.push(&row)?;
+            rows.push(row);
+        }
+        if k % 400 == 0 {
+            progress.advance(400.0 * board_dt);
+        }
+    }
+    progress.finish();
+    let wall_s = wall.elapsed().as_secs_f64();
+    let rtf = sc.duration / wall_s;
+
+    // Evaluation over time windows of the log.
+    let col = |c: usize| rows.iter().map(move |r| (r[0], r[c]));
+    let max_in = |c: usize, a: f64, b: f64| {
+        col(c)
+            .filter(|(t, _)| *t >= a && *t <= b)
+            .map(|(_, v)| v)
+            .fold(0.0, f64::max)
+    };
+    let at = |c: usize, t0: f64| col(c).find(|(t, _)| *t >= t0).map_or(f64::NAN, |(_, v)| v);
+    let travel = |a: f64, b: f64| {
+        rows.iter()
+            .filter(|r| r[0] >= a && r[0] <= b)
+            .map(|r| ((r[1] - base0.trans.x).powi(2) + (r[2] - base0.trans.y).powi(2)).sqrt())
+            .fold(0.0, f64::max)
+    };
+    let yaw0 = yaw(&base0.rot);
+    let rotation = |a: f64, b: f64| {
+        rows.iter()
+            .filter(|r| r[0] >= a && r[0] <= b)
+            .map(|r| (r[3] - yaw0).abs())
+            .fold(0.0, f64::max)
+    };
+    let c = &sc.checks;
+    let mut checks = Vec::new();
+    let mut metrics = Metrics::default();
+    for (name, ev) in [("push", &sc.push), ("twist", &sc.twist), ("pull", &sc.pull)] {
+        let (a, b) = (ev.start, ev.end());
+        let hand_p = max_in(7, a, b).max(if name == "pull" { 0.0 } else { max_in(9, a, b) });
+        let hand_r = max_in(8, a, b).max(if name == "pull" {
+            0.0
+        } else {
+            max_in(10, a, b)
+        });
+        metrics.set(&format!("{name}_base_travel_m"), travel(a, b));
+        metrics.set(
+            &format!("{name}_base_rotation_deg"),
+            rotation(a, b).to_degrees(),
+        );
+        metrics.set(&format!("{name}_hand_position_error_max_m"), hand_p);
+        metrics.set(&format!("{name}_hand_orientation_error_max_deg"), hand_r);
+        checks.push(Check::at_most(
+            format!("{name}_head_position_error_max_m"),
+            max_in(11, a, b),
+            c.head_position,
+        ));
+        checks.push(Check::at_most(
+            format!("{name}_head_orientation_error_max_deg"),
+            max_in(12, a, b),
+            c.head_orientation_deg,
+        ));
+        if name == "pull" {
+            checks.push(Check::at_most(
+                "pull_left_hand_position_error_max_m",
+                hand_p,
+                c.hand_position,
+            ));
+            checks.push(Check::at_least(
+                "pull_right_hand_travel_m",
+                max_in(13, a, b),
+                c.pull_hand_travel,
+            ));
+            checks.push(Check::at_least(
+                "pull_base_travel_m",
+                travel(a, b),
+                c.pull_base_travel,
+            ));
+        } else {
+            checks.push(Check::at_most(
+                format!("{name}_hand_position_error_max_m"),
+                hand_p,
+                c.hand_position,
+            ));
+            checks.push(Check::at_most(
+                format!("{name}_hand_orientation_error_max_deg"),
+                hand_r,
+                c.hand_orientation_deg,
+            ));
+        }
+        if name == "push" {
+            checks.push(Check::at_least(
+                "push_base_travel_m",
+                travel(a, b),
+                c.push_base_travel,
+            ));
+        }
+        if name == "twist" {
+            checks.push(Check::at_least(
+                "twist_base_rotation_deg",
+                rotation(a, b).to_degrees(),
+                c.twist_base_rotation_deg,
+            ));
+        }
+        let back = b + c.return_time;
+        let ret = at(7, back).max(at(9, back));
+        checks.push(Check::at_most(
+            format!("{name}_hands_error_after_return_m"),
+            ret,
+            c.return_position,
+        ));
+        let peak = max_in(14, b, back);
+        let late = at(14, back);
+        let ratio = if peak > 1e-6 { late / peak } else { 0.0 };
+        metrics.set(&format!("{name}_kinetic_energy_peak_after_release_j"), peak);
+        checks.push(Check::at_most(
+            format!("{name}_kinetic_energy_ratio_after_return"),
+            ratio,
+            c.settle_energy_ratio,
+        ));
+    }
+    checks.push(Check::at_least("real_time_factor", rtf, c.real_time_factor));
+    metrics.set("gid_cycles", lp.gid_cycles as f64);
+    metrics.set("gid_safe_cycles", lp.gid_safe as f64);
+    metrics.set(
+        "gid_mean_us",
+        1e6 * lp.gid_wall / lp.gid_cycles.max(1) as f64,
+    );
+    metrics.set("iju_saturated_periods", lp.iju_saturations as f64);
+    let names = lp
+        .plant
+        .drive_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>();
+    let sat: serde_json::Map<String, serde_json::Value> = names
+        .iter()
+        .zip(&lp.drive_saturations)
+        .filter(|(_, &n)| n > 0)
+        .map(|(name, &n)| (name.clone(), serde_json::Value::from(n)))
+        .collect();
+    metrics.set_value(
+        "iju_saturated_periods_by_joint",
+        serde_json::Value::Object(sat),
+    );
+    metrics.set("contact_failures", lp.plant.contact_failures() as f64);
+    metrics.set("closed_loop_real_time_factor", rtf);
+
+    let series = |c: usize, label: &str| Series::solid(label, col(c).collect());
+    let plots = vec![
+        Plot {
+            file: "task_errors.png".into(),
+            title: "Hands and head: position error from their world targets".into(),
+            x_label: "t [s]".into(),
+            y_label: "error [m]".into(),
+            series: vec![
+                series(7, "left hand"),
+                series(9, "right hand"),
+                series(11, "head"),
+            ],
+            y_range: None,
+            legend: Legend::UpperLeft,
+        },
+        Plot {
+            file: "base_motion.png".into(),
+            title: "Base: true motion and odometry".into(),
+            x_label: "t [s]".into(),
+            y_label: "x, y [m]; yaw [rad]".into(),
+            series: vec![
+                series(1, "x"),
+                series(2, "y"),
+                series(3, "yaw"),
+                Series::dashed("odometry x", col(4).collect()),
+                Series::dashed("odometry yaw", col(6).collect()),
+            ],
+            y_range: None,
+            legend: Legend::UpperLeft,
+        },
+        Plot {
+            file: "joint_torques.png".into(),
+            title: "GID torques".into(),
+            x_label: "t [s]".into(),
+            y_label: "torque [N m]".into(),
+            series: vec![
+                series(18, "waist pitch"),
+                series(19, "left shoulder pitch"),
+                series(20, "right shoulder pitch"),
+                series(21, "left wheel"),
+                series(22, "right wheel"),
+            ],
+            y_range: None,
+            legend: Legend::UpperLeft,
+        },
+        Plot {
+            file: "interaction_forces.png".into(),
+            title: "Human interaction".into(),
+            x_label: "t [s]".into(),
+            y_label: "force [N]; torque [N m]".into(),
+            series: vec![
+                series(15, "push on base (x)"),
+                series(16, "twist of base (z)"),
+                series(17, "pull on right hand (x)"),
+            ],
+            y_range: None,
+            legend: Legend::UpperLeft,
+        },
+    ];
+    Ok(Outcome {
+        metrics,
+        checks,
+        log,
+        plots,
+        simulated_s: sc.duration,
+    })
+}
