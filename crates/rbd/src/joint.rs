@@ -214,10 +214,51 @@ impl JointKind {
     }
 }
 
+/// The unit quaternion `[x, y, z, w]` of a rotation matrix, in closed form (Shepperd's method:
+/// the largest of the four candidate pivots keeps it well conditioned). Unlike an iterative
+/// projection it always terminates, even on a non-finite matrix (the result is then NaN).
+pub fn quaternion_from_rotation(r: &Matrix3<f64>) -> nalgebra::Vector4<f64> {
+    let t = r.trace();
+    let (x, y, z, w) = if t > 0.0 {
+        let s = (t + 1.0).sqrt() * 2.0;
+        (
+            (r[(2, 1)] - r[(1, 2)]) / s,
+            (r[(0, 2)] - r[(2, 0)]) / s,
+            (r[(1, 0)] - r[(0, 1)]) / s,
+            0.25 * s,
+        )
+    } else if r[(0, 0)] > r[(1, 1)] && r[(0, 0)] > r[(2, 2)] {
+        let s = (1.0 + r[(0, 0)] - r[(1, 1)] - r[(2, 2)]).sqrt() * 2.0;
+        (
+            0.25 * s,
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            (r[(0, 2)] + r[(2, 0)]) / s,
+            (r[(2, 1)] - r[(1, 2)]) / s,
+        )
+    } else if r[(1, 1)] > r[(2, 2)] {
+        let s = (1.0 + r[(1, 1)] - r[(0, 0)] - r[(2, 2)]).sqrt() * 2.0;
+        (
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            0.25 * s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+            (r[(0, 2)] - r[(2, 0)]) / s,
+        )
+    } else {
+        let s = (1.0 + r[(2, 2)] - r[(0, 0)] - r[(1, 1)]).sqrt() * 2.0;
+        (
+            (r[(0, 2)] + r[(2, 0)]) / s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+            0.25 * s,
+            (r[(1, 0)] - r[(0, 1)]) / s,
+        )
+    };
+    let v = nalgebra::Vector4::new(x, y, z, w);
+    v / v.norm()
+}
+
 fn write_free(m: &Se3, q_prev: &[f64], out: &mut [f64]) {
-    let quat = UnitQuaternion::from_matrix(&m.rot);
-    let mut c = quat.coords; // [x, y, z, w]
-                             // Keep the hemisphere of the previous quaternion so that small steps stay small.
+    let mut c = quaternion_from_rotation(&m.rot); // [x, y, z, w]
+                                                  // Keep the hemisphere of the previous quaternion so that small steps stay small.
     let prev = nalgebra::Vector4::new(q_prev[3], q_prev[4], q_prev[5], q_prev[6]);
     if c.dot(&prev) < 0.0 {
         c = -c;
@@ -234,6 +275,27 @@ fn write_free(m: &Se3, q_prev: &[f64], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quaternion_from_rotation_matches_nalgebra_and_terminates_on_nan() {
+        for rpy in [
+            [0.3, -0.2, 0.9],
+            [3.1, 0.1, -0.2],
+            [0.0, 3.1, 0.0],
+            [0.1, 0.2, 3.13],
+            [0.0, 0.0, 0.0],
+        ] {
+            let r = crate::spatial::Se3::from_xyz_rpy([0.0; 3], rpy).rot;
+            let q = quaternion_from_rotation(&r);
+            let uq = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
+            assert!(
+                (uq.to_rotation_matrix().matrix() - r).norm() < 1e-12,
+                "{rpy:?}"
+            );
+        }
+        let nan = Matrix3::from_element(f64::NAN);
+        assert!(quaternion_from_rotation(&nan).iter().all(|x| x.is_nan()));
+    }
 
     #[test]
     fn free_integrate_difference_round_trip() {

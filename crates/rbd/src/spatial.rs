@@ -468,9 +468,10 @@ pub fn log6(m: &Se3) -> Motion {
     let w = if th < 1e-6 {
         vee * (0.5 + th * th / 12.0)
     } else if std::f64::consts::PI - th < 1e-6 {
-        // Near π: take the axis from the symmetric part.
-        let rq = UnitQuaternion::from_matrix(r);
-        rq.scaled_axis()
+        // Near π: take the axis from the quaternion (closed form, no iteration).
+        let c = crate::joint::quaternion_from_rotation(r);
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(c[3], c[0], c[1], c[2]))
+            .scaled_axis()
     } else {
         vee * (th / (2.0 * th.sin()))
     };

@@ -358,6 +358,7 @@ impl RobotPlant {
             model,
         };
         plant.q_prev = plant.q.clone();
+        plant.limit_drive_damping()?;
         plant.build_friction_rows();
         plant.preload_drives();
         plant.read_sensors();
@@ -380,6 +381,31 @@ impl RobotPlant {
             }
             col += rows_of(c);
         }
+    }
+
+    /// Caps each drive's gear damping so that its explicit coupling to the link is stable at the
+    /// multibody step: `c dt / m ≤ 0.5`, with `m = 1/(H⁻¹)_jj` the lightest inertia the link can
+    /// show at the initial posture (every other joint free). A light finger on a stiff, well
+    /// damped gear would otherwise be integrated unstably.
+    fn limit_drive_damping(&mut self) -> Result<(), PlantError> {
+        crba(&self.model, &mut self.data, &self.q);
+        factorize_mass_matrix(&self.model, &mut self.data);
+        for d in &mut self.drives {
+            self.x.iter_mut().for_each(|x| *x = 0.0);
+            self.x[d.v_index] = 1.0;
+            solve_mass_matrix(&self.model, &self.data, &mut self.x);
+            let m_link = 1.0 / self.x[d.v_index];
+            let mut p = *d.actuator.params();
+            let cap = 0.5 * m_link / self.settings.dt;
+            if p.sensor_damping > cap {
+                p.sensor_damping = cap;
+                d.actuator = Actuator::new(p).map_err(|source| PlantError::Actuator {
+                    joint: d.name.clone(),
+                    source,
+                })?;
+            }
+        }
+        Ok(())
     }
 
     /// Winds each drive's spring to hold its link against gravity at the initial posture, so the
@@ -643,6 +669,11 @@ impl RobotPlant {
             }
             r += n;
         }
+    }
+
+    /// Whether the whole state is finite (a diverging run shows here before anything else).
+    pub fn is_finite(&self) -> bool {
+        self.q.iter().chain(self.v.iter()).all(|x| x.is_finite())
     }
 
     /// The plant's model (the truth: for evaluation and logging, never for the controller).

@@ -442,6 +442,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         "base_z [m]",
         "head_err_est [m]",
         "head_rot_err_est [deg]",
+        "head_rot_err_x [deg]",
+        "head_rot_err_y [deg]",
+        "head_rot_err_z [deg]",
     ];
     let mut log = Log::new(headers);
     let board_dt = 250e-6;
@@ -471,9 +474,14 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     for t in [&mut t_head, &mut t_lh, &mut t_rh] {
         t.trans.z += base0.trans.z;
     }
-    let mut rows: Vec<[f64; 27]> = Vec::with_capacity(steps / log_every + 1);
+    let mut rows: Vec<[f64; 30]> = Vec::with_capacity(steps / log_every + 1);
+    let mut diverged_at = None;
     for k in 0..steps {
         lp.tick();
+        if !lp.plant.is_finite() {
+            diverged_at = Some(lp.time());
+            break;
+        }
         if k % log_every == 0 || k + 1 == steps {
             let t = lp.time();
             let base = lp.plant.frame_pose(f_base);
@@ -486,6 +494,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             let mut hp = lp.ctrl.task_pose(head_id, &qe).unwrap_or(Se3::identity());
             hp.trans.z += base0.trans.z;
             let est_head = pose_error(&hp, &t_head);
+            let true_head = lp.plant.frame_pose(f_head);
+            let head_axis =
+                gid_control::log3(&(true_head.rot * t_head.rot.transpose())).map(f64::to_degrees);
             let q = lp.estimated_q();
             let tau = lp.gid_torques();
             let pick = |i: Option<usize>| i.map_or(f64::NAN, |i| tau[i]);
@@ -518,6 +529,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 base.trans.z,
                 est_head.0,
                 est_head.1,
+                head_axis.x,
+                head_axis.y,
+                head_axis.z,
             ];
             log.push(&row)?;
             rows.push(row);
@@ -640,6 +654,12 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         ));
     }
     checks.push(Check::at_least("real_time_factor", rtf, c.real_time_factor));
+    // A run whose state went non-finite fails here, whatever the windows above saw.
+    checks.push(Check::at_most(
+        "simulation_diverged_at_s",
+        diverged_at.unwrap_or(0.0),
+        0.0,
+    ));
     metrics.set("gid_cycles", lp.gid_cycles as f64);
     metrics.set("gid_safe_cycles", lp.gid_safe as f64);
     metrics.set(
