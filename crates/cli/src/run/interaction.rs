@@ -22,26 +22,19 @@ use super::progress::Progress;
 use super::robot_loop::{LoopSettings, RobotLoop};
 use super::{Context, Outcome};
 
-/// Gains of the controller's tasks (eq. 4, per unit operational inertia).
+/// Gains of the controller's tasks (eq. 4, per unit operational inertia). Pose gains are per row
+/// `[rx, ry, rz, x, y, z]` in world axes (orientation first, as the pose rows are ordered).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Gains {
-    /// Hands: stiffness [1/s²] and damping [1/s].
-    pub k_hand: f64,
-    /// Hands damping [1/s].
-    pub d_hand: f64,
-    /// Hands: orientation stiffness [1/s²].
-    pub k_hand_rot: f64,
-    /// Hands: orientation damping [1/s].
-    pub d_hand_rot: f64,
-    /// Head position stiffness [1/s²].
-    pub k_head: f64,
-    /// Head position damping [1/s].
-    pub d_head: f64,
-    /// Head orientation stiffness [1/s²].
-    pub k_head_rot: f64,
-    /// Head orientation damping [1/s].
-    pub d_head_rot: f64,
+    /// Hands' stiffness per row [1/s²].
+    pub k_hand: [f64; 6],
+    /// Hands' damping per row [1/s].
+    pub d_hand: [f64; 6],
+    /// Head stiffness per row [1/s²].
+    pub k_head: [f64; 6],
+    /// Head damping per row [1/s].
+    pub d_head: [f64; 6],
     /// Largest head force of the impedance (eq. 3) [N].
     pub head_max_force: f64,
     /// Largest head moment of the impedance (eq. 3) [N·m].
@@ -191,25 +184,23 @@ pub fn defaults() -> Table {
     let s = InteractionScenario {
         kind: "interaction".into(),
         description: String::new(),
-        duration: 16.0,
+        duration: 16.5,
         robot: "robots/mobile21.toml".into(),
         observer: true,
         log_rate: 100.0,
+        // Stiff where the twist and the head's posture need it (head orientation, lateral
+        // rows), soft along x so that the base can yield to a push; damping 2√k on each row.
         gains: Gains {
-            k_hand: 100.0,
-            d_hand: 20.0,
-            k_hand_rot: 100.0,
-            d_hand_rot: 20.0,
-            k_head: 100.0,
-            d_head: 20.0,
-            k_head_rot: 100.0,
-            d_head_rot: 20.0,
-            head_max_force: 10.0,
-            head_max_moment: 1.0,
-            k_posture: 4.0,
-            d_posture: 4.0,
-            k_base: [20.0, 10.0],
-            d_base: [9.0, 6.0],
+            k_hand: [100.0, 100.0, 100.0, 50.0, 300.0, 100.0],
+            d_hand: [20.0, 20.0, 20.0, 14.1, 34.6, 20.0],
+            k_head: [300.0, 600.0, 400.0, 50.0, 300.0, 100.0],
+            d_head: [34.6, 49.0, 40.0, 14.1, 34.6, 20.0],
+            head_max_force: 1000.0,
+            head_max_moment: 1000.0,
+            k_posture: 1.0,
+            d_posture: 2.0,
+            k_base: [0.0, 0.0],
+            d_base: [3.0, 3.0],
         },
         plant: PlantConfig {
             dt: 250e-6,
@@ -281,46 +272,23 @@ pub fn resolve_path(p: &str) -> PathBuf {
 
 /// The section VI-B task set with the scenario's gains.
 fn tasks(g: &Gains) -> Vec<Task> {
-    // Pose rows are [rx, ry, rz, x, y, z]: orientation gains first.
-    let pose = |name: &str, frame: &str, k: f64, d: f64, kr: f64, dr: f64| {
+    let pose = |name: &str, frame: &str, k: &[f64; 6], d: &[f64; 6]| {
         Task::new(name, Space::pose(frame))
             .level(2)
             .objective(Objective::Impedance {
-                stiffness: PerAxis::Each(vec![kr, kr, kr, k, k, k]),
-                damping: PerAxis::Each(vec![dr, dr, dr, d, d, d]),
+                stiffness: PerAxis::Each(k.to_vec()),
+                damping: PerAxis::Each(d.to_vec()),
             })
     };
     let (mf, mm) = (g.head_max_force, g.head_max_moment);
     let head_bound = vec![mm, mm, mm, mf, mf, mf];
     vec![
-        pose(
-            "head",
-            "head",
-            g.k_head,
-            g.d_head,
-            g.k_head_rot,
-            g.d_head_rot,
-        )
-        .bounds(
+        pose("head", "head", &g.k_head, &g.d_head).bounds(
             PerAxis::Each(head_bound.iter().map(|x| -x).collect()),
             PerAxis::Each(head_bound.clone()),
         ),
-        pose(
-            "l_hand",
-            "l_palm",
-            g.k_hand,
-            g.d_hand,
-            g.k_hand_rot,
-            g.d_hand_rot,
-        ),
-        pose(
-            "r_hand",
-            "r_palm",
-            g.k_hand,
-            g.d_hand,
-            g.k_hand_rot,
-            g.d_hand_rot,
-        ),
+        pose("l_hand", "l_palm", &g.k_hand, &g.d_hand),
+        pose("r_hand", "r_palm", &g.k_hand, &g.d_hand),
         Task::new("posture", Space::Joints(JointSet::Body))
             .level(1)
             .objective(Objective::impedance(g.k_posture, g.d_posture)),
