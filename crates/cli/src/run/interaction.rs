@@ -35,6 +35,9 @@ pub struct Gains {
     pub k_head: [f64; 6],
     /// Head damping per row [1/s].
     pub d_head: [f64; 6],
+    /// The head pose rows held, of `[rx, ry, rz, x, y, z]` (its lateral position is all but
+    /// uncontrollable when the head sits above the yaw axes of base and neck).
+    pub head_rows: Vec<usize>,
     /// Largest head force of the impedance (eq. 3) [N].
     pub head_max_force: f64,
     /// Largest head moment of the impedance (eq. 3) [N·m].
@@ -195,12 +198,13 @@ pub fn defaults() -> Table {
             d_hand: [20.0, 20.0, 20.0, 14.1, 34.6, 20.0],
             k_head: [300.0, 600.0, 400.0, 50.0, 300.0, 100.0],
             d_head: [34.6, 49.0, 40.0, 14.1, 34.6, 20.0],
+            head_rows: vec![0, 1, 2, 3, 5],
             head_max_force: 1000.0,
             head_max_moment: 1000.0,
-            k_posture: 1.0,
-            d_posture: 2.0,
-            k_base: [0.0, 0.0],
-            d_base: [3.0, 3.0],
+            k_posture: 9.0,
+            d_posture: 6.0,
+            k_base: [4.0, 2.0],
+            d_base: [4.0, 3.0],
         },
         plant: PlantConfig {
             dt: 250e-6,
@@ -283,10 +287,12 @@ fn tasks(g: &Gains) -> Vec<Task> {
     let (mf, mm) = (g.head_max_force, g.head_max_moment);
     let head_bound = vec![mm, mm, mm, mf, mf, mf];
     vec![
-        pose("head", "head", &g.k_head, &g.d_head).bounds(
-            PerAxis::Each(head_bound.iter().map(|x| -x).collect()),
-            PerAxis::Each(head_bound.clone()),
-        ),
+        pose("head", "head", &g.k_head, &g.d_head)
+            .bounds(
+                PerAxis::Each(head_bound.iter().map(|x| -x).collect()),
+                PerAxis::Each(head_bound.clone()),
+            )
+            .select(&g.head_rows),
         pose("l_hand", "l_palm", &g.k_hand, &g.d_hand),
         pose("r_hand", "r_palm", &g.k_hand, &g.d_hand),
         Task::new("posture", Space::Joints(JointSet::Body))
