@@ -191,13 +191,14 @@ pub fn defaults() -> Table {
         robot: "robots/mobile21.toml".into(),
         observer: true,
         log_rate: 100.0,
-        // Stiff where the twist and the head's posture need it (head orientation, lateral
-        // rows), soft along x so that the base can yield to a push; damping 2√k on each row.
+        // Found by scanning (see the issue notes): stiff head pitch and roll and hand lateral
+        // rows, softer head yaw and forward rows so that the base can yield to a push and a
+        // twist; damping 2√k on each row.
         gains: Gains {
-            k_hand: [100.0, 100.0, 100.0, 50.0, 300.0, 100.0],
-            d_hand: [20.0, 20.0, 20.0, 14.1, 34.6, 20.0],
-            k_head: [300.0, 600.0, 400.0, 50.0, 300.0, 100.0],
-            d_head: [34.6, 49.0, 40.0, 14.1, 34.6, 20.0],
+            k_hand: [100.0, 100.0, 100.0, 120.0, 300.0, 100.0],
+            d_hand: [20.0, 20.0, 20.0, 21.9, 34.6, 20.0],
+            k_head: [300.0, 600.0, 150.0, 50.0, 300.0, 100.0],
+            d_head: [34.6, 49.0, 24.5, 14.1, 34.6, 20.0],
             head_rows: vec![0, 1, 2, 3, 5],
             head_max_force: 1000.0,
             head_max_moment: 1000.0,
