@@ -420,12 +420,27 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         "head_rot_err_x [deg]",
         "head_rot_err_y [deg]",
         "head_rot_err_z [deg]",
+        "neck_yaw [rad]",
+        "waist_pitch [rad]",
+        "tau_neck_yaw [N m]",
     ];
     let mut log = Log::new(headers);
     let board_dt = 250e-6;
     let steps = (sc.duration / board_dt).round() as usize;
     let log_every = ((1.0 / sc.log_rate) / board_dt).round().max(1.0) as usize;
     log.reserve(steps / log_every + 1);
+    let qi = |name: &str| {
+        lp.robot
+            .model
+            .joint_id(name)
+            .map(|j| lp.robot.model.joints[j].q_index)
+    };
+    let (neck_yaw, waist_q) = (qi("neck_yaw"), qi("waist_pitch"));
+    let neck_v = lp
+        .robot
+        .model
+        .joint_id("neck_yaw")
+        .map(|j| lp.robot.model.joints[j].v_index);
     let waist = lp
         .robot
         .model
@@ -449,7 +464,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     for t in [&mut t_head, &mut t_lh, &mut t_rh] {
         t.trans.z += base0.trans.z;
     }
-    let mut rows: Vec<[f64; 30]> = Vec::with_capacity(steps / log_every + 1);
+    let mut rows: Vec<[f64; 33]> = Vec::with_capacity(steps / log_every + 1);
     let mut diverged_at = None;
     for k in 0..steps {
         lp.tick();
@@ -507,6 +522,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 head_axis.x,
                 head_axis.y,
                 head_axis.z,
+                neck_yaw.map_or(f64::NAN, |i| qe[i]),
+                waist_q.map_or(f64::NAN, |i| qe[i]),
+                pick(neck_v),
             ];
             log.push(&row)?;
             rows.push(row);
@@ -658,6 +676,13 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         "iju_saturated_periods_by_joint",
         serde_json::Value::Object(sat),
     );
+    let faults: serde_json::Map<String, serde_json::Value> = lp
+        .iju_faults()
+        .into_iter()
+        .map(|(n, f)| (n, serde_json::Value::from(format!("{f:?}"))))
+        .collect();
+    checks.push(Check::at_most("iju_faults", faults.len() as f64, 0.0));
+    metrics.set_value("iju_faults_by_joint", serde_json::Value::Object(faults));
     metrics.set("contact_failures", lp.plant.contact_failures() as f64);
     metrics.set("closed_loop_real_time_factor", rtf);
 

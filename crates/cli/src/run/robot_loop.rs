@@ -257,6 +257,22 @@ impl RobotLoop {
         &self.q
     }
 
+    /// The latched fault of each drive's IJU, by drive name (drives without an IJU or without a
+    /// fault are left out).
+    pub fn iju_faults(&self) -> Vec<(String, gid_iju::Fault)> {
+        let names = self.plant.drive_names();
+        self.boards
+            .iter()
+            .zip(names)
+            .filter_map(|(b, n)| {
+                b.iju
+                    .as_ref()
+                    .and_then(|u| u.fault())
+                    .map(|f| (n.to_string(), f))
+            })
+            .collect()
+    }
+
     /// Last GID joint torques (controller order).
     pub fn gid_torques(&self) -> &[f64] {
         &self.tau_gid
