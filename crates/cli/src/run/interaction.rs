@@ -20,6 +20,7 @@ use super::output::{Check, Log, Metrics};
 use super::plot::{Legend, Plot, Series};
 use super::progress::Progress;
 use super::robot_loop::{LoopSettings, RobotLoop};
+use super::scenario;
 use super::{Context, Outcome};
 
 /// Gains of the controller's tasks (eq. 4, per unit operational inertia). Pose gains are per row
@@ -256,7 +257,7 @@ pub fn defaults() -> Table {
             real_time_factor: 10.0,
         },
     };
-    toml::Table::try_from(&s).unwrap_or_default()
+    scenario::to_table(&s)
 }
 
 /// A path as given, or else relative to the repository this binary was built from.
@@ -355,9 +356,7 @@ pub fn build_loop(
 
 /// Runs `interaction`.
 pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
-    let sc: InteractionScenario = toml::Value::Table(table.clone())
-        .try_into()
-        .map_err(|e: toml::de::Error| RunError::invalid("scenario", e.message()))?;
+    let sc: InteractionScenario = scenario::from_table(table)?;
     let (mut lp, q0) = build_loop(&sc.robot, &sc.gains, &sc.plant, sc.observer, vec![])?;
     for p in [&sc.push, &sc.twist, &sc.pull] {
         lp.plant

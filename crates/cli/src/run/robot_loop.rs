@@ -395,7 +395,7 @@ mod tests {
 
     #[test]
     fn odometry_follows_the_true_base_in_closed_loop() {
-        let sc: InteractionScenario = toml::Value::Table(defaults()).try_into().unwrap();
+        let sc: InteractionScenario = super::super::scenario::from_table(&defaults()).unwrap();
         let (mut lp, _) = build_loop(&sc.robot, &sc.gains, &sc.plant, true, vec![]).unwrap();
         lp.plant
             .add_interaction(&Interaction {
