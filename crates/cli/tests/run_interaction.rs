@@ -102,3 +102,27 @@ fn a_bad_override_exits_2() {
     assert_eq!(run(&dir, &["--set", "push.link=\"no_such_link\""]), 2);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_nominal_interaction_experiment_passes_every_check() {
+    // Section VI-B as the scenario file states it: push, twist and pull, every physical check of
+    // summary.json with its threshold. The real-time factor is a measurement of this machine,
+    // not of the physics: it is reported by the run and left out of this test.
+    let dir = std::env::temp_dir().join(format!("gid-interaction-nominal-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args(["run", "interaction", "--out", dir.to_str().unwrap()])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let failed: Vec<&Value> = s["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["pass"] != true)
+        .collect();
+    assert!(failed.is_empty(), "failed checks: {failed:?}");
+    assert_eq!(out.status.code(), Some(0));
+    std::fs::remove_dir_all(&dir).ok();
+}

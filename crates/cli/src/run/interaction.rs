@@ -196,10 +196,10 @@ pub fn defaults() -> Table {
         // rows, softer head yaw and forward rows so that the base can yield to a push and a
         // twist; damping 2√k on each row.
         gains: Gains {
-            k_hand: [100.0, 100.0, 100.0, 120.0, 300.0, 100.0],
-            d_hand: [20.0, 20.0, 20.0, 21.9, 34.6, 20.0],
-            k_head: [300.0, 600.0, 150.0, 50.0, 300.0, 100.0],
-            d_head: [34.6, 49.0, 24.5, 14.1, 34.6, 20.0],
+            k_hand: [100.0, 100.0, 100.0, 150.0, 300.0, 100.0],
+            d_hand: [20.0, 20.0, 20.0, 24.5, 34.6, 20.0],
+            k_head: [300.0, 600.0, 150.0, 37.0, 300.0, 100.0],
+            d_head: [34.6, 49.0, 24.5, 12.2, 34.6, 20.0],
             head_rows: vec![0, 1, 2, 3, 5],
             head_max_force: 1000.0,
             head_max_moment: 1000.0,
