@@ -80,7 +80,7 @@ BASE_COMPONENTS = [
 WHEEL_DRIVE_MASS = 0.5
 WHEEL_DRIVE_SIZE = (0.022, 0.08)  # radius, length
 WHEEL_DRIVE_Y = 0.055
-# Waist drive (frameless motor + Harmonic Drive CSF-17-100, no IJU), stator in the base top.
+# Waist drive (frameless motor + a 50:1 low-friction reduction, no IJU), stator in the base top.
 WAIST_DRIVE_MASS = 0.9
 WAIST_DRIVE_SIZE = (0.035, 0.09)
 WAIST_Z = 0.16  # waist pitch axis above the axle (world height R + 0.16 = 0.23 m)
@@ -308,7 +308,7 @@ def build(actuator_of: dict[str, str]):
     for s in (1, -1):
         parts.append(solid_cyl("wheel drive unit", WHEEL_DRIVE_MASS, *WHEEL_DRIVE_SIZE, "y",
                                (0.0, s * WHEEL_DRIVE_Y, 0.0)))
-    parts.append(solid_cyl("waist drive (CSF-17-100)", WAIST_DRIVE_MASS, *WAIST_DRIVE_SIZE, "y",
+    parts.append(solid_cyl("waist drive (50:1)", WAIST_DRIVE_MASS, *WAIST_DRIVE_SIZE, "y",
                            (0.0, 0.0, WAIST_Z - 0.03)))
     links.append(Link("base_link", parts, [Geom("box", size, centre)],
                       "mobile base: origin on the wheel axle midway between the wheels, x forward, z up"))
