@@ -214,6 +214,9 @@ pub struct RobotPlant {
     x: Vec<f64>,
     zero: Vec<f64>,
     q_prev: Vec<f64>,
+    /// Velocity at the start of the last step, and the mean acceleration over it.
+    v_prev: Vec<f64>,
+    acc: Vec<f64>,
     contact_forces: Vec<Vector3<f64>>,
     contact_failures: u64,
     sensors: Sensors,
@@ -352,6 +355,8 @@ impl RobotPlant {
             x: vec![0.0; nv],
             zero: vec![0.0; nv],
             q_prev: vec![0.0; 0],
+            v_prev: vec![0.0; nv],
+            acc: vec![0.0; nv],
             contact_forces: vec![Vector3::zeros(); 4],
             contact_failures: 0,
             sensors: Sensors::default(),
@@ -541,6 +546,7 @@ impl RobotPlant {
                 *slot = Vector3::new(fz, 0.0, 0.0);
             }
         }
+        self.v_prev.copy_from_slice(&self.v);
         // 2. Smooth dynamics.
         crba(m, &mut self.data, &self.q);
         factorize_mass_matrix(m, &mut self.data);
@@ -561,6 +567,9 @@ impl RobotPlant {
         self.q_prev.copy_from_slice(&self.q);
         integrate(&self.model, &self.q_prev, &self.x, &mut self.q);
         normalize(&self.model, &mut self.q);
+        for k in 0..self.model.nv {
+            self.acc[k] = (self.v[k] - self.v_prev[k]) / h;
+        }
         self.t += h;
         self.read_sensors();
     }
@@ -669,6 +678,24 @@ impl RobotPlant {
             }
             r += n;
         }
+    }
+
+    /// What a 6-axis force/torque sensor at the frame `frame` reads (evaluation only, as the
+    /// paper's wrist sensors): the wrench that the part of the robot beyond the frame's joint
+    /// receives through it, in the frame's axes about its origin, from the last step's mean
+    /// accelerations and the human forces of that step (Newton-Euler over the subtree).
+    pub fn force_sensor(&mut self, frame: usize) -> Force {
+        let m = &self.model;
+        rnea_with_forces(
+            m,
+            &mut self.data,
+            &self.q_prev,
+            &self.v_prev,
+            &self.acc,
+            &self.fext,
+        );
+        let f = &m.frames[frame];
+        f.placement.inv_act_force(&self.data.f[f.body])
     }
 
     /// Whether the whole state is finite (a diverging run shows here before anything else).

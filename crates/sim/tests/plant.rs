@@ -142,3 +142,51 @@ fn wheel_encoders_agree_with_the_rolling_base() {
     );
     assert!((yaw - th).abs() < 2e-3, "odometry yaw {th} vs true {yaw}");
 }
+
+#[test]
+fn the_wrist_force_sensor_reads_the_hand_weight_and_a_pull() {
+    // Standing still, the wrist passes the weight of the hand and finger; pulled at the palm with
+    // 15 N, it passes the pull as well: statics of the subtree beyond the wrist.
+    let mut p = RobotPlant::new(&robot_file(), PlantSettings::default(), &[]).unwrap();
+    let hand = p.model().frame_id("r_hand").unwrap();
+    let body = p.model().frames[hand].body;
+    let mass: f64 = (body..p.model().nbodies())
+        .filter(|&b| p.model().is_ancestor(body, b))
+        .map(|b| p.model().inertias[b].mass)
+        .sum();
+    for _ in 0..2000 {
+        p.step();
+    }
+    let pose = p.frame_pose(hand);
+    let w = pose.rot * p.force_sensor(hand).lin;
+    assert!(
+        (w.z - mass * 9.81).abs() < 0.02 * mass * 9.81,
+        "wrist carries {w:?} for {mass} kg"
+    );
+    assert!(w.x.abs() < 0.05 && w.y.abs() < 0.05, "{w:?}");
+    p.add_interaction(&Interaction {
+        link: "r_palm".into(),
+        point: Vector3::zeros(),
+        push: Push::Wrench {
+            force: Vector3::new(15.0, 0.0, 0.0),
+            torque: Vector3::zeros(),
+        },
+        profile: Profile {
+            start: p.time(),
+            duration: 10.0,
+            ramp: 0.001,
+        },
+    })
+    .unwrap();
+    for _ in 0..20 {
+        p.step();
+    }
+    let pose = p.frame_pose(hand);
+    let w2 = pose.rot * p.force_sensor(hand).lin;
+    // The hand accelerates with the arm, so the wrist passes the pull less the hand's own
+    // inertial force: most of it, against the pull's direction.
+    assert!(
+        w2.x < -0.5 * 15.0 && w2.x > -15.0 - 1.0,
+        "the wrist resists the pull: {w2:?}"
+    );
+}

@@ -381,6 +381,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         pm.frame_id(n)
             .ok_or_else(|| RunError::invalid("robot", format!("no frame {n}")))
     };
+    let f_rwrist = frame("r_hand")?;
     let (f_head, f_lh, f_rh, f_base) = (
         frame("head")?,
         frame("l_palm")?,
@@ -422,6 +423,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         "neck_yaw [rad]",
         "waist_pitch [rad]",
         "tau_neck_yaw [N m]",
+        "r_wrist_ft_x [N]",
     ];
     let mut log = Log::new(headers);
     let board_dt = 250e-6;
@@ -463,7 +465,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     for t in [&mut t_head, &mut t_lh, &mut t_rh] {
         t.trans.z += base0.trans.z;
     }
-    let mut rows: Vec<[f64; 33]> = Vec::with_capacity(steps / log_every + 1);
+    let mut rows: Vec<[f64; 34]> = Vec::with_capacity(steps / log_every + 1);
     let mut diverged_at = None;
     for k in 0..steps {
         lp.tick();
@@ -479,6 +481,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             let rpose = lp.plant.frame_pose(f_rh);
             let (er, rr) = pose_error(&rpose, &t_rh);
             let ke = lp.plant.kinetic_energy();
+            // The evaluation-only wrist sensor (paper V-B), in world axes.
+            let wrist_x =
+                (lp.plant.frame_pose(f_rwrist).rot * lp.plant.force_sensor(f_rwrist).lin).x;
             let qe = lp.estimated_q().to_vec();
             let mut hp = lp.ctrl.task_pose(head_id, &qe).unwrap_or(Se3::identity());
             hp.trans.z += base0.trans.z;
@@ -524,6 +529,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 neck_yaw.map_or(f64::NAN, |i| qe[i]),
                 waist_q.map_or(f64::NAN, |i| qe[i]),
                 pick(neck_v),
+                wrist_x,
             ];
             log.push(&row)?;
             rows.push(row);
@@ -739,9 +745,10 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 series(15, "push on base (x)"),
                 series(16, "twist of base (z)"),
                 series(17, "pull on right hand (x)"),
+                Series::dashed("right wrist F/T sensor (x, world)", col(33).collect()),
             ],
             y_range: None,
-            legend: Legend::UpperLeft,
+            legend: Legend::UpperRight,
         },
     ];
     Ok(Outcome {
