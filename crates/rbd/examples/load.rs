@@ -1,24 +1,43 @@
-//! Loads a URDF and prints its size: `cargo run -p gid-rbd --example load -- FILE [fixed|free|planar]`.
-fn main() {
+//! Loads a URDF and prints its size:
+//! `cargo run -p gid-rbd --example load -- FILE [fixed|free|planar] [LOCKED_JOINT ...]`.
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let base = args
-        .get(2)
-        .map(|s| s.parse().expect("base"))
-        .unwrap_or_default();
+    let Some(file) = args.get(1) else {
+        eprintln!("usage: load FILE [fixed|free|planar] [LOCKED_JOINT ...]");
+        return ExitCode::from(2);
+    };
+    let base = match args.get(2).map(|s| s.parse()) {
+        None => Default::default(),
+        Some(Ok(b)) => b,
+        Some(Err(e)) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
     let opts = gid_rbd::UrdfOptions {
         base,
         locked_joints: args.iter().skip(3).cloned().collect(),
     };
-    match gid_rbd::read_urdf_file(&args[1], &opts) {
-        Ok(m) => println!(
-            "{}: nq {} nv {} mass {:.3} moving {:.3} frames {}",
-            m.model.name,
-            m.model.nq,
-            m.model.nv,
-            m.model.total_mass(),
-            m.model.moving_mass(),
-            m.model.frames.len()
-        ),
-        Err(e) => println!("error: {e}"),
+    match gid_rbd::read_urdf_file(file, &opts) {
+        Ok(m) => {
+            let m = m.model;
+            println!(
+                "{}: nq {} nv {} mass {:.3} kg (moving {:.3} kg), {} frames",
+                m.name,
+                m.nq,
+                m.nv,
+                m.total_mass(),
+                m.moving_mass(),
+                m.frames.len()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::from(2)
+        }
     }
 }
