@@ -192,12 +192,13 @@ pub fn defaults() -> Table {
         robot: "robots/mobile21.toml".into(),
         observer: true,
         log_rate: 100.0,
-        // Found by scanning (see the issue notes): stiff head pitch and roll and hand lateral
-        // rows, softer head yaw and forward rows so that the base can yield to a push and a
-        // twist; damping 2√k on each row.
+        // Found by scanning (see the issue notes): stiff head pitch and roll, stiff hand
+        // orientation, lateral and vertical rows (the vertical one keeps a plant mass error from
+        // leaving the hands low), softer head yaw and forward rows so that the base can yield to
+        // a push and a twist; damping 2√k on each row.
         gains: Gains {
-            k_hand: [100.0, 100.0, 100.0, 150.0, 300.0, 100.0],
-            d_hand: [20.0, 20.0, 20.0, 24.5, 34.6, 20.0],
+            k_hand: [200.0, 200.0, 200.0, 150.0, 300.0, 400.0],
+            d_hand: [28.3, 28.3, 28.3, 24.5, 34.6, 40.0],
             k_head: [300.0, 600.0, 150.0, 37.0, 300.0, 100.0],
             d_head: [34.6, 49.0, 24.5, 12.2, 34.6, 20.0],
             head_rows: vec![0, 1, 2, 3, 5],
