@@ -438,26 +438,16 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             .map(|j| lp.robot.model.joints[j].q_index)
     };
     let (neck_yaw, waist_q) = (qi("neck_yaw"), qi("waist_pitch"));
-    let neck_v = lp
-        .robot
-        .model
-        .joint_id("neck_yaw")
-        .map(|j| lp.robot.model.joints[j].v_index);
-    let waist = lp
-        .robot
-        .model
-        .joint_id("waist_pitch")
-        .map(|j| lp.robot.model.joints[j].v_index);
-    let lsp = lp
-        .robot
-        .model
-        .joint_id("l_shoulder_pitch")
-        .map(|j| lp.robot.model.joints[j].v_index);
-    let rsp = lp
-        .robot
-        .model
-        .joint_id("r_shoulder_pitch")
-        .map(|j| lp.robot.model.joints[j].v_index);
+    let vi = |name: &str| {
+        let m = &lp.robot.model;
+        m.joint_id(name).map(|j| m.joints[j].v_index)
+    };
+    let (neck_v, waist, lsp, rsp) = (
+        vi("neck_yaw"),
+        vi("waist_pitch"),
+        vi("l_shoulder_pitch"),
+        vi("r_shoulder_pitch"),
+    );
     let mut progress = Progress::new(&ctx.name, sc.duration);
     let wall = std::time::Instant::now();
     let base0 = lp.plant.frame_pose(f_base);
