@@ -231,6 +231,13 @@ impl ModelBuilder {
         }
     }
 
+    /// Continues building from an existing model: add more bodies (a grasped object on its own
+    /// free joint, a tool) to a model read from a URDF. Armature and viscosity already set are
+    /// kept.
+    pub fn from_model(model: Model) -> Self {
+        ModelBuilder { model }
+    }
+
     /// Adds a body driven by a joint of `kind` placed at `placement` in the parent body's frame.
     /// Returns the new body's index.
     pub fn add_body(
@@ -307,8 +314,9 @@ impl ModelBuilder {
         }
         m.nq += kind.nq();
         m.nv += kind.nv();
-        m.armature = DVector::zeros(m.nv);
-        m.damping = DVector::zeros(m.nv);
+        // New DOFs start with no armature or viscosity; those already set are kept.
+        m.armature = m.armature.clone().resize_vertically(m.nv, 0.0);
+        m.damping = m.damping.clone().resize_vertically(m.nv, 0.0);
         Ok(id)
     }
 

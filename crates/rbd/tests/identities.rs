@@ -369,3 +369,55 @@ fn wheel_equivalent_joint_has_the_motion_subspace_of_eq_8() {
     assert!((jw[(3, 1)] - th.cos()).abs() < 1e-14 && (jw[(4, 1)] - th.sin()).abs() < 1e-14);
     assert!(jw[(2, 0)] == 1.0);
 }
+
+#[test]
+fn a_model_extended_with_a_free_object_keeps_both_dynamics() {
+    // The robot of the paper on its free base, plus a free box added after loading (the object of
+    // section III-C in a plant): the box's DOFs come last, the robot's armature is kept, and the
+    // two trees do not couple (no joint connects them).
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/mobile21.urdf");
+    let robot = Model::from_urdf_file(
+        path,
+        &UrdfOptions {
+            base: BaseKind::Free,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .with_joint_dynamics("l_elbow_pitch", 0.015, 0.1)
+    .unwrap();
+    let nv0 = robot.nv;
+    let mut b = ModelBuilder::from_model(robot.clone());
+    let box_inertia = Inertia::new(
+        0.3,
+        Vector3::zeros(),
+        nalgebra::Matrix3::from_diagonal(&Vector3::new(1e-3, 2e-3, 1.5e-3)),
+    );
+    let id = b
+        .add_body(
+            0,
+            "object_joint",
+            JointKind::Free,
+            Se3::identity(),
+            "object",
+            box_inertia,
+        )
+        .unwrap();
+    let m = b.build().unwrap();
+    assert_eq!(m.nv, nv0 + 6);
+    assert_eq!(m.joints[id].v_index, nv0);
+    let e = robot.joint_id("l_elbow_pitch").unwrap();
+    assert_eq!(m.armature[robot.joints[e].v_index], 0.015);
+    let mut data = Data::new(&m);
+    let mut rng = Rng::new(31);
+    let (q, v, a, _) = random_state(&m, &mut rng);
+    let tau = rnea(&m, &mut data, &q, &v, &a).clone();
+    let back = aba(&m, &mut data, &q, &v, tau.as_slice(), None).clone();
+    assert!(max_abs(back.as_slice(), &a) < 1e-10);
+    let h = crba(&m, &mut data, &q).clone();
+    for r in 0..nv0 {
+        for c in nv0..m.nv {
+            assert_eq!(h[(r, c)], 0.0, "robot and object are not coupled");
+        }
+    }
+}
