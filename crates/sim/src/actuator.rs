@@ -38,7 +38,7 @@
 use thiserror::Error;
 
 /// The hidden physics of one geared joint. Motor-side values are at the motor shaft.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ActuatorParams {
     /// Gear ratio `N` (motor turns per joint turn).
     pub gear_ratio: f64,

@@ -74,99 +74,29 @@ impl Default for IjuConfig {
 }
 
 /// The hidden plant (`[plant]`): the actuator parameters plus a factor on all its friction.
+/// (No `deny_unknown_fields` here: serde does not combine it with `flatten`; unknown keys are
+/// refused earlier, when the scenario is laid over the defaults.)
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct PlantConfig {
     /// Scales Coulomb, static and viscous friction together (1 = as documented).
     pub friction_scale: f64,
-    /// Gear ratio.
-    pub gear_ratio: f64,
-    /// Rotor inertia at the motor [kg·m²].
-    pub rotor_inertia: f64,
-    /// Coulomb friction at the motor [N·m].
-    pub coulomb_friction: f64,
-    /// Static friction at the motor [N·m].
-    pub static_friction: f64,
-    /// Stribeck velocity at the motor [rad/s].
-    pub stribeck_velocity: f64,
-    /// Viscous friction at the motor [N·m·s/rad].
-    pub viscous_friction: f64,
-    /// Gear + sensor stiffness [N·m/rad].
-    pub sensor_stiffness: f64,
-    /// Gear + sensor damping [N·m·s/rad].
-    pub sensor_damping: f64,
-    /// Torque sensor noise (standard deviation) [N·m].
-    pub sensor_noise: f64,
-    /// Torque sensor bias [N·m].
-    pub sensor_bias: f64,
-    /// Torque sensor full scale [N·m].
-    pub sensor_range: f64,
-    /// Torque sensor ADC step [N·m].
-    pub sensor_resolution: f64,
-    /// Encoder counts per motor turn.
-    pub encoder_counts_per_rev: u32,
-    /// Current loop bandwidth [rad/s].
-    pub current_bandwidth: f64,
-    /// Peak motor torque [N·m].
-    pub motor_peak_torque: f64,
-    /// Voltage-limited stall torque [N·m].
-    pub motor_stall_torque: f64,
-    /// No-load speed [rad/s].
-    pub motor_no_load_speed: f64,
-    /// Integration substep [s].
-    pub substep: f64,
+    /// The actuator plant, every field of [`ActuatorParams`] at the same level of `[plant]`.
+    #[serde(flatten)]
+    pub actuator: ActuatorParams,
 }
 
 impl Default for PlantConfig {
     fn default() -> Self {
-        let a = ActuatorParams::harmonic_drive_joint();
         PlantConfig {
             friction_scale: 1.0,
-            gear_ratio: a.gear_ratio,
-            rotor_inertia: a.rotor_inertia,
-            coulomb_friction: a.coulomb_friction,
-            static_friction: a.static_friction,
-            stribeck_velocity: a.stribeck_velocity,
-            viscous_friction: a.viscous_friction,
-            sensor_stiffness: a.sensor_stiffness,
-            sensor_damping: a.sensor_damping,
-            sensor_noise: a.sensor_noise,
-            sensor_bias: a.sensor_bias,
-            sensor_range: a.sensor_range,
-            sensor_resolution: a.sensor_resolution,
-            encoder_counts_per_rev: a.encoder_counts_per_rev,
-            current_bandwidth: a.current_bandwidth,
-            motor_peak_torque: a.motor_peak_torque,
-            motor_stall_torque: a.motor_stall_torque,
-            motor_no_load_speed: a.motor_no_load_speed,
-            substep: a.substep,
+            actuator: ActuatorParams::harmonic_drive_joint(),
         }
     }
 }
 
 impl PlantConfig {
     fn actuator(&self) -> ActuatorParams {
-        ActuatorParams {
-            gear_ratio: self.gear_ratio,
-            rotor_inertia: self.rotor_inertia,
-            coulomb_friction: self.coulomb_friction,
-            static_friction: self.static_friction,
-            stribeck_velocity: self.stribeck_velocity,
-            viscous_friction: self.viscous_friction,
-            sensor_stiffness: self.sensor_stiffness,
-            sensor_damping: self.sensor_damping,
-            sensor_noise: self.sensor_noise,
-            sensor_bias: self.sensor_bias,
-            sensor_range: self.sensor_range,
-            sensor_resolution: self.sensor_resolution,
-            encoder_counts_per_rev: self.encoder_counts_per_rev,
-            current_bandwidth: self.current_bandwidth,
-            motor_peak_torque: self.motor_peak_torque,
-            motor_stall_torque: self.motor_stall_torque,
-            motor_no_load_speed: self.motor_no_load_speed,
-            substep: self.substep,
-        }
-        .with_friction_scaled(self.friction_scale)
+        self.actuator.with_friction_scaled(self.friction_scale)
     }
 }
 
@@ -184,7 +114,7 @@ impl Bench {
         if !(plant.friction_scale.is_finite() && plant.friction_scale >= 0.0) {
             return Err(RunError::invalid("plant.friction_scale", "must be >= 0"));
         }
-        let counts = plant.encoder_counts_per_rev as f64 * plant.gear_ratio;
+        let counts = plant.actuator.encoder_counts_per_rev as f64 * plant.actuator.gear_ratio;
         if counts.fract() != 0.0 || counts > u32::MAX as f64 {
             return Err(RunError::invalid(
                 "plant.encoder_counts_per_rev",
@@ -203,7 +133,7 @@ impl Bench {
             velocity_limit: iju.velocity_limit,
             velocity_limit_gain: iju.velocity_limit_gain,
             overspeed_trip: iju.overspeed_trip,
-            torque_sensor_range: plant.sensor_range,
+            torque_sensor_range: plant.actuator.sensor_range,
             stuck_torque: iju.stuck_torque,
             stuck_time: iju.stuck_time,
             safe_damping: iju.safe_damping,
