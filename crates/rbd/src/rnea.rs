@@ -134,7 +134,7 @@ fn pass(
             tau[k] += model.armature[k] * a[k];
         }
     }
-    if let (Some(v), true) = (v, with_gravity) {
+    if let Some(v) = v {
         for k in 0..model.nv {
             tau[k] += model.damping[k] * v[k];
         }
