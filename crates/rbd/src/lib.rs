@@ -40,7 +40,7 @@ pub use jacobian::{
     body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
     compute_joint_jacobians, fill_joint_jacobians, frame_jacobian, ReferenceFrame,
 };
-pub use joint::JointKind;
+pub use joint::{quaternion_from_rotation, JointKind};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, forward_kinematics_with,
     update_frame_placements,

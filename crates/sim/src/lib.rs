@@ -7,3 +7,4 @@
 pub mod actuator;
 pub mod plant;
 pub mod robot;
+pub mod scene;

@@ -23,14 +23,18 @@ use std::path::Path;
 use gid_rbd::{
     body_point_jacobian, body_point_velocity, crba, factorize_mass_matrix,
     forward_kinematics_velocity, integrate, normalize, read_urdf_file, rnea_with_forces,
-    solve_mass_matrix, update_frame_placements, BaseKind, Data, Force, Model, OperationalSpace,
-    ReferenceFrame, Se3, Shape, UrdfOptions,
+    solve_mass_matrix, update_frame_placements, BaseKind, Data, Force, Inertia, JointKind, Model,
+    ModelBuilder, Motion, OperationalSpace, ReferenceFrame, Se3, Shape, UrdfOptions,
 };
 use gid_solve::{DenseQp, QpProblem, QpStatus};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 
 use crate::actuator::{Actuator, TorqueSensor};
 use crate::robot::RobotFile;
+use crate::scene::{
+    box_corners, normal_force, penetration, tangents, ContactParams, Scene, OCTAGON,
+    OCTAGON_APOTHEM,
+};
 
 /// Settings of the plant, all with a default.
 #[derive(Clone, Debug)]
@@ -53,6 +57,8 @@ pub struct PlantSettings {
     pub caster_stiffness: f64,
     /// Damping of each caster's suspension [N·s/m].
     pub caster_damping: f64,
+    /// An object to handle, its supports and the robot's pads (none by default).
+    pub scene: Option<Scene>,
 }
 
 impl Default for PlantSettings {
@@ -67,6 +73,7 @@ impl Default for PlantSettings {
             seed: 1,
             caster_stiffness: 3e5,
             caster_damping: 3000.0,
+            scene: None,
         }
     }
 }
@@ -177,6 +184,60 @@ enum Contact {
     Wheel { body: usize, radius: f64 },
 }
 
+/// The object on its free joint.
+struct ObjectGeom {
+    body: usize,
+    q_index: usize,
+    v_index: usize,
+    half: Vector3<f64>,
+}
+
+/// A pad's contact points.
+struct PadGeom {
+    body: usize,
+    /// The four corners in the body frame.
+    points: [Vector3<f64>; 4],
+    /// The pad's centre in the body frame.
+    centre: Vector3<f64>,
+}
+
+/// A point contact touching this step, with its normal force already applied.
+#[derive(Clone, Copy)]
+struct ActivePoint {
+    /// The body the normal force `+n f_n` acts on.
+    a: usize,
+    /// The other body (`None`: the static world), which receives `−n f_n`.
+    b: Option<usize>,
+    /// The contact point (world).
+    p: Vector3<f64>,
+    /// The normal (world), pointing into `a`'s side.
+    n: Vector3<f64>,
+    /// Tangents (world).
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+    f_n: f64,
+    mu: f64,
+    /// The pad it belongs to, if any.
+    pad: Option<usize>,
+}
+
+/// The force a pad exerts on the object, summed over its points [N], world axes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PadForce {
+    /// Normal part (along the pad's normals, pushing the object).
+    pub normal: f64,
+    /// The whole force on the object (normal + friction) [N], world axes.
+    pub force: Vector3<f64>,
+    /// The tangential (friction) part of `force` [N], world axes.
+    pub tangential: Vector3<f64>,
+    /// Moment of the pad's forces on the object about the pad's centre [N·m], world axes.
+    pub moment: Vector3<f64>,
+    /// Points of the pad touching the object.
+    pub points: usize,
+    /// Points whose friction is on the cone's edge (sliding).
+    pub sliding_points: usize,
+}
+
 /// What the sensors read this step: the only output the controllers get.
 #[derive(Clone, Debug, Default)]
 pub struct Sensors {
@@ -201,10 +262,23 @@ pub struct RobotPlant {
     interactions: Vec<ResolvedInteraction>,
     fext: Vec<Force>,
     tau: Vec<f64>,
-    // Contact solve buffers.
+    object: Option<ObjectGeom>,
+    /// Static supports: (centre, half extents), world axes.
+    supports: Vec<(Vector3<f64>, Vector3<f64>)>,
+    pads: Vec<PadGeom>,
+    contact_params: ContactParams,
+    active: Vec<ActivePoint>,
+    pad_forces: Vec<PadForce>,
+    support_force: Vector3<f64>,
+    /// Rows and inequality rows of the wheels in the contact QP.
+    wheel_rows: usize,
+    wheel_in: usize,
+    // Contact solve buffers (sized for every point touching at once).
     jc: DMatrix<f64>,
     j6: Matrix6xX<f64>,
-    os: OperationalSpace,
+    j6b: Matrix6xX<f64>,
+    /// Operational spaces by number of rows (made the first time a count occurs).
+    os_cache: Vec<Option<OperationalSpace>>,
     g: DMatrix<f64>,
     b: DVector<f64>,
     cin: DMatrix<f64>,
@@ -257,7 +331,6 @@ impl RobotPlant {
             inertia.mass *= settings.mass_scale;
             inertia.rot *= settings.mass_scale;
         }
-        let data = Data::new(&model);
         // Drives for every movable joint but the base.
         let mut drives = Vec::new();
         for (k, j) in model.joints.iter().enumerate().skip(2) {
@@ -315,12 +388,116 @@ impl RobotPlant {
                 casters.push((frame, *radius));
             }
         }
-        let rows: usize = contacts.iter().map(rows_of).sum();
+        let wheel_rows: usize = contacts.iter().map(rows_of).sum();
         let wheels = contacts
             .iter()
             .filter(|c| matches!(c, Contact::Wheel { .. }))
             .count();
-        let n_in = contacts.len() + 4 * wheels;
+        let wheel_in = contacts.len() + 4 * wheels;
+        // The scene: the object appended on its own free joint, pads resolved on their links.
+        let mut object = None;
+        let mut supports = Vec::new();
+        let mut pads = Vec::new();
+        let mut contact_params = ContactParams::default();
+        if let Some(scene) = &settings.scene {
+            let o = &scene.object;
+            contact_params = scene.contact;
+            contact_params.validate().map_err(PlantError::Setup)?;
+            if !(o.mass.is_finite()
+                && o.mass > 0.0
+                && o.size.iter().all(|x| x.is_finite() && *x > 0.0))
+            {
+                return Err(PlantError::Setup(format!(
+                    "object '{}': mass {} and size {:?} must be positive",
+                    o.name,
+                    o.mass,
+                    o.size.as_slice()
+                )));
+            }
+            for p in &scene.pads {
+                let f = model.require_frame(&p.link)?;
+                let frame = &model.frames[f];
+                let n = p.normal.try_normalize(1e-9);
+                let u = n.map(|n| p.axis - n * n.dot(&p.axis));
+                let (n, u) = match (n, u.and_then(|u| u.try_normalize(1e-9))) {
+                    (Some(n), Some(u)) => (n, u),
+                    _ => return Err(PlantError::Setup(format!(
+                        "pad on '{}': normal {:?} and axis {:?} must be non-zero and not parallel",
+                        p.link,
+                        p.normal.as_slice(),
+                        p.axis.as_slice()
+                    ))),
+                };
+                if !(p.half_side.is_finite() && p.half_side > 0.0) {
+                    return Err(PlantError::Setup(format!(
+                        "pad on '{}': half side {} must be positive",
+                        p.link, p.half_side
+                    )));
+                }
+                let w = n.cross(&u);
+                let mut points = [Vector3::zeros(); 4];
+                for (k, pt) in points.iter_mut().enumerate() {
+                    let (a, b) = (
+                        if k & 1 == 1 { 1.0 } else { -1.0 },
+                        if k & 2 == 2 { 1.0 } else { -1.0 },
+                    );
+                    let local = p.centre + (u * a + w * b) * p.half_side;
+                    *pt = frame.placement.act_point(&local);
+                }
+                pads.push(PadGeom {
+                    body: frame.body,
+                    points,
+                    centre: frame.placement.act_point(&p.centre),
+                });
+            }
+            for s in &scene.supports {
+                if !s.size.iter().all(|x| x.is_finite() && *x > 0.0) {
+                    return Err(PlantError::Setup(format!(
+                        "support '{}': size {:?} must be positive",
+                        s.name,
+                        s.size.as_slice()
+                    )));
+                }
+                supports.push((s.centre, s.size * 0.5));
+            }
+            let (a, b, c) = (o.size.x, o.size.y, o.size.z);
+            let k = o.mass / 12.0;
+            let inertia = Inertia::new(
+                o.mass,
+                Vector3::zeros(),
+                nalgebra::Matrix3::from_diagonal(&Vector3::new(
+                    k * (b * b + c * c),
+                    k * (a * a + c * c),
+                    k * (a * a + b * b),
+                )),
+            );
+            let mut mb = ModelBuilder::from_model(model);
+            let body = mb.add_body(
+                0,
+                &format!("{}_joint", o.name),
+                JointKind::Free,
+                Se3::identity(),
+                &o.name,
+                inertia,
+            )?;
+            model = mb.build()?;
+            let j = &model.joints[body];
+            object = Some(ObjectGeom {
+                body,
+                q_index: j.q_index,
+                v_index: j.v_index,
+                half: o.size * 0.5,
+            });
+        }
+        let max_points = 4 * pads.len()
+            + if object.is_some() {
+                8 * supports.len()
+            } else {
+                0
+            };
+        let rows = wheel_rows + 2 * max_points;
+        let n_in = wheel_in + 8 * max_points;
+        let data = Data::new(&model);
         let mut q = gid_rbd::neutral(&model);
         let base_height = rf.wheels.radius;
         q[2] = base_height;
@@ -328,9 +505,14 @@ impl RobotPlant {
             let j = model.require_joint(name)?;
             q[model.joints[j].q_index] = *angle;
         }
+        if let (Some(o), Some(scene)) = (&object, &settings.scene) {
+            let pose = &scene.object.pose;
+            let quat = gid_rbd::quaternion_from_rotation(&pose.rot);
+            q[o.q_index..o.q_index + 3].copy_from_slice(pose.trans.as_slice());
+            q[o.q_index + 3..o.q_index + 7].copy_from_slice(quat.as_slice());
+        }
         let nv = model.nv;
         let nb = model.nbodies();
-        let os = OperationalSpace::new(&model, rows);
         let mut plant = RobotPlant {
             data,
             settings,
@@ -343,9 +525,19 @@ impl RobotPlant {
             interactions: Vec::new(),
             fext: vec![Force::zero(); nb],
             tau: vec![0.0; nv],
+            object,
+            supports,
+            active: Vec::with_capacity(max_points),
+            pad_forces: vec![PadForce::default(); pads.len()],
+            pads,
+            contact_params,
+            support_force: Vector3::zeros(),
+            wheel_rows,
+            wheel_in,
             jc: DMatrix::zeros(rows, nv),
             j6: Matrix6xX::zeros(nv),
-            os,
+            j6b: Matrix6xX::zeros(nv),
+            os_cache: vec![None; rows + 1],
             g: DMatrix::zeros(rows, rows),
             b: DVector::zeros(rows),
             cin: DMatrix::zeros(n_in, rows),
@@ -546,6 +738,8 @@ impl RobotPlant {
                 *slot = Vector3::new(fz, 0.0, 0.0);
             }
         }
+        self.scene_contacts();
+        let m = &self.model;
         self.v_prev.copy_from_slice(&self.v);
         // 2. Smooth dynamics.
         crba(m, &mut self.data, &self.q);
@@ -572,6 +766,87 @@ impl RobotPlant {
         }
         self.t += h;
         self.read_sensors();
+    }
+
+    /// The scene's touching points at the step's start (kinematics with velocities up to date):
+    /// their spring-damper normal forces go into `fext`, the points into `active` for the
+    /// friction rows of the contact QP.
+    fn scene_contacts(&mut self) {
+        self.active.clear();
+        let Some(obj) = &self.object else {
+            return;
+        };
+        let cp = self.contact_params;
+        let xo = self.data.o_m_i[obj.body];
+        let velocity = |data: &Data, body: usize, p: &Vector3<f64>| -> Vector3<f64> {
+            let at = Se3::from_translation(data.o_m_i[body].inv_act_point(p));
+            body_point_velocity(data, body, &at, ReferenceFrame::LocalWorldAligned).lin
+        };
+        // Pads on the object: the object's face normal pushes the pad out.
+        for (k, pad) in self.pads.iter().enumerate() {
+            let xp = self.data.o_m_i[pad.body];
+            for local in &pad.points {
+                let p = xp.act_point(local);
+                let Some((depth, n_obj)) = penetration(&xo.inv_act_point(&p), &obj.half) else {
+                    continue;
+                };
+                let n = xo.rot * n_obj;
+                let rel = velocity(&self.data, pad.body, &p) - velocity(&self.data, obj.body, &p);
+                let f_n = normal_force(depth, -rel.dot(&n), cp.pad_stiffness, cp.pad_damping);
+                if f_n > 0.0 {
+                    let (t1, t2) = tangents(&n);
+                    self.active.push(ActivePoint {
+                        a: pad.body,
+                        b: Some(obj.body),
+                        p,
+                        n,
+                        t1,
+                        t2,
+                        f_n,
+                        mu: cp.pad_friction,
+                        pad: Some(k),
+                    });
+                }
+            }
+        }
+        // The object's corners on the supports: the support's face normal pushes the object.
+        for corner in box_corners(&obj.half) {
+            let p = xo.act_point(&corner);
+            for (centre, half) in &self.supports {
+                let Some((depth, n)) = penetration(&(p - centre), half) else {
+                    continue;
+                };
+                let rel = velocity(&self.data, obj.body, &p);
+                let f_n = normal_force(
+                    depth,
+                    -rel.dot(&n),
+                    cp.support_stiffness,
+                    cp.support_damping,
+                );
+                if f_n > 0.0 {
+                    let (t1, t2) = tangents(&n);
+                    self.active.push(ActivePoint {
+                        a: obj.body,
+                        b: None,
+                        p,
+                        n,
+                        t1,
+                        t2,
+                        f_n,
+                        mu: cp.support_friction,
+                        pad: None,
+                    });
+                }
+            }
+        }
+        for c in &self.active {
+            let force = c.n * c.f_n;
+            let w = Force::new(c.p.cross(&force), force);
+            self.fext[c.a] += self.data.o_m_i[c.a].inv_act_force(&w);
+            if let Some(b) = c.b {
+                self.fext[b] -= self.data.o_m_i[b].inv_act_force(&w);
+            }
+        }
     }
 
     fn solve_contacts(&mut self) {
@@ -628,23 +903,83 @@ impl RobotPlant {
                 }
             }
         }
+        // Friction rows of the scene's points: relative sliding velocity along each tangent.
+        for c in &self.active {
+            let local = Se3::from_translation(self.data.o_m_i[c.a].inv_act_point(&c.p));
+            body_point_jacobian(
+                m,
+                &self.data,
+                c.a,
+                &local,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.j6,
+            );
+            match c.b {
+                Some(b) => {
+                    let local = Se3::from_translation(self.data.o_m_i[b].inv_act_point(&c.p));
+                    body_point_jacobian(
+                        m,
+                        &self.data,
+                        b,
+                        &local,
+                        ReferenceFrame::LocalWorldAligned,
+                        &mut self.j6b,
+                    );
+                }
+                None => self.j6b.fill(0.0),
+            }
+            for (k, dir) in [c.t1, c.t2].iter().enumerate() {
+                for col in 0..m.nv {
+                    let mut acc = 0.0;
+                    for i in 0..3 {
+                        acc += dir[i] * (self.j6[(3 + i, col)] - self.j6b[(3 + i, col)]);
+                    }
+                    self.jc[(row + k, col)] = acc;
+                }
+                self.b[row + k] = 0.0;
+            }
+            row += 2;
+        }
+        let n = row;
+        // Inequalities: the wheels' rows are fixed; each point's octagon bounds its impulse by
+        // its normal force, `|d · λ_t| ≤ μ f_n h cos(π/8)`.
+        let mut r_in = self.wheel_in;
+        for (i, c) in self.active.iter().enumerate() {
+            let col = self.wheel_rows + 2 * i;
+            let bound = c.mu * c.f_n * h * OCTAGON_APOTHEM;
+            for &(dx, dy) in &OCTAGON {
+                for s in [1.0, -1.0] {
+                    for k in 0..n {
+                        self.cin[(r_in, k)] = 0.0;
+                    }
+                    self.cin[(r_in, col)] = -s * dx;
+                    self.cin[(r_in, col + 1)] = -s * dy;
+                    self.din[r_in] = -bound;
+                    r_in += 1;
+                }
+            }
+        }
         // b += J_c v*.
-        for r in 0..self.b.len() {
+        for r in 0..n {
             let mut acc = 0.0;
             for col in 0..m.nv {
                 acc += self.jc[(r, col)] * self.v[col];
             }
             self.b[r] += acc;
         }
-        self.os.compute_inverse_inertia(m, &self.data, &self.jc);
-        self.g.copy_from(&self.os.lambda_inv);
-        for k in 0..self.g.nrows() {
-            self.g[(k, k)] += self.settings.softness;
+        let os = self.os_cache[n].get_or_insert_with(|| OperationalSpace::new(m, n));
+        os.compute_inverse_inertia(m, &self.data, &self.jc);
+        for i in 0..n {
+            for k in 0..n {
+                self.g[(i, k)] = os.lambda_inv[(i, k)];
+            }
+            self.g[(i, i)] += self.settings.softness;
         }
-        let problem = QpProblem::new(&self.g, &self.b).with_inequalities(&self.cin, &self.din);
+        let problem = QpProblem::new(self.g.view((0, 0), (n, n)), self.b.rows(0, n))
+            .with_inequalities(self.cin.view((0, 0), (r_in, n)), self.din.rows(0, r_in));
         let ok = match self.qp.solve(&problem) {
             Ok(sol) if sol.status == QpStatus::Solved => {
-                self.lambda.copy_from(&sol.x);
+                self.lambda.rows_mut(0, n).copy_from(&sol.x);
                 true
             }
             _ => false,
@@ -656,7 +991,7 @@ impl RobotPlant {
         // v += H⁻¹ J_cᵀ λ.
         for col in 0..m.nv {
             let mut acc = 0.0;
-            for r in 0..self.lambda.len() {
+            for r in 0..n {
                 acc += self.jc[(r, col)] * self.lambda[r];
             }
             self.x[col] = acc;
@@ -668,15 +1003,39 @@ impl RobotPlant {
         // Contact forces for the record.
         let mut r = 0;
         for (i, c) in self.contacts.iter().enumerate() {
-            let n = rows_of(c);
+            let nr = rows_of(c);
             let mut f = Vector3::zeros();
-            for k in 0..n {
+            for k in 0..nr {
                 f[k] = self.lambda[r + k] / h;
             }
             if i < self.contact_forces.len() {
                 self.contact_forces[i] = f;
             }
-            r += n;
+            r += nr;
+        }
+        self.pad_forces
+            .iter_mut()
+            .for_each(|f| *f = PadForce::default());
+        self.support_force = Vector3::zeros();
+        for c in &self.active {
+            let (l1, l2) = (self.lambda[r] / h, self.lambda[r + 1] / h);
+            r += 2;
+            // On `a`: normal + friction; the object receives the opposite from a pad.
+            let on_a = c.n * c.f_n + c.t1 * l1 + c.t2 * l2;
+            let sliding = (l1 * l1 + l2 * l2).sqrt() >= 0.999 * c.mu * c.f_n * OCTAGON_APOTHEM;
+            match c.pad {
+                Some(k) => {
+                    let pf = &mut self.pad_forces[k];
+                    let centre = self.data.o_m_i[self.pads[k].body].act_point(&self.pads[k].centre);
+                    pf.normal += c.f_n;
+                    pf.force -= on_a;
+                    pf.tangential -= c.t1 * l1 + c.t2 * l2;
+                    pf.moment -= (c.p - centre).cross(&on_a);
+                    pf.points += 1;
+                    pf.sliding_points += usize::from(sliding);
+                }
+                None => self.support_force += on_a,
+            }
         }
     }
 
@@ -735,6 +1094,49 @@ impl RobotPlant {
     /// lateral for wheels; normal for casters): left wheel, right wheel, then the casters.
     pub fn contact_forces(&self) -> &[Vector3<f64>] {
         &self.contact_forces
+    }
+
+    /// The force each pad of the scene exerted on the object in the last step (pads in the
+    /// scene's order; empty without a scene).
+    pub fn pad_forces(&self) -> &[PadForce] {
+        &self.pad_forces
+    }
+
+    /// The total force the supports exerted on the object in the last step [N], world axes.
+    pub fn support_force(&self) -> Vector3<f64> {
+        self.support_force
+    }
+
+    /// The object's true pose (world), if the scene has one.
+    pub fn object_pose(&self) -> Option<Se3> {
+        let o = self.object.as_ref()?;
+        let q = &self.q[o.q_index..o.q_index + 7];
+        let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q[6], q[3], q[4], q[5],
+        ));
+        Some(Se3::new(
+            *quat.to_rotation_matrix().matrix(),
+            Vector3::new(q[0], q[1], q[2]),
+        ))
+    }
+
+    /// The object's true velocity: `[ω; v]` of its centre, world axes.
+    pub fn object_velocity(&self) -> Option<Motion> {
+        let o = self.object.as_ref()?;
+        let pose = self.object_pose()?;
+        let v = &self.v[o.v_index..o.v_index + 6];
+        Some(Motion::new(
+            pose.rot * Vector3::new(v[0], v[1], v[2]),
+            pose.rot * Vector3::new(v[3], v[4], v[5]),
+        ))
+    }
+
+    /// A pad's centre (world), by its index in the scene.
+    pub fn pad_centre(&mut self, pad: usize) -> Option<Vector3<f64>> {
+        let p = self.pads.get(pad)?;
+        let (body, centre) = (p.body, p.centre);
+        gid_rbd::forward_kinematics(&self.model, &mut self.data, &self.q);
+        Some(self.data.o_m_i[body].act_point(&centre))
     }
 
     /// Steps whose contact problem failed to solve (impulses then zero).
