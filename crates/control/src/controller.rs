@@ -153,6 +153,9 @@ pub(crate) struct TaskState {
     target_vel: Vec<f64>,
     target_acc: Vec<f64>,
     force: Vec<f64>,
+    /// A disabled task's rows carry no force (its LCP bounds are fixed at zero) and its force
+    /// objective is not applied.
+    enabled: bool,
     err: Vec<f64>,
     xd: Vec<f64>,
     bias: Vec<f64>,
@@ -718,6 +721,34 @@ impl Controller {
         t.kd.copy_from_slice(damping);
         Ok(())
     }
+    /// Switches a task on or off while running (e.g. no base objective during an approach, one
+    /// afterwards). A disabled task stays in its level, but its rows' forces are fixed at zero
+    /// (as rows that no force may act on) and its force objective is ignored: the rest of the
+    /// level and the levels above behave as if it were not there.
+    pub fn set_enabled(&mut self, id: TaskId, enabled: bool) -> Result<(), CycleError> {
+        let t = self
+            .tasks
+            .get_mut(id.0)
+            .ok_or(CycleError::UnknownTask(id))?;
+        t.enabled = enabled;
+        let lvl = &mut self.levels[t.level];
+        let moving = t.objective != ObjKind::None && enabled;
+        for (i, &s) in t.select.iter().enumerate() {
+            let r = t.row0 + i;
+            lvl.motion[r] = moving;
+            lvl.lower[r] = if moving { t.lower[s] } else { 0.0 };
+            lvl.upper[r] = if moving { t.upper[s] } else { 0.0 };
+        }
+        lvl.finite_bounds = (0..lvl.rows)
+            .any(|r| lvl.motion[r] && (lvl.lower[r].is_finite() || lvl.upper[r].is_finite()));
+        Ok(())
+    }
+
+    /// Whether a task is enabled (see [`set_enabled`](Self::set_enabled)).
+    pub fn enabled(&self, id: TaskId) -> Result<bool, CycleError> {
+        Ok(self.task_ref(id)?.enabled)
+    }
+
     /// Moves a contact frame: its pose in the frame it is attached to.
     pub fn set_contact_placement(
         &mut self,
@@ -1053,7 +1084,7 @@ impl Controller {
         }
         rep.dependent_rows = dependent;
         // Force objectives are added to f_v after the LCP (paper III-A).
-        for t in self.tasks.iter().filter(|t| t.level == k) {
+        for t in self.tasks.iter().filter(|t| t.level == k && t.enabled) {
             for (i, &s) in t.select.iter().enumerate() {
                 lvl.fv[t.row0 + i] += t.force[s];
             }
@@ -1373,6 +1404,7 @@ fn resolve_task(
         target_vel: vec![0.0; dim],
         target_acc: vec![0.0; dim],
         force: vec![0.0; dim],
+        enabled: true,
         err: vec![0.0; dim],
         xd: vec![0.0; dim],
         bias: vec![0.0; dim],

@@ -360,3 +360,74 @@ fn interaction_closed_loop_on_the_model_is_stable() {
     assert!(e < 0.005, "hand back on target: {e}");
     assert!(v.iter().all(|x| x.abs() < 0.05), "settled: {v:?}");
 }
+
+/// A disabled task is as good as absent: the torques equal those of a controller built without
+/// it, for any state; enabled again, it acts again.
+#[test]
+fn a_disabled_task_is_as_if_it_were_not_there() {
+    let r = robot();
+    let m = &r.model;
+    let q0 = r.reaching_posture();
+    let tasks = |with_base: bool| {
+        let mut b = r.builder();
+        let hand = b.add_task(
+            Task::new("l_hand", Space::pose("l_palm"))
+                .level(2)
+                .objective(Objective::impedance(100.0, 20.0)),
+        );
+        b.add_task(
+            Task::new("posture", Space::Joints(gid_control::JointSet::Body))
+                .level(1)
+                .objective(Objective::impedance(9.0, 6.0)),
+        );
+        let base = with_base.then(|| {
+            b.add_task(
+                Task::new("base", Space::joints(&["root_joint"]))
+                    .level(1)
+                    .objective(Objective::impedance(4.0, 4.0)),
+            )
+        });
+        let mut c = b.build().unwrap();
+        c.set_targets_from_state(&q0).unwrap();
+        (c, hand, base)
+    };
+    let (mut with, hand, base) = tasks(true);
+    let base = base.unwrap();
+    let (mut without, hand2, _) = tasks(false);
+    let mut rng = Rng::new(5);
+    let mut q = q0.clone();
+    // Move the base away from its target so that its objective matters.
+    q[0] += 0.1;
+    q[2] += 0.2;
+    let v: Vec<f64> = (0..m.nv).map(|_| rng.uniform(-0.5, 0.5)).collect();
+    for c in [&mut with, &mut without] {
+        let f = [0.0, 0.0, 0.0, 0.0, -1.0, 2.0];
+        let id = c.task("l_hand").unwrap();
+        c.set_force(id, &f).unwrap();
+    }
+    let _ = (hand, hand2);
+    let on = with.compute(&q, &v).unwrap().tau.clone();
+    with.set_enabled(base, false).unwrap();
+    assert!(!with.enabled(base).unwrap());
+    let off = with.compute(&q, &v).unwrap().tau.clone();
+    let reference = without.compute(&q, &v).unwrap().tau.clone();
+    let diff = (&off - &reference).amax();
+    assert!(
+        diff < 1e-9 * reference.amax().max(1.0),
+        "disabled differs by {diff}"
+    );
+    assert!(
+        (&on - &reference).amax() > 1e-3,
+        "the base task did nothing when enabled"
+    );
+    with.set_enabled(base, true).unwrap();
+    let again = with.compute(&q, &v).unwrap().tau.clone();
+    assert!((&again - &on).amax() < 1e-9 * on.amax().max(1.0));
+    // A disabled task's force objective is dropped too.
+    let lh = with.task("l_hand").unwrap();
+    with.set_enabled(lh, false).unwrap();
+    let no_hand = with.compute(&q, &v).unwrap().tau.clone();
+    with.set_force(lh, &[0.0, 0.0, 0.0, 0.0, 5.0, 5.0]).unwrap();
+    let no_hand2 = with.compute(&q, &v).unwrap().tau.clone();
+    assert!((&no_hand - &no_hand2).amax() < 1e-12);
+}
