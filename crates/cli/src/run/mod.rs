@@ -25,6 +25,7 @@ use std::time::Instant;
 use toml::{Table, Value};
 
 pub mod error;
+pub mod grasp;
 pub mod iju;
 pub mod interaction;
 pub mod output;
@@ -100,6 +101,11 @@ pub const KINDS: &[Kind] = &[
         name: "interaction",
         defaults: interaction::defaults,
         run: interaction::run,
+    },
+    Kind {
+        name: "grasp",
+        defaults: grasp::defaults,
+        run: grasp::run,
     },
 ];
 

@@ -290,10 +290,19 @@ impl RobotLoop {
 
     /// One board period: estimate, GID when due, boards, plant.
     pub fn tick(&mut self) {
+        self.tick_with(|_, _, _, _| {});
+    }
+
+    /// [`tick`](Self::tick) with a controller-side supervisor: when GID is due, `supervise`
+    /// gets the controller, the estimated `q` and `v` and the time, and may change targets,
+    /// gains and force objectives before the cycle (a task sequencer or an object's GID, as on
+    /// the real robot's control PC). It sees the estimate only, never the plant.
+    pub fn tick_with<F: FnMut(&mut Controller, &[f64], &[f64], f64)>(&mut self, mut supervise: F) {
         let dt = self.settings.board_dt;
         self.estimate(dt);
         if self.ticks.is_multiple_of(self.settings.gid_every as u64) {
             let t0 = Instant::now();
+            supervise(&mut self.ctrl, &self.q, &self.v, self.plant.time());
             match self.ctrl.compute(&self.q, &self.v) {
                 Ok(out) => {
                     self.tau_gid.copy_from_slice(out.tau.as_slice());

@@ -37,6 +37,10 @@ pub const BUILTINS: &[Builtin] = &[
         name: "interaction",
         text: include_str!("../../../../scenarios/interaction.toml"),
     },
+    Builtin {
+        name: "grasp",
+        text: include_str!("../../../../scenarios/grasp.toml"),
+    },
 ];
 
 /// A scenario as read, before defaults and overrides.
