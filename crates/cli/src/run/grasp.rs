@@ -1238,44 +1238,56 @@ fn plots(rows: &[Vec<f64>], headers: &[&str], sc: &GraspScenario, _axle: f64) ->
         y_range: None,
         legend: Legend::UpperLeft,
     });
-    // Side view at key instants: base outline, pads and box (x–z plane).
+    // Side view at key instants (x–z plane, truth): the table top, and per instant the box and
+    // a stick figure of the robot: chassis outline, a line up to the shoulder and out to the left
+    // pad (drawn as its square).
     let tl = Timeline::new(&sc.phases);
     let instants = [
         ("start", 0.0),
         ("beside the box", tl.close),
         ("lifted", tl.hold + 1.0),
-        (
-            "pushed down",
-            sc.object_push.start + 0.9 * sc.object_push.duration,
-        ),
     ];
-    let mut side = Vec::new();
+    let rect = |x: f64, z: f64, hx: f64, hz: f64| {
+        vec![
+            (x - hx, z - hz),
+            (x + hx, z - hz),
+            (x + hx, z + hz),
+            (x - hx, z + hz),
+            (x - hx, z - hz),
+        ]
+    };
     let half = Vector3::from(sc.box_.size) * 0.5;
+    let b = &sc.box_;
+    let top = b.position[2] - half.z;
+    let mut side = vec![Series::solid(
+        "table top",
+        rect(b.position[0], top - 0.015, 0.5 * b.table_size[0], 0.015),
+    )];
     for (label, at) in instants {
         let Some(r) = rows.iter().find(|r| r[ct] >= at) else {
             continue;
         };
         let (bx, bz) = (r[col("box_x")], r[col("box_z")]);
-        let rect = |x: f64, z: f64, hx: f64, hz: f64| {
-            vec![
-                (x - hx, z - hz),
-                (x + hx, z - hz),
-                (x + hx, z + hz),
-                (x - hx, z + hz),
-                (x - hx, z - hz),
-            ]
-        };
         side.push(Series::solid(
             format!("box, {label} ({:.1} s)", r[ct]),
             rect(bx, bz, half.x, half.z),
         ));
-        let mut base = rect(r[cx], 0.095 + 0.07, 0.18, 0.095);
-        base.push((r[col("l_pad_x")], r[col("l_pad_z")]));
-        side.push(Series::dashed(format!("base and left pad, {label}"), base));
+        // Chassis 0.03–0.22 m high, ±0.18 m long; shoulder 0.44 m above the floor.
+        let (x, px, pz) = (r[cx], r[col("l_pad_x")], r[col("l_pad_z")]);
+        let mut robot = rect(px, pz, 0.02, 0.02);
+        robot.extend([(px - 0.02, pz), (x, 0.44), (x, 0.22)]);
+        robot.extend([
+            (x + 0.18, 0.22),
+            (x + 0.18, 0.03),
+            (x - 0.18, 0.03),
+            (x - 0.18, 0.22),
+        ]);
+        robot.push((x, 0.22));
+        side.push(Series::dashed(format!("robot, {label}"), robot));
     }
     out.push(Plot {
         file: "side_view.png".into(),
-        title: "Side view at key instants: base outline, left pad, box".into(),
+        title: "Side view at key instants (truth): table, box, robot chassis and left pad".into(),
         x_label: "x [m]".into(),
         y_label: "z [m]".into(),
         series: side,
