@@ -439,6 +439,7 @@ struct Supervisor {
     lift_time: f64,
     squeeze_time: f64,
     started_approach: bool,
+    base_held: bool,
     /// Pads' poses in the object frame, fixed when the grasp closes.
     grip: Option<[Se3; 2]>,
     /// Object pose in the left pad's frame, fixed with `grip`.
@@ -527,9 +528,11 @@ impl Supervisor {
             }
         }
         // The base has no objective until the hands are beside the box.
-        let _ = ctrl.set_enabled(self.base, t >= tl.close);
-        if t >= tl.close && self.grip.is_none() && t < tl.close + 0.01 {
+        if t >= tl.close && !self.base_held {
+            // From here the base is held (weakly) where the approach brought it.
+            self.base_held = true;
             let _ = ctrl.set_joint_target(self.base, &q[..3]);
+            let _ = ctrl.set_enabled(self.base, true);
         }
         if t < tl.squeeze {
             for k in 0..2 {
@@ -811,6 +814,7 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
         lift_time: ph.lift,
         squeeze_time: ph.squeeze.max(1e-3),
         started_approach: false,
+        base_held: false,
         grip: None,
         object_in_left: Se3::identity(),
         lift_from: box_pose,
@@ -1295,4 +1299,57 @@ fn plots(rows: &[Vec<f64>], headers: &[&str], sc: &GraspScenario, _axle: f64) ->
         legend: Legend::UpperLeft,
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn min_jerk_rests_at_both_ends_and_its_derivatives_are_consistent() {
+        let (t0, d) = (1.0, 2.0);
+        assert_eq!(min_jerk(0.5, t0, d), (0.0, 0.0, 0.0));
+        assert_eq!(min_jerk(3.5, t0, d), (1.0, 0.0, 0.0));
+        let h = 1e-6;
+        for k in 1..20 {
+            let t = t0 + d * k as f64 / 20.0;
+            let (s, ds, dds) = min_jerk(t, t0, d);
+            let (sp, dsp, _) = min_jerk(t + h, t0, d);
+            let (sm, dsm, _) = min_jerk(t - h, t0, d);
+            assert!(((sp - sm) / (2.0 * h) - ds).abs() < 1e-7);
+            assert!(((dsp - dsm) / (2.0 * h) - dds).abs() < 1e-6);
+            assert!((0.0..=1.0).contains(&s));
+        }
+        // Symmetric about the middle.
+        let (a, _, _) = min_jerk(t0 + 0.3 * d, t0, d);
+        let (b, _, _) = min_jerk(t0 + 0.7 * d, t0, d);
+        assert!((a + b - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_segment_ends_at_its_pose_and_turns_along_the_geodesic() {
+        let a = Se3::new(Matrix3::identity(), Vector3::new(0.1, 0.2, 0.3));
+        let rot = *Rotation3::from_axis_angle(&Vector3::z_axis(), 0.8).matrix();
+        let b = Se3::new(rot, Vector3::new(0.5, -0.2, 0.3));
+        let seg = Segment {
+            a,
+            b,
+            t0: 0.0,
+            duration: 1.0,
+        };
+        let (end, v, _) = seg.at(1.0);
+        assert!((end.trans - b.trans).norm() < 1e-12 && (end.rot - b.rot).norm() < 1e-12);
+        assert!(v.iter().all(|x| *x == 0.0));
+        let (mid, v, _) = seg.at(0.5);
+        // Halfway in time is halfway in angle about z, and ω is along z.
+        let angle = mid.rot[(1, 0)].atan2(mid.rot[(0, 0)]);
+        assert!((angle - 0.4).abs() < 1e-12, "{angle}");
+        assert!(v[0].abs() < 1e-12 && v[1].abs() < 1e-12 && v[2] > 0.0);
+        // Velocity equals the pose's finite difference.
+        let h = 1e-6;
+        let (p1, _, _) = seg.at(0.5 + h);
+        let (p0, _, _) = seg.at(0.5 - h);
+        let fd = (p1.trans - p0.trans) / (2.0 * h);
+        assert!((fd - Vector3::new(v[3], v[4], v[5])).norm() < 1e-6);
+    }
 }
