@@ -421,12 +421,14 @@ impl RobotPlant {
                 let u = n.map(|n| p.axis - n * n.dot(&p.axis));
                 let (n, u) = match (n, u.and_then(|u| u.try_normalize(1e-9))) {
                     (Some(n), Some(u)) => (n, u),
-                    _ => return Err(PlantError::Setup(format!(
+                    _ => {
+                        return Err(PlantError::Setup(format!(
                         "pad on '{}': normal {:?} and axis {:?} must be non-zero and not parallel",
                         p.link,
                         p.normal.as_slice(),
                         p.axis.as_slice()
-                    ))),
+                    )))
+                    }
                 };
                 if !(p.half_side.is_finite() && p.half_side > 0.0) {
                     return Err(PlantError::Setup(format!(
