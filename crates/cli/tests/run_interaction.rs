@@ -103,26 +103,93 @@ fn a_bad_override_exits_2() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Runs the full `interaction` scenario with `overrides` and returns the checks of its
+/// summary.json that fail, the real-time factor left out: it measures this machine (and whatever
+/// else runs on it), not the physics, and is reported by the run instead.
+fn failed_physical_checks(tag: &str, overrides: &[&str]) -> Vec<Value> {
+    let dir = std::env::temp_dir().join(format!("gid-interaction-{tag}-{}", std::process::id()));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_gid"));
+    cmd.args(["run", "interaction", "--out", dir.to_str().unwrap()]);
+    for o in overrides {
+        cmd.args(["--set", o]);
+    }
+    let out = cmd.current_dir(root()).output().unwrap();
+    // 0: every check passed; 1: some check failed. Anything else is not a run.
+    assert!(
+        matches!(out.status.code(), Some(0) | Some(1)),
+        "{tag}: exit {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let checks = s["checks"].as_array().unwrap();
+    assert!(checks.len() > 20, "{tag}: only {} checks", checks.len());
+    checks
+        .iter()
+        .filter(|c| c["name"] != "real_time_factor" && c["pass"] != true)
+        .cloned()
+        .collect()
+}
+
 #[test]
 fn the_nominal_interaction_experiment_passes_every_check() {
     // Section VI-B as the scenario file states it: push, twist and pull, every physical check of
-    // summary.json with its threshold. The real-time factor is a measurement of this machine,
-    // not of the physics: it is reported by the run and left out of this test.
-    let dir = std::env::temp_dir().join(format!("gid-interaction-nominal-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_gid"))
-        .args(["run", "interaction", "--out", dir.to_str().unwrap()])
-        .current_dir(root())
-        .output()
-        .unwrap();
-    let s: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let failed: Vec<&Value> = s["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|c| c["pass"] != true)
-        .collect();
+    // summary.json with its threshold.
+    let failed = failed_physical_checks("nominal", &[]);
     assert!(failed.is_empty(), "failed checks: {failed:?}");
-    assert_eq!(out.status.code(), Some(0));
-    std::fs::remove_dir_all(&dir).ok();
+}
+
+// Issue 5's robustness: the same checks hold when each interaction (push, twist, pull) is 25 %
+// stronger or weaker, one at a time, and when every link of the plant is 10 % heavier or
+// lighter while the controller keeps its nominal model.
+
+fn assert_variation_passes(tag: &str, overrides: &[&str]) {
+    let failed = failed_physical_checks(tag, overrides);
+    assert!(failed.is_empty(), "{tag}: failed checks: {failed:?}");
+}
+
+#[test]
+#[ignore = "issue 5 open: the twist leaves a hand 2.01 cm from its target (2 cm)"]
+fn the_checks_hold_with_plant_masses_10_percent_heavier() {
+    assert_variation_passes("mass-1.1", &["plant.mass_scale=1.1"]);
+}
+
+#[test]
+fn the_checks_hold_with_plant_masses_10_percent_lighter() {
+    assert_variation_passes("mass-0.9", &["plant.mass_scale=0.9"]);
+}
+
+#[test]
+fn the_checks_hold_with_the_push_25_percent_stronger() {
+    assert_variation_passes("push-1.25", &["push.force=[50.0,0.0,0.0]"]);
+}
+
+#[test]
+#[ignore = "issue 5 open: the base travels 4.76 cm under 30 N (5 cm)"]
+fn the_checks_hold_with_the_push_25_percent_weaker() {
+    assert_variation_passes("push-0.75", &["push.force=[30.0,0.0,0.0]"]);
+}
+
+#[test]
+#[ignore = "issue 5 open: head 3.18° and hands 2.35 cm under 7.5 N·m (3°, 2 cm)"]
+fn the_checks_hold_with_the_twist_25_percent_stronger() {
+    assert_variation_passes("twist-1.25", &["twist.torque=[0.0,0.0,7.5]"]);
+}
+
+#[test]
+fn the_checks_hold_with_the_twist_25_percent_weaker() {
+    assert_variation_passes("twist-0.75", &["twist.torque=[0.0,0.0,4.5]"]);
+}
+
+#[test]
+fn the_checks_hold_with_the_pull_25_percent_stronger() {
+    assert_variation_passes("pull-1.25", &["pull.force=[18.75,0.0,0.0]"]);
+}
+
+#[test]
+#[ignore = "issue 5 open: the right hand yields 2.74 cm under 11.25 N (3 cm)"]
+fn the_checks_hold_with_the_pull_25_percent_weaker() {
+    assert_variation_passes("pull-0.75", &["pull.force=[11.25,0.0,0.0]"]);
 }

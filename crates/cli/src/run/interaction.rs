@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use gid_control::robot::Robot;
-use gid_control::{JointSet, Objective, PerAxis, Space, Task, TaskId};
+use gid_control::{log3, Controller, JointSet, Objective, PerAxis, Space, Task, TaskId};
 use gid_rbd::Se3;
 use gid_sim::plant::{Interaction, PlantSettings, Profile, Push};
 use nalgebra::Vector3;
@@ -51,6 +51,17 @@ pub struct Gains {
     pub k_base: [f64; 2],
     /// Base damping `[yaw, forward]` [1/s].
     pub d_base: [f64; 2],
+    /// Integral rate of the head's pose rows `[rx, ry, rz, x, y, z]` [1/s]: the head target moves
+    /// by `rate · ∫e dt` against the controller's own estimate of its error (0: no integral).
+    pub i_head: [f64; 6],
+    /// Integral rate of each hand's pose rows [1/s].
+    pub i_hand: [f64; 6],
+    /// Largest head target shift of its integral per row, `[orientation rad, position m]` (the
+    /// anti-windup limit).
+    pub i_head_limit: [f64; 2],
+    /// Largest hand target shift per row `[rad, m]`: the anti-windup limit, which also bounds
+    /// how much of a yield a human imposes on a hand the integral can take back.
+    pub i_hand_limit: [f64; 2],
 }
 
 /// The plant's settings in a scenario (`[plant]`).
@@ -192,22 +203,30 @@ pub fn defaults() -> Table {
         robot: "robots/mobile21.toml".into(),
         observer: true,
         log_rate: 100.0,
-        // Found by scanning (see the issue notes): stiff head pitch and roll, stiff hand
-        // orientation, lateral and vertical rows (the vertical one keeps a plant mass error from
-        // leaving the hands low), softer head yaw and forward rows so that the base can yield to
-        // a push and a twist; damping 2√k on each row.
+        // Found by coordinate scans over the nine robustness variations of issue 5 (nominal,
+        // push, twist and pull each ×0.75 and ×1.25, plant masses ×0.9 and ×1.1), damping 2√k
+        // on every row. Stiff head pitch; head yaw and the hands' lateral and orientation rows
+        // integrate their (controller-estimated) error, which removes the steady part of what an
+        // unseen push or a plant mass error leaves there. The head's forward row and the hands'
+        // forward rows have no integral: the base can only yield to a push through the head's
+        // forward error (head x, z and pitch pin base x, waist and neck pitch), and a hand pulled
+        // forward by a person must keep yielding.
         gains: Gains {
-            k_hand: [200.0, 200.0, 200.0, 150.0, 300.0, 400.0],
-            d_hand: [28.3, 28.3, 28.3, 24.5, 34.6, 40.0],
-            k_head: [300.0, 600.0, 150.0, 37.0, 300.0, 100.0],
-            d_head: [34.6, 49.0, 24.5, 12.2, 34.6, 20.0],
+            k_hand: [192.0, 320.0, 192.0, 128.0, 180.0, 384.0],
+            d_hand: [27.71, 35.78, 27.71, 22.63, 26.83, 39.19],
+            k_head: [108.0, 2458.0, 144.0, 59.2, 300.0, 60.0],
+            d_head: [20.78, 99.15, 24.0, 15.39, 34.64, 15.49],
             head_rows: vec![0, 1, 2, 3, 5],
             head_max_force: 1000.0,
             head_max_moment: 1000.0,
-            k_posture: 9.0,
-            d_posture: 6.0,
-            k_base: [4.0, 2.0],
-            d_base: [4.0, 3.0],
+            k_posture: 13.82,
+            d_posture: 7.436,
+            k_base: [40.0, 3.2],
+            d_base: [12.65, 3.578],
+            i_head: [0.0, 1.0, 4.8, 0.0, 0.0, 0.0],
+            i_hand: [4.8, 3.0, 1.8, 0.0, 7.68, 3.0],
+            i_head_limit: [0.03, 0.02],
+            i_hand_limit: [0.05, 0.016],
         },
         plant: PlantConfig {
             dt: 250e-6,
@@ -318,6 +337,69 @@ fn pose_error(pose: &Se3, target: &Se3) -> (f64, f64) {
     (dp, angle.to_degrees())
 }
 
+/// Integral action on a pose task of the controller: a slow integrator of the task's error, as the
+/// controller estimates it from its own model and the estimated state (never the plant's truth),
+/// that moves the impedance target, `x̄' = x̄ + Kᵢ ∫ e dt` per row, so that a steady error under a
+/// sustained unknown load (a push the controller cannot see, a plant mass its model does not
+/// have, hidden joint friction) is driven to zero while the impedance (eq. 4) still sets the
+/// response on faster time scales. Each row's shift is clamped (anti-windup).
+struct PoseIntegral {
+    task: TaskId,
+    /// The task's own target (controller world).
+    target: Se3,
+    /// Per row `[rx, ry, rz, x, y, z]` [1/s].
+    rate: [f64; 6],
+    /// Clamp `[orientation, position]`.
+    limit: [f64; 2],
+    /// Target shift `[rotation vector; translation]`.
+    shift: [f64; 6],
+}
+
+impl PoseIntegral {
+    fn new(
+        ctrl: &mut Controller,
+        task: TaskId,
+        q0: &[f64],
+        rate: [f64; 6],
+        limit: [f64; 2],
+    ) -> Result<Self, RunError> {
+        let target = ctrl
+            .task_pose(task, q0)
+            .map_err(|e| RunError::invalid("controller", e))?;
+        Ok(PoseIntegral {
+            task,
+            target,
+            rate,
+            limit,
+            shift: [0.0; 6],
+        })
+    }
+
+    /// Advances the integral by `dt` from the estimated configuration `q` and moves the target.
+    fn update(&mut self, ctrl: &mut Controller, q: &[f64], dt: f64) -> Result<(), RunError> {
+        if self.rate.iter().all(|r| *r == 0.0) {
+            return Ok(());
+        }
+        let err = |e| RunError::invalid("controller", e);
+        let pose = ctrl.task_pose(self.task, q).map_err(err)?;
+        // World-axes errors as the controller's pose rows take them.
+        let e_rot = log3(&(self.target.rot * pose.rot.transpose()));
+        let e_pos = self.target.trans - pose.trans;
+        for i in 0..6 {
+            let e = if i < 3 { e_rot[i] } else { e_pos[i - 3] };
+            let lim = self.limit[i / 3];
+            self.shift[i] = (self.shift[i] + self.rate[i] * e * dt).clamp(-lim, lim);
+        }
+        let s = &self.shift;
+        let rot = *nalgebra::Rotation3::new(Vector3::new(s[0], s[1], s[2])).matrix();
+        let moved = Se3::new(
+            rot * self.target.rot,
+            self.target.trans + Vector3::new(s[3], s[4], s[5]),
+        );
+        ctrl.set_pose_target(self.task, &moved).map_err(err)
+    }
+}
+
 fn yaw(rot: &nalgebra::Matrix3<f64>) -> f64 {
     rot[(1, 0)].atan2(rot[(0, 0)])
 }
@@ -377,6 +459,16 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             .map_err(|e| RunError::invalid("controller", e))
     };
     let (mut t_head, mut t_lh, mut t_rh) = (target(head_id)?, target(lh_id)?, target(rh_id)?);
+    let g = &sc.gains;
+    let mut integrals = [
+        PoseIntegral::new(&mut lp.ctrl, head_id, &q0, g.i_head, g.i_head_limit)?,
+        PoseIntegral::new(&mut lp.ctrl, lh_id, &q0, g.i_hand, g.i_hand_limit)?,
+        PoseIntegral::new(&mut lp.ctrl, rh_id, &q0, g.i_hand, g.i_hand_limit)?,
+    ];
+    // build_loop keeps the default rates: GID every `gid_every` board periods.
+    let rates = LoopSettings::default();
+    let (gid_every, gid_dt) = (rates.gid_every, rates.gid_every as f64 * rates.board_dt);
+    let mut q_est = q0.clone();
     let pm = lp.plant.model();
     let frame = |n: &str| {
         pm.frame_id(n)
@@ -425,6 +517,15 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         "waist_pitch [rad]",
         "tau_neck_yaw [N m]",
         "r_wrist_ft_x [N]",
+        "head_err_x [m]",
+        "head_err_y [m]",
+        "head_err_z [m]",
+        "l_hand_err_x [m]",
+        "l_hand_err_y [m]",
+        "l_hand_err_z [m]",
+        "r_hand_err_x [m]",
+        "r_hand_err_y [m]",
+        "r_hand_err_z [m]",
     ];
     let mut log = Log::new(headers);
     let board_dt = 250e-6;
@@ -456,9 +557,16 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     for t in [&mut t_head, &mut t_lh, &mut t_rh] {
         t.trans.z += base0.trans.z;
     }
-    let mut rows: Vec<[f64; 34]> = Vec::with_capacity(steps / log_every + 1);
+    let mut rows: Vec<[f64; 43]> = Vec::with_capacity(steps / log_every + 1);
     let mut diverged_at = None;
     for k in 0..steps {
+        // The integrals run with GID, on the state the loop estimated for it last period.
+        if k % gid_every == 0 {
+            q_est.copy_from_slice(lp.estimated_q());
+            for i in &mut integrals {
+                i.update(&mut lp.ctrl, &q_est, gid_dt)?;
+            }
+        }
         lp.tick();
         if !lp.plant.is_finite() {
             diverged_at = Some(lp.time());
@@ -470,6 +578,10 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             let (eh, rh_) = pose_error(&lp.plant.frame_pose(f_head), &t_head);
             let (el, rl) = pose_error(&lp.plant.frame_pose(f_lh), &t_lh);
             let rpose = lp.plant.frame_pose(f_rh);
+            // Position errors by world axis (truth), for the plots' readers.
+            let dh = lp.plant.frame_pose(f_head).trans - t_head.trans;
+            let dl = lp.plant.frame_pose(f_lh).trans - t_lh.trans;
+            let dr = rpose.trans - t_rh.trans;
             let (er, rr) = pose_error(&rpose, &t_rh);
             let ke = lp.plant.kinetic_energy();
             // The evaluation-only wrist sensor (paper V-B), in world axes.
@@ -521,6 +633,15 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 waist_q.map_or(f64::NAN, |i| qe[i]),
                 pick(neck_v),
                 wrist_x,
+                dh.x,
+                dh.y,
+                dh.z,
+                dl.x,
+                dl.y,
+                dl.z,
+                dr.x,
+                dr.y,
+                dr.z,
             ];
             log.push(&row)?;
             rows.push(row);
