@@ -33,16 +33,11 @@ pub struct ObjectSpec {
 impl ObjectSpec {
     /// A uniform box of mass `mass` and edge lengths `size`, its frame at the centre.
     pub fn uniform_box(mass: f64, size: [f64; 3]) -> ObjectSpec {
-        let [a, b, c] = size;
-        let k = mass / 12.0;
+        let i = Inertia::solid_box(mass, size);
         ObjectSpec {
             mass,
-            com: Vector3::zeros(),
-            inertia: Matrix3::from_diagonal(&Vector3::new(
-                k * (b * b + c * c),
-                k * (a * a + c * c),
-                k * (a * a + b * b),
-            )),
+            com: i.com,
+            inertia: i.rot,
         }
     }
 }

@@ -348,6 +348,21 @@ impl Inertia {
     pub fn new(mass: f64, com: Vector3<f64>, rot: Matrix3<f64>) -> Self {
         Self { mass, com, rot }
     }
+    /// A homogeneous box of mass `mass` and edge lengths `size`, centred at the frame's origin
+    /// with its edges along the axes.
+    pub fn solid_box(mass: f64, size: [f64; 3]) -> Self {
+        let [a, b, c] = size;
+        let k = mass / 12.0;
+        Self::new(
+            mass,
+            Vector3::zeros(),
+            Matrix3::from_diagonal(&Vector3::new(
+                k * (b * b + c * c),
+                k * (a * a + c * c),
+                k * (a * a + b * b),
+            )),
+        )
+    }
     /// The momentum `I v` of a body moving with `v`.
     #[inline]
     pub fn mul_motion(&self, v: &Motion) -> Force {

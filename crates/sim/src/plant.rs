@@ -462,17 +462,7 @@ impl RobotPlant {
                 }
                 supports.push((s.centre, s.size * 0.5));
             }
-            let (a, b, c) = (o.size.x, o.size.y, o.size.z);
-            let k = o.mass / 12.0;
-            let inertia = Inertia::new(
-                o.mass,
-                Vector3::zeros(),
-                nalgebra::Matrix3::from_diagonal(&Vector3::new(
-                    k * (b * b + c * c),
-                    k * (a * a + c * c),
-                    k * (a * a + b * b),
-                )),
-            );
+            let inertia = Inertia::solid_box(o.mass, [o.size.x, o.size.y, o.size.z]);
             let mut mb = ModelBuilder::from_model(model);
             let body = mb.add_body(
                 0,
@@ -1133,12 +1123,15 @@ impl RobotPlant {
         ))
     }
 
-    /// A pad's centre (world), by its index in the scene.
-    pub fn pad_centre(&mut self, pad: usize) -> Option<Vector3<f64>> {
-        let p = self.pads.get(pad)?;
-        let (body, centre) = (p.body, p.centre);
+    /// The pads' centres (world), in the scene's order, into `out` (one kinematics pass for
+    /// all). Returns how many were written: the fewer of the pads and `out`'s length.
+    pub fn pad_centres(&mut self, out: &mut [Vector3<f64>]) -> usize {
         gid_rbd::forward_kinematics(&self.model, &mut self.data, &self.q);
-        Some(self.data.o_m_i[body].act_point(&centre))
+        let n = self.pads.len().min(out.len());
+        for (o, p) in out.iter_mut().zip(&self.pads) {
+            *o = self.data.o_m_i[p.body].act_point(&p.centre);
+        }
+        n
     }
 
     /// Steps whose contact problem failed to solve (impulses then zero).

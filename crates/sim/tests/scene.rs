@@ -36,7 +36,7 @@ fn scene(at: Vector3<f64>, contact: ContactParams) -> Scene {
     }
 }
 
-fn plant(sc: Scene) -> RobotPlant {
+fn try_plant(sc: Scene) -> Result<RobotPlant, gid_sim::plant::PlantError> {
     RobotPlant::new(
         &robot_file(),
         PlantSettings {
@@ -45,7 +45,10 @@ fn plant(sc: Scene) -> RobotPlant {
         },
         &[],
     )
-    .unwrap()
+}
+
+fn plant(sc: Scene) -> RobotPlant {
+    try_plant(sc).unwrap()
 }
 
 fn resting() -> Vector3<f64> {
@@ -171,17 +174,7 @@ fn a_box_nobody_holds_falls_freely_and_lands_on_the_floor() {
 fn bad_scenes_are_named() {
     let mut bad = scene(resting(), ContactParams::default());
     bad.object.mass = -1.0;
-    let e = RobotPlant::new(
-        &robot_file(),
-        PlantSettings {
-            scene: Some(bad),
-            ..PlantSettings::default()
-        },
-        &[],
-    )
-    .err()
-    .unwrap()
-    .to_string();
+    let e = try_plant(bad).err().unwrap().to_string();
     assert!(e.contains("box") && e.contains("mass"), "{e}");
     let mut bad = scene(resting(), ContactParams::default());
     bad.pads.push(Pad {
@@ -191,16 +184,6 @@ fn bad_scenes_are_named() {
         axis: Vector3::x(),
         half_side: 0.02,
     });
-    let e = RobotPlant::new(
-        &robot_file(),
-        PlantSettings {
-            scene: Some(bad),
-            ..PlantSettings::default()
-        },
-        &[],
-    )
-    .err()
-    .unwrap()
-    .to_string();
+    let e = try_plant(bad).err().unwrap().to_string();
     assert!(e.contains("no_such_link"), "{e}");
 }

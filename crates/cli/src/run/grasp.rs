@@ -18,14 +18,14 @@ use gid_control::{
     Contact, ContactModel, Controller, JointSet, Objective, PerAxis, Space, Task, TaskId,
 };
 use gid_rbd::{forward_kinematics_velocity, Data, Model, Motion, ReferenceFrame, Se3};
-use gid_sim::plant::{Interaction, PlantSettings, Profile, Push};
+use gid_sim::plant::PlantSettings;
 use gid_sim::scene::{BoxObject, ContactParams, Pad, Scene, Support};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 use toml::Table;
 
 use super::error::RunError;
-use super::interaction::resolve_path;
+use super::interaction::{resolve_path, PlantConfig, PushConfig};
 use super::output::{Check, Log, Metrics};
 use super::plot::{Legend, Plot, Series};
 use super::progress::Progress;
@@ -130,65 +130,6 @@ pub struct Gains {
     pub d_base: [f64; 2],
 }
 
-/// The plant (`[plant]`).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlantConfig {
-    /// Multibody step [s].
-    pub dt: f64,
-    /// Wheel-floor friction.
-    pub wheel_friction: f64,
-    /// Scale of the robot's link masses in the plant only.
-    pub mass_scale: f64,
-    /// Scale of the drives' hidden friction.
-    pub friction_scale: f64,
-    /// Noise seed.
-    pub seed: u64,
-}
-
-/// A push by a human (`[[base_events]]`, `[object_push]`).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Event {
-    /// Name in checks and metrics.
-    pub name: String,
-    /// The link pushed (`box` for the object).
-    pub link: String,
-    /// Point in the link's frame [m].
-    pub point: [f64; 3],
-    /// Force, world axes [N].
-    pub force: [f64; 3],
-    /// Moment, world axes [N·m].
-    pub torque: [f64; 3],
-    /// Start [s].
-    pub start: f64,
-    /// Duration [s].
-    pub duration: f64,
-    /// Ramp at each end [s].
-    pub ramp: f64,
-}
-
-impl Event {
-    fn interaction(&self) -> Interaction {
-        Interaction {
-            link: self.link.clone(),
-            point: Vector3::from(self.point),
-            push: Push::Wrench {
-                force: Vector3::from(self.force),
-                torque: Vector3::from(self.torque),
-            },
-            profile: Profile {
-                start: self.start,
-                duration: self.duration,
-                ramp: self.ramp,
-            },
-        }
-    }
-    fn end(&self) -> f64 {
-        self.start + self.duration
-    }
-}
-
 /// Thresholds (`[checks]`).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -237,16 +178,16 @@ pub struct GraspScenario {
     /// Plant settings.
     pub plant: PlantConfig,
     /// Pushes and twists of the base while the box is held.
-    pub base_events: Vec<Event>,
+    pub base_events: Vec<PushConfig>,
     /// The push on the object.
-    pub object_push: Event,
+    pub object_push: PushConfig,
     /// Check thresholds.
     pub checks: Checks,
 }
 
 /// Defaults of `grasp`.
 pub fn defaults() -> Table {
-    let base_event = |name: &str, force: [f64; 3], torque: [f64; 3], start: f64| Event {
+    let base_event = |name: &str, force: [f64; 3], torque: [f64; 3], start: f64| PushConfig {
         name: name.into(),
         link: "base_link".into(),
         point: if force == [0.0; 3] {
@@ -325,7 +266,7 @@ pub fn defaults() -> Table {
             base_event("push_2", [-30.0, 0.0, 0.0], [0.0; 3], 18.0),
             base_event("twist_2", [0.0; 3], [0.0, 0.0, -5.0], 20.0),
         ],
-        object_push: Event {
+        object_push: PushConfig {
             name: "push_down".into(),
             link: "box".into(),
             point: [0.0, 0.0, 0.07],
@@ -825,16 +766,10 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
         target: box_pose,
         commanded: [[0.0; 6]; 2],
     };
-    let p = &sc.plant;
     let settings = LoopSettings {
         plant: PlantSettings {
-            dt: p.dt,
-            wheel_friction: p.wheel_friction,
-            mass_scale: p.mass_scale,
-            friction_scale: p.friction_scale,
-            seed: p.seed,
             scene: Some(scene),
-            ..PlantSettings::default()
+            ..sc.plant.settings()
         },
         ..LoopSettings::default()
     };
@@ -930,10 +865,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             base_at_close = Some(lp.plant.frame_pose(f_base).trans);
         }
         let obj = lp.plant.object_pose().unwrap_or(Se3::identity());
-        let pads: Vec<Vector3<f64>> = (0..2)
-            .map(|i| lp.plant.pad_centre(i).unwrap_or_default())
-            .collect();
-        let forces = lp.plant.pad_forces().to_vec();
+        let mut pads = [Vector3::zeros(); 2];
+        lp.plant.pad_centres(&mut pads);
+        let forces = [lp.plant.pad_forces()[0], lp.plant.pad_forces()[1]];
         // Slip: the pad centre's drift over the box face since the squeeze was complete.
         let mut slip = [0.0; 2];
         if t >= tl.lift && sup.infeasible_at.is_none() {

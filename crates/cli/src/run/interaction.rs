@@ -81,7 +81,8 @@ pub struct PlantConfig {
 }
 
 impl PlantConfig {
-    fn settings(&self) -> PlantSettings {
+    /// The plant's settings (no scene).
+    pub(super) fn settings(&self) -> PlantSettings {
         PlantSettings {
             dt: self.dt,
             wheel_friction: self.wheel_friction,
@@ -97,6 +98,9 @@ impl PlantConfig {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PushConfig {
+    /// A name for checks and metrics, where a scenario has several pushes (optional).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub name: String,
     /// The link pushed.
     pub link: String,
     /// Point of application in the link frame [m].
@@ -114,7 +118,8 @@ pub struct PushConfig {
 }
 
 impl PushConfig {
-    fn interaction(&self) -> Interaction {
+    /// The plant's scripted interaction.
+    pub(super) fn interaction(&self) -> Interaction {
         Interaction {
             link: self.link.clone(),
             point: Vector3::from(self.point),
@@ -129,7 +134,8 @@ impl PushConfig {
             },
         }
     }
-    fn end(&self) -> f64 {
+    /// When the push is over [s].
+    pub(super) fn end(&self) -> f64 {
         self.start + self.duration
     }
 }
@@ -236,6 +242,7 @@ pub fn defaults() -> Table {
             seed: 1,
         },
         push: PushConfig {
+            name: String::new(),
             link: "base_link".into(),
             point: [0.2, 0.0, 0.05],
             force: [40.0, 0.0, 0.0],
@@ -245,6 +252,7 @@ pub fn defaults() -> Table {
             ramp: 0.1,
         },
         twist: PushConfig {
+            name: String::new(),
             link: "base_link".into(),
             point: [0.0; 3],
             force: [0.0; 3],
@@ -254,6 +262,7 @@ pub fn defaults() -> Table {
             ramp: 0.1,
         },
         pull: PushConfig {
+            name: String::new(),
             link: "r_palm".into(),
             point: [0.0; 3],
             force: [15.0, 0.0, 0.0],
