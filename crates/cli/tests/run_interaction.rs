@@ -151,7 +151,6 @@ fn assert_variation_passes(tag: &str, overrides: &[&str]) {
 }
 
 #[test]
-#[ignore = "issue 5 open: the twist leaves a hand 2.01 cm from its target (2 cm)"]
 fn the_checks_hold_with_plant_masses_10_percent_heavier() {
     assert_variation_passes("mass-1.1", &["plant.mass_scale=1.1"]);
 }
@@ -167,13 +166,12 @@ fn the_checks_hold_with_the_push_25_percent_stronger() {
 }
 
 #[test]
-#[ignore = "issue 5 open: the base travels 4.76 cm under 30 N (5 cm)"]
 fn the_checks_hold_with_the_push_25_percent_weaker() {
     assert_variation_passes("push-0.75", &["push.force=[30.0,0.0,0.0]"]);
 }
 
 #[test]
-#[ignore = "issue 5 open: head 3.18° and hands 2.35 cm under 7.5 N·m (3°, 2 cm)"]
+#[ignore = "issue 5 open: the twist leaves a hand 2.31 cm from its target under 7.5 N·m (2 cm)"]
 fn the_checks_hold_with_the_twist_25_percent_stronger() {
     assert_variation_passes("twist-1.25", &["twist.torque=[0.0,0.0,7.5]"]);
 }
@@ -189,7 +187,6 @@ fn the_checks_hold_with_the_pull_25_percent_stronger() {
 }
 
 #[test]
-#[ignore = "issue 5 open: the right hand yields 2.74 cm under 11.25 N (3 cm)"]
 fn the_checks_hold_with_the_pull_25_percent_weaker() {
     assert_variation_passes("pull-0.75", &["pull.force=[11.25,0.0,0.0]"]);
 }

@@ -184,6 +184,9 @@ pub struct InteractionScenario {
     pub robot: String,
     /// Whether the IJUs' disturbance observers run.
     pub observer: bool,
+    /// Fraction of the catalogue friction that the boards without an IJU (wheels, waist)
+    /// compensate, in the direction of the estimated joint velocity (0: none).
+    pub friction_compensation: f64,
     /// Log rate [Hz].
     pub log_rate: f64,
     /// Controller gains.
@@ -208,31 +211,37 @@ pub fn defaults() -> Table {
         duration: 16.5,
         robot: "robots/mobile21.toml".into(),
         observer: true,
+        // 70 % of the catalogue friction: most of what holds a weakly commanded base still, and
+        // never more than the real friction for a plant down to 70 % of the catalogue.
+        friction_compensation: 0.7,
         log_rate: 100.0,
         // Found by coordinate scans over the nine robustness variations of issue 5 (nominal,
         // push, twist and pull each ×0.75 and ×1.25, plant masses ×0.9 and ×1.1), damping 2√k
-        // on every row. Stiff head pitch; head yaw and the hands' lateral and orientation rows
-        // integrate their (controller-estimated) error, which removes the steady part of what an
-        // unseen push or a plant mass error leaves there. The head's forward row and the hands'
-        // forward rows have no integral: the base can only yield to a push through the head's
-        // forward error (head x, z and pitch pin base x, waist and neck pitch), and a hand pulled
-        // forward by a person must keep yielding.
+        // on every row, with the wheels' and waist's friction compensated (see
+        // `friction_compensation`). Stiff head pitch; head yaw and the hands' lateral and
+        // orientation rows integrate their (controller-estimated) error, which removes the
+        // steady part of what an unseen push or a plant mass error leaves there. The head's
+        // forward row and the hands' forward rows have no integral: the base can only yield to a
+        // push through the head's forward error (head x, z and pitch pin base x, waist and neck
+        // pitch), and a hand pulled forward by a person must keep yielding. The hands' forward
+        // stiffness sets both the twist's hand error and the pull's yield (the same row): 125.5
+        // passes the weaker pull by 0.4 mm and fails the stronger twist (2.3 cm, see issue 5).
         gains: Gains {
-            k_hand: [192.0, 320.0, 192.0, 128.0, 180.0, 384.0],
-            d_hand: [27.71, 35.78, 27.71, 22.63, 26.83, 39.19],
-            k_head: [108.0, 2458.0, 144.0, 59.2, 300.0, 60.0],
-            d_head: [20.78, 99.15, 24.0, 15.39, 34.64, 15.49],
+            k_hand: [236.3, 665.6, 399.4, 125.5, 146.2, 184.6],
+            d_hand: [30.74, 51.6, 39.97, 22.41, 24.19, 27.17],
+            k_head: [108.0, 1182.0, 230.4, 123.1, 300.0, 60.0],
+            d_head: [20.78, 68.75, 30.36, 22.19, 34.64, 15.49],
             head_rows: vec![0, 1, 2, 3, 5],
             head_max_force: 1000.0,
             head_max_moment: 1000.0,
-            k_posture: 13.82,
-            d_posture: 7.436,
-            k_base: [40.0, 3.2],
-            d_base: [12.65, 3.578],
-            i_head: [0.0, 1.0, 4.8, 0.0, 0.0, 0.0],
-            i_hand: [4.8, 3.0, 1.8, 0.0, 7.68, 3.0],
+            k_posture: 6.644,
+            d_posture: 5.155,
+            k_base: [81.25, 4.16],
+            d_base: [18.03, 4.079],
+            i_head: [0.0, 1.0, 7.68, 0.0, 0.0, 0.0],
+            i_hand: [6.24, 3.9, 1.385, 0.0, 7.68, 3.9],
             i_head_limit: [0.03, 0.02],
-            i_hand_limit: [0.05, 0.016],
+            i_hand_limit: [0.05, 0.007692],
         },
         plant: PlantConfig {
             dt: 250e-6,
@@ -409,6 +418,24 @@ impl PoseIntegral {
     }
 }
 
+/// The largest distance, over the log rows with time (column 0) in `[a, b]`, of the point made
+/// of columns `cols` from where it was at the first of those rows: how far an event moved
+/// something from where the event found it. NaN when no row falls in the window.
+fn excursion<const N: usize>(rows: &[[f64; N]], a: f64, b: f64, cols: &[usize]) -> f64 {
+    let mut window = rows.iter().filter(|r| r[0] >= a && r[0] <= b).peekable();
+    let Some(r0) = window.peek().copied() else {
+        return f64::NAN;
+    };
+    window
+        .map(|r| {
+            cols.iter()
+                .map(|&c| (r[c] - r0[c]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
 fn yaw(rot: &nalgebra::Matrix3<f64>) -> f64 {
     rot[(1, 0)].atan2(rot[(0, 0)])
 }
@@ -419,6 +446,7 @@ pub fn build_loop(
     gains: &Gains,
     plant: &PlantConfig,
     observer: bool,
+    friction_compensation: f64,
     extra: Vec<Task>,
 ) -> Result<(RobotLoop, Vec<f64>), RunError> {
     let toml_path = resolve_path(robot_file);
@@ -439,6 +467,7 @@ pub fn build_loop(
         .map_err(|e| RunError::invalid("controller", e))?;
     let settings = LoopSettings {
         observer,
+        friction_compensation,
         plant: plant.settings(),
         ..LoopSettings::default()
     };
@@ -449,7 +478,14 @@ pub fn build_loop(
 /// Runs `interaction`.
 pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     let sc: InteractionScenario = scenario::from_table(table)?;
-    let (mut lp, q0) = build_loop(&sc.robot, &sc.gains, &sc.plant, sc.observer, vec![])?;
+    let (mut lp, q0) = build_loop(
+        &sc.robot,
+        &sc.gains,
+        &sc.plant,
+        sc.observer,
+        sc.friction_compensation,
+        vec![],
+    )?;
     for p in [&sc.push, &sc.twist, &sc.pull] {
         lp.plant
             .add_interaction(&p.interaction())
@@ -461,6 +497,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             .ok_or_else(|| RunError::invalid("controller", format!("no task {name}")))
     };
     let (head_id, lh_id, rh_id) = (id("head")?, id("l_hand")?, id("r_hand")?);
+    let g = &sc.gains;
     // Targets in the world: where the controller put them from its initial estimate.
     let mut target = |tid| {
         lp.ctrl
@@ -468,7 +505,6 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             .map_err(|e| RunError::invalid("controller", e))
     };
     let (mut t_head, mut t_lh, mut t_rh) = (target(head_id)?, target(lh_id)?, target(rh_id)?);
-    let g = &sc.gains;
     let mut integrals = [
         PoseIntegral::new(&mut lp.ctrl, head_id, &q0, g.i_head, g.i_head_limit)?,
         PoseIntegral::new(&mut lp.ctrl, lh_id, &q0, g.i_hand, g.i_hand_limit)?,
@@ -672,19 +708,12 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             .fold(0.0, f64::max)
     };
     let at = |c: usize, t0: f64| col(c).find(|(t, _)| *t >= t0).map_or(f64::NAN, |(_, v)| v);
-    let travel = |a: f64, b: f64| {
-        rows.iter()
-            .filter(|r| r[0] >= a && r[0] <= b)
-            .map(|r| ((r[1] - base0.trans.x).powi(2) + (r[2] - base0.trans.y).powi(2)).sqrt())
-            .fold(0.0, f64::max)
-    };
-    let yaw0 = yaw(&base0.rot);
-    let rotation = |a: f64, b: f64| {
-        rows.iter()
-            .filter(|r| r[0] >= a && r[0] <= b)
-            .map(|r| (r[3] - yaw0).abs())
-            .fold(0.0, f64::max)
-    };
+    // Every event's travel is measured from where the body was when that event began (see
+    // `excursion`): what an earlier event left behind never counts toward a later one.
+    let travel = |a: f64, b: f64| excursion(&rows, a, b, &[1, 2]);
+    let rotation = |a: f64, b: f64| excursion(&rows, a, b, &[3]);
+    // The right hand's true displacement (its world-axis error columns move with it).
+    let hand_travel = |a: f64, b: f64| excursion(&rows, a, b, &[40, 41, 42]);
     let c = &sc.checks;
     let mut checks = Vec::new();
     let mut metrics = Metrics::default();
@@ -721,7 +750,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             ));
             checks.push(Check::at_least(
                 "pull_right_hand_travel_m",
-                max_in(13, a, b),
+                hand_travel(a, b),
                 c.pull_hand_travel,
             ));
             checks.push(Check::at_least(
@@ -879,4 +908,33 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         plots,
         simulated_s: sc.duration,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::excursion;
+
+    #[test]
+    fn an_excursion_counts_from_where_the_window_starts_not_from_the_origin() {
+        // A point left 2 cm out by an earlier event, moved 1 cm further and brought back past
+        // its start during the window [1, 3]: 1 cm out, then 1.5 cm the other way.
+        let rows = [
+            [0.0, 0.0, 0.0],
+            [0.5, 0.02, 0.0],
+            [1.0, 0.02, 0.0],
+            [2.0, 0.03, 0.0],
+            [3.0, 0.005, 0.0],
+            [4.0, 0.0, 0.08],
+        ];
+        assert!((excursion(&rows, 1.0, 3.0, &[1]) - 0.015).abs() < 1e-15);
+        assert!((excursion(&rows, 1.0, 2.5, &[1]) - 0.01).abs() < 1e-15);
+        // Distances combine the columns; only rows inside the window count.
+        assert!(
+            (excursion(&rows, 3.0, 4.0, &[1, 2]) - (0.005f64.powi(2) + 0.08f64.powi(2)).sqrt())
+                .abs()
+                < 1e-15
+        );
+        assert_eq!(excursion(&rows, 1.0, 1.0, &[1]), 0.0);
+        assert!(excursion(&rows, 5.0, 6.0, &[1]).is_nan());
+    }
 }

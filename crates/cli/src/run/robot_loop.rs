@@ -35,6 +35,14 @@ pub struct LoopSettings {
     /// the wheel encoders sit on the motors behind a compliant gear whose resonance must stay
     /// out of the base's velocity feedback.
     pub wheel_velocity_cutoff: f64,
+    /// Fraction of the catalogue friction (`[actuators.*] coulomb_friction`, `viscous_friction`)
+    /// that the boards of the drives without an IJU (wheels, waist, grippers) add to their
+    /// torque command in the direction of the joint's estimated velocity. 0 turns it off. An IJU
+    /// needs none: its disturbance observer cancels friction whatever its value.
+    pub friction_compensation: f64,
+    /// Joint speed over which that compensation blends in, `tanh(ω̂ / ω_s)` [rad/s]: it keeps
+    /// encoder quantisation at rest from toggling the compensation's sign.
+    pub friction_compensation_speed: f64,
     /// The plant.
     pub plant: PlantSettings,
 }
@@ -48,6 +56,8 @@ impl Default for LoopSettings {
             observer: true,
             velocity_cutoff: 300.0,
             wheel_velocity_cutoff: 60.0,
+            friction_compensation: 0.0,
+            friction_compensation_speed: 0.05,
             plant: PlantSettings::default(),
         }
     }
@@ -60,6 +70,9 @@ struct Board {
     ctrl_v: Option<usize>,
     /// Controller configuration index.
     ctrl_q: Option<usize>,
+    /// Friction added to the command of a board without an IJU: Coulomb [N·m] and viscous
+    /// [N·m·s] (the catalogue's, times `friction_compensation`; zero on an IJU board).
+    friction: [f64; 2],
     /// Joint angle per encoder count.
     rad_per_count: f64,
     prev_counts: i32,
@@ -121,6 +134,20 @@ impl RobotLoop {
         ctrl: Controller,
     ) -> Result<RobotLoop, RunError> {
         let rf = RobotFile::read(robot_toml).map_err(|e| RunError::invalid("robot", e))?;
+        let fc = settings.friction_compensation;
+        if !(fc.is_finite() && fc >= 0.0) {
+            return Err(RunError::invalid(
+                "friction_compensation",
+                format!("{fc} must be a finite fraction >= 0"),
+            ));
+        }
+        let fs = settings.friction_compensation_speed;
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(RunError::invalid(
+                "friction_compensation_speed",
+                format!("{fs} rad/s must be finite and > 0"),
+            ));
+        }
         let cm = &robot.model;
         if q0.len() != cm.nq {
             return Err(RunError::invalid(
@@ -196,7 +223,13 @@ impl RobotLoop {
             } else {
                 None
             };
+            let comp = if iju.is_some() {
+                0.0
+            } else {
+                settings.friction_compensation
+            };
             boards.push(Board {
+                friction: [comp * class.coulomb_friction, comp * class.viscous_friction],
                 iju,
                 ctrl_v: ctrl_joint.map(|j| cm.joints[j].v_index),
                 ctrl_q: ctrl_joint.map(|j| cm.joints[j].q_index),
@@ -387,13 +420,26 @@ impl RobotLoop {
                     }
                     out.torque
                 }
-                None => tau_a,
+                None => {
+                    tau_a
+                        + friction_feedforward(
+                            b.friction,
+                            b.velocity,
+                            self.settings.friction_compensation_speed,
+                        )
+                }
             };
         }
         if saturated {
             self.iju_saturations += 1;
         }
     }
+}
+
+/// The friction a board without an IJU adds to its command: Coulomb `f_c tanh(ω̂/ω_s)` plus
+/// viscous `b ω̂`, from the estimated joint velocity `ω̂` (`friction = [f_c, b]`).
+fn friction_feedforward(friction: [f64; 2], w: f64, speed: f64) -> f64 {
+    friction[0] * (w / speed).tanh() + friction[1] * w
 }
 
 #[cfg(test)]
@@ -403,9 +449,69 @@ mod tests {
     use nalgebra::Vector3;
 
     #[test]
+    fn friction_feedforward_is_odd_zero_at_rest_and_tends_to_coulomb_plus_viscous() {
+        let f = [0.1, 0.01];
+        assert_eq!(super::friction_feedforward(f, 0.0, 0.05), 0.0);
+        for w in [0.01, 0.3, 2.0, 15.0] {
+            let p = super::friction_feedforward(f, w, 0.05);
+            assert_eq!(p, -super::friction_feedforward(f, -w, 0.05));
+            assert!(p > 0.0 && p <= 0.1 + 0.01 * w);
+        }
+        // Well above the blend speed: Coulomb plus viscous to rounding.
+        let w = 2.0;
+        assert!((super::friction_feedforward(f, w, 0.05) - (0.1 + 0.01 * w)).abs() < 1e-12);
+        // Below it: linear in the speed, slope f_c / ω_s + b.
+        let w = 1e-4;
+        let slope = 0.1 / 0.05 + 0.01;
+        assert!((super::friction_feedforward(f, w, 0.05) / w - slope).abs() < 1e-3 * slope);
+    }
+
+    /// A push too weak to carry the base far against its wheels' gear friction: compensating that
+    /// friction (the catalogue's, on the boards without an IJU) lets the base yield further.
+    #[test]
+    fn friction_compensation_lets_a_weak_push_move_the_base_further() {
+        let sc: InteractionScenario = super::super::scenario::from_table(&defaults()).unwrap();
+        let travel = |fc: f64| {
+            let (mut lp, _) =
+                build_loop(&sc.robot, &sc.gains, &sc.plant, true, fc, vec![]).unwrap();
+            lp.plant
+                .add_interaction(&Interaction {
+                    link: "base_link".into(),
+                    point: Vector3::new(0.2, 0.0, 0.05),
+                    push: Push::Wrench {
+                        force: Vector3::new(20.0, 0.0, 0.0),
+                        torque: Vector3::zeros(),
+                    },
+                    profile: Profile {
+                        start: 0.1,
+                        duration: 1.5,
+                        ramp: 0.1,
+                    },
+                })
+                .unwrap();
+            for _ in 0..6000 {
+                lp.tick();
+            }
+            lp.plant.q()[0]
+        };
+        let (without, with) = (travel(0.0), travel(1.0));
+        eprintln!("base travel under 20 N: {without:.4} m uncompensated, {with:.4} m compensated");
+        assert!(without > 0.0 && with > 1.1 * without, "{without} vs {with}");
+    }
+
+    #[test]
+    fn a_negative_friction_compensation_is_refused_by_name() {
+        let sc: InteractionScenario = super::super::scenario::from_table(&defaults()).unwrap();
+        let err = build_loop(&sc.robot, &sc.gains, &sc.plant, true, -0.5, vec![])
+            .err()
+            .expect("refused");
+        assert!(err.to_string().contains("friction_compensation"), "{err}");
+    }
+
+    #[test]
     fn odometry_follows_the_true_base_in_closed_loop() {
         let sc: InteractionScenario = super::super::scenario::from_table(&defaults()).unwrap();
-        let (mut lp, _) = build_loop(&sc.robot, &sc.gains, &sc.plant, true, vec![]).unwrap();
+        let (mut lp, _) = build_loop(&sc.robot, &sc.gains, &sc.plant, true, 0.0, vec![]).unwrap();
         lp.plant
             .add_interaction(&Interaction {
                 link: "base_link".into(),
