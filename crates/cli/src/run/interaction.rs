@@ -184,8 +184,9 @@ pub struct InteractionScenario {
     pub robot: String,
     /// Whether the IJUs' disturbance observers run.
     pub observer: bool,
-    /// Fraction of the catalogue friction that the boards without an IJU (wheels, waist)
-    /// compensate, in the direction of the estimated joint velocity (0: none).
+    /// Fraction of the catalogue friction that the boards without an IJU (wheels, waist,
+    /// grippers) compensate, in the direction of the estimated joint velocity (0: none; see
+    /// `LoopSettings::friction_compensation`).
     pub friction_compensation: f64,
     /// Log rate [Hz].
     pub log_rate: f64,
@@ -497,7 +498,6 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             .ok_or_else(|| RunError::invalid("controller", format!("no task {name}")))
     };
     let (head_id, lh_id, rh_id) = (id("head")?, id("l_hand")?, id("r_hand")?);
-    let g = &sc.gains;
     // Targets in the world: where the controller put them from its initial estimate.
     let mut target = |tid| {
         lp.ctrl
@@ -505,6 +505,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             .map_err(|e| RunError::invalid("controller", e))
     };
     let (mut t_head, mut t_lh, mut t_rh) = (target(head_id)?, target(lh_id)?, target(rh_id)?);
+    let g = &sc.gains;
     let mut integrals = [
         PoseIntegral::new(&mut lp.ctrl, head_id, &q0, g.i_head, g.i_head_limit)?,
         PoseIntegral::new(&mut lp.ctrl, lh_id, &q0, g.i_hand, g.i_hand_limit)?,

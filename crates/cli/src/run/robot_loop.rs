@@ -448,6 +448,23 @@ mod tests {
     use gid_sim::plant::{Interaction, Profile, Push};
     use nalgebra::Vector3;
 
+    /// A forward push of `force` [N] at the front of the base, from `start` for `duration` [s].
+    fn push_at_base_front(force: f64, start: f64, duration: f64) -> Interaction {
+        Interaction {
+            link: "base_link".into(),
+            point: Vector3::new(0.2, 0.0, 0.05),
+            push: Push::Wrench {
+                force: Vector3::new(force, 0.0, 0.0),
+                torque: Vector3::zeros(),
+            },
+            profile: Profile {
+                start,
+                duration,
+                ramp: 0.1,
+            },
+        }
+    }
+
     #[test]
     fn friction_feedforward_is_odd_zero_at_rest_and_tends_to_coulomb_plus_viscous() {
         let f = [0.1, 0.01];
@@ -475,19 +492,7 @@ mod tests {
             let (mut lp, _) =
                 build_loop(&sc.robot, &sc.gains, &sc.plant, true, fc, vec![]).unwrap();
             lp.plant
-                .add_interaction(&Interaction {
-                    link: "base_link".into(),
-                    point: Vector3::new(0.2, 0.0, 0.05),
-                    push: Push::Wrench {
-                        force: Vector3::new(20.0, 0.0, 0.0),
-                        torque: Vector3::zeros(),
-                    },
-                    profile: Profile {
-                        start: 0.1,
-                        duration: 1.5,
-                        ramp: 0.1,
-                    },
-                })
+                .add_interaction(&push_at_base_front(20.0, 0.1, 1.5))
                 .unwrap();
             for _ in 0..6000 {
                 lp.tick();
@@ -513,19 +518,7 @@ mod tests {
         let sc: InteractionScenario = super::super::scenario::from_table(&defaults()).unwrap();
         let (mut lp, _) = build_loop(&sc.robot, &sc.gains, &sc.plant, true, 0.0, vec![]).unwrap();
         lp.plant
-            .add_interaction(&Interaction {
-                link: "base_link".into(),
-                point: Vector3::new(0.2, 0.0, 0.05),
-                push: Push::Wrench {
-                    force: Vector3::new(40.0, 0.0, 0.0),
-                    torque: Vector3::zeros(),
-                },
-                profile: Profile {
-                    start: 0.2,
-                    duration: 1.0,
-                    ramp: 0.1,
-                },
-            })
+            .add_interaction(&push_at_base_front(40.0, 0.2, 1.0))
             .unwrap();
         for k in 0..6000 {
             lp.tick();
