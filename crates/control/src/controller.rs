@@ -121,6 +121,8 @@ enum Resolved {
     Joints {
         joints: Vec<usize>,
     },
+    /// `(body, placement, weight)` per point.
+    Points(Vec<(usize, Se3, f64)>),
     Com,
     Momentum,
 }
@@ -461,6 +463,15 @@ impl Controller {
                     support[r] = match &t.space {
                         Resolved::Frame { body, .. } => body_support(&model, *body),
                         Resolved::Joints { .. } => dof_support(&model, row_dof(&model, t, s)),
+                        Resolved::Points(points) => {
+                            let mut sup: Vec<usize> = points
+                                .iter()
+                                .flat_map(|(body, _, _)| body_support(&model, *body))
+                                .collect();
+                            sup.sort_unstable();
+                            sup.dedup();
+                            sup
+                        }
                         Resolved::Com | Resolved::Momentum => (0..nv).collect(),
                     };
                 }
@@ -647,10 +658,14 @@ impl Controller {
         t.target_rot = *q.to_rotation_matrix().matrix();
         Ok(())
     }
-    /// Sets the position target (world) of a frame-position, pose or centre-of-mass task.
+    /// Sets the position target (world) of a frame-position, pose, points or centre-of-mass
+    /// task (for points, the target of `Σ wᵢ pᵢ`).
     pub fn set_position_target(&mut self, id: TaskId, p: &Vector3<f64>) -> Result<(), CycleError> {
         let t = self.task_mut(id)?;
-        if !matches!(t.space, Resolved::Frame { .. } | Resolved::Com) {
+        if !matches!(
+            t.space,
+            Resolved::Frame { .. } | Resolved::Points(_) | Resolved::Com
+        ) {
             return Err(CycleError::WrongKind {
                 task: id,
                 what: "position",
@@ -772,7 +787,8 @@ impl Controller {
     }
 
     /// The current value of a task's space for configuration `q`, as its position targets take
-    /// it: `(position, rotation)` for frames (world), the CoM for a CoM task.
+    /// it: `(position, rotation)` for frames (world), `Σ wᵢ pᵢ` for points, the CoM for a CoM
+    /// task (the last two as translations).
     pub fn task_pose(&mut self, id: TaskId, q: &[f64]) -> Result<Se3, CycleError> {
         check_state(&self.model, q, &self.zeros.as_slice()[..self.model.nv])?;
         forward_kinematics(&self.model, &mut self.data, q);
@@ -781,6 +797,9 @@ impl Controller {
             Resolved::Frame {
                 body, placement, ..
             } => Ok(self.data.o_m_i[*body].compose(placement)),
+            Resolved::Points(points) => {
+                Ok(Se3::from_translation(points_position(&self.data, points)))
+            }
             Resolved::Com => {
                 let c = gid_rbd::center_of_mass(&self.model, &mut self.data, q);
                 Ok(Se3::from_translation(c))
@@ -821,6 +840,7 @@ impl Controller {
                         k += jt.nq();
                     }
                 }
+                Resolved::Points(points) => t.target_pos = points_position(&self.data, points),
                 Resolved::Com => t.target_pos = com,
                 Resolved::Momentum => {}
             }
@@ -958,6 +978,7 @@ impl Controller {
             match t.space {
                 Resolved::Frame { .. } => frame_task(model, data, t, &mut self.scratch6, lvl),
                 Resolved::Joints { .. } => joint_task(model, t, q, v, lvl),
+                Resolved::Points(_) => points_task(model, data, t, &mut self.scratch6, lvl),
                 _ => {}
             }
         }
@@ -1299,6 +1320,34 @@ fn resolve_task(
             let nq = joints.iter().map(|&j| model.joints[j].nq()).sum();
             (Resolved::Joints { joints }, dim, nq)
         }
+        Space::Points(terms) => {
+            if terms.is_empty() {
+                return Err(ConfigError::invalid(owner, "a points space needs a point"));
+            }
+            let mut points = Vec::with_capacity(terms.len());
+            for p in terms {
+                let f = frame_resolve(model, owner, &p.frame)?;
+                if !p.offset.iter().all(|x| x.is_finite()) {
+                    return Err(ConfigError::invalid(
+                        owner,
+                        format!("the offset on '{}' is not finite", p.frame),
+                    ));
+                }
+                if !(p.weight.is_finite() && p.weight != 0.0) {
+                    return Err(ConfigError::invalid(
+                        owner,
+                        format!(
+                            "the weight {} on '{}' must be finite and non-zero",
+                            p.weight, p.frame
+                        ),
+                    ));
+                }
+                let fr = &model.frames[f];
+                let placement = fr.placement.compose(&Se3::from_translation(p.offset));
+                points.push((fr.body, placement, p.weight));
+            }
+            (Resolved::Points(points), 3, 0)
+        }
         Space::CenterOfMass => (Resolved::Com, 3, 0),
         Space::Momentum => (Resolved::Momentum, 6, 0),
     };
@@ -1468,6 +1517,56 @@ fn frame_task(
         t.err[i] = if r6 < 3 { e_rot[r6] } else { e_pos[r6 - 3] };
     }
     copy_rows(t, lvl, model.nv, |s, k| scratch[(first + s, k)]);
+}
+
+/// `Σ wᵢ pᵢ` (world) from `data.o_m_i`.
+fn points_position(data: &Data, points: &[(usize, Se3, f64)]) -> Vector3<f64> {
+    points
+        .iter()
+        .map(|(body, placement, w)| *w * data.o_m_i[*body].compose(placement).trans)
+        .sum()
+}
+
+/// A points task: `J = Σ wᵢ Jᵢ`, `J̇q̇ = Σ wᵢ J̇ᵢq̇`, `ẋ = Σ wᵢ ṗᵢ` from each point's
+/// world-aligned linear rows.
+fn points_task(
+    model: &Model,
+    data: &Data,
+    t: &mut TaskState,
+    scratch: &mut Matrix6xX<f64>,
+    lvl: &mut LevelState,
+) {
+    let Resolved::Points(points) = &t.space else {
+        return;
+    };
+    let rf = ReferenceFrame::LocalWorldAligned;
+    t.bias.fill(0.0);
+    t.xd.fill(0.0);
+    for (i, _) in t.select.iter().enumerate() {
+        lvl.jac.row_mut(t.row0 + i).fill(0.0);
+    }
+    for (body, placement, w) in points {
+        body_point_jacobian(model, data, *body, placement, rf, scratch);
+        let bias = body_point_bias_acceleration(data, *body, placement, rf);
+        let vel = body_point_velocity(data, *body, placement, rf);
+        for i in 0..3 {
+            t.bias[i] += w * bias.lin[i];
+            t.xd[i] += w * vel.lin[i];
+        }
+        for (i, &s) in t.select.iter().enumerate() {
+            let r = t.row0 + i;
+            for k in 0..model.nv {
+                lvl.jac[(r, k)] += w * scratch[(3 + s, k)];
+            }
+        }
+    }
+    let x = points_position(data, points);
+    for i in 0..3 {
+        t.err[i] = t.target_pos[i] - x[i];
+    }
+    for (i, &s) in t.select.iter().enumerate() {
+        lvl.jdot[t.row0 + i] = t.bias[s];
+    }
 }
 
 fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut LevelState) {

@@ -48,5 +48,5 @@ pub use report::{
     LevelReport, Output, RealForceMethod, RealForceReport, Report, SafeReason, Saturation, Status,
     Timings,
 };
-pub use task::{Axes, FramePart, JointSet, Objective, PerAxis, Space, Task, TaskId};
+pub use task::{Axes, FramePart, JointSet, Objective, PerAxis, Space, Task, TaskId, WeightedPoint};
 pub use wheels::{WheelConfig, WheelGeometry};

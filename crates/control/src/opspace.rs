@@ -3,7 +3,8 @@
 //!
 //! With `H = Lᵀ D L` (gid-rbd's sparse factorization), `Λ⁻¹ = Yᵀᵀ Yᵀ` where
 //! `Yᵀ = D^{-1/2} L⁻ᵀ Jᵀ`. Column `r` of `Yᵀ` is non-zero only on the support of row `r` of `J`
-//! (an ancestor-closed set of DOFs, fixed when the controller is built), so both the sweep and
+//! (an ancestor-closed set of DOFs, fixed when the controller is built: one body's chain to the
+//! root, or the union of several for a points task), so both the sweep and
 //! the products run over supports only: for the robot's levels about a sixth of the dense
 //! product's work.
 
@@ -71,7 +72,8 @@ impl OpSpace {
         }
         for r in 0..rows {
             for s in 0..=r {
-                // Supports are ancestor chains: the shorter one bounds the common part.
+                // Each column is zero outside its support: the shorter support bounds the
+                // common part.
                 let (a, b) = if self.support[r].len() <= self.support[s].len() {
                     (r, s)
                 } else {

@@ -15,7 +15,7 @@
 //! [[task]]
 //! name = "hand"
 //! level = 1                            # higher is more important
-//! space = "pose"                       # pose | position | orientation | joints | com | momentum
+//! space = "pose"                       # pose | position | orientation | points | joints | com | momentum
 //! frame = "panda_hand"                 # frame spaces: any link
 //! offset = [0.0, 0.0, 0.1]             # the point, in the frame (default origin)
 //! axes = "world"                       # world | local
@@ -24,6 +24,15 @@
 //! stiffness = 100.0                    # one value or one per axis (full dimension)
 //! damping = 20.0
 //! max_force = [5.0, 5.0, 5.0, 50.0, 50.0, 50.0]   # |f_i| ≤ F_i (eq. 3); or lower/upper
+//!
+//! [[task]]
+//! name = "hands_apart"                 # Σ wᵢ pᵢ: here the right palm relative to the left
+//! level = 1
+//! space = "points"
+//! points = [{ frame = "r_palm", weight = 1.0 }, { frame = "l_palm", weight = -1.0 }]
+//! objective = "impedance"
+//! stiffness = 400.0
+//! damping = 40.0
 //!
 //! [[task]]
 //! name = "posture"
@@ -53,7 +62,7 @@ use crate::contact::{Contact, ContactModel};
 use crate::controller::{Compensation, Controller, ControllerBuilder, Settings};
 use crate::error::ConfigError;
 use crate::robot::Robot;
-use crate::task::{Axes, FramePart, JointSet, Objective, PerAxis, Space, Task};
+use crate::task::{Axes, FramePart, JointSet, Objective, PerAxis, Space, Task, WeightedPoint};
 use nalgebra::Vector3;
 
 /// A controller file.
@@ -131,6 +140,8 @@ pub struct TaskSpec {
     pub axes: Option<String>,
     /// The joints of a joint space.
     pub joints: Option<JointsSpec>,
+    /// The weighted points of a points space.
+    pub points: Option<Vec<PointSpec>>,
     /// Rows used.
     pub select: Option<Vec<usize>>,
     /// `none`, `acceleration`, `velocity`, `position`, `impedance` (default `none`).
@@ -149,6 +160,18 @@ pub struct TaskSpec {
     pub lower: Option<PerAxis>,
     /// Upper force bounds.
     pub upper: Option<PerAxis>,
+}
+
+/// One term of `points = [...]`.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSpec {
+    /// The frame.
+    pub frame: String,
+    /// The point in the frame (default its origin).
+    pub offset: Option<[f64; 3]>,
+    /// Its weight.
+    pub weight: f64,
 }
 
 /// One `[[contact]]`.
@@ -344,14 +367,39 @@ fn task_from_spec(t: &TaskSpec) -> Result<Task, ConfigError> {
             },
             Some(JointsSpec::Names(n)) => JointSet::Named(n.clone()),
         }),
+        "points" => match &t.points {
+            None => return Err(bad("space 'points' needs `points`".into())),
+            Some(p) => Space::Points(
+                p.iter()
+                    .map(|p| WeightedPoint {
+                        frame: p.frame.clone(),
+                        offset: p.offset.map(Vector3::from).unwrap_or_else(Vector3::zeros),
+                        weight: p.weight,
+                    })
+                    .collect(),
+            ),
+        },
         "com" => Space::CenterOfMass,
         "momentum" => Space::Momentum,
         s => {
             return Err(bad(format!(
-                "space '{s}': expected pose, position, orientation, joints, com or momentum"
+                "space '{s}': expected pose, position, orientation, points, joints, com or momentum"
             )))
         }
     };
+    if t.points.is_some() && t.space != "points" {
+        return Err(bad(format!(
+            "`points` is for space 'points', not '{}'",
+            t.space
+        )));
+    }
+    if t.space == "points" && (t.frame.is_some() || t.offset.is_some() || t.axes.is_some()) {
+        return Err(bad(
+            "space 'points' takes its frames and offsets in `points` (world axes): \
+             drop `frame`, `offset` and `axes`"
+                .into(),
+        ));
+    }
     let need = |x: &Option<PerAxis>, what: &str| {
         x.clone().ok_or_else(|| {
             bad(format!(

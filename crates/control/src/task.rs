@@ -78,6 +78,11 @@ pub enum Space {
     /// Joint coordinates: one row per DOF of each joint (errors through the joint's
     /// configuration difference, so a free or planar joint works too).
     Joints(JointSet),
+    /// A weighted sum of points' positions, `x = Σ wᵢ pᵢ`, world axes: 3 rows. With weights
+    /// `(1, −1)` it is where one point is relative to another (two hands' placement on a held
+    /// object), with `(½, ½)` their midpoint: a stiff relative and a soft mean objective make a
+    /// pair of hands resist what moves them apart and yield to what moves them together.
+    Points(Vec<WeightedPoint>),
     /// The centre of mass of the moving bodies, world axes: 3 rows.
     CenterOfMass,
     /// The total (centroidal) momentum `h_G = A_G q̇` about the centre of mass, world axes:
@@ -86,7 +91,46 @@ pub enum Space {
     Momentum,
 }
 
+/// One term `w p` of a [`Space::Points`] sum.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightedPoint {
+    /// The frame (link) name.
+    pub frame: String,
+    /// The point in the frame's coordinates \[m\].
+    pub offset: Vector3<f64>,
+    /// Its weight `w` (finite, non-zero).
+    pub weight: f64,
+}
+
+impl WeightedPoint {
+    /// The origin of frame `frame` with weight `weight`.
+    pub fn new(frame: &str, weight: f64) -> WeightedPoint {
+        WeightedPoint {
+            frame: frame.into(),
+            offset: Vector3::zeros(),
+            weight,
+        }
+    }
+}
+
 impl Space {
+    /// Where the origin of frame `a` is relative to that of frame `b`: `p_a − p_b`, world axes.
+    pub fn relative_position(a: &str, b: &str) -> Space {
+        Space::Points(vec![
+            WeightedPoint::new(a, 1.0),
+            WeightedPoint::new(b, -1.0),
+        ])
+    }
+    /// The midpoint of the frames' origins, world axes.
+    pub fn mean_position<S: AsRef<str>>(frames: &[S]) -> Space {
+        let w = 1.0 / frames.len().max(1) as f64;
+        Space::Points(
+            frames
+                .iter()
+                .map(|f| WeightedPoint::new(f.as_ref(), w))
+                .collect(),
+        )
+    }
     /// The 6D pose of frame `frame` (world axes).
     pub fn pose(frame: &str) -> Space {
         Self::frame(frame, FramePart::Pose)

@@ -95,6 +95,14 @@ fn per_cycle_calls_do_not_allocate() {
         b.add_contact(Contact::new(name, frame, foot));
     }
     b.add_task(
+        Task::new(
+            "hands",
+            Space::relative_position("right_hand_tool", "left_hand_tool"),
+        )
+        .level(1)
+        .objective(Objective::impedance(50.0, 14.0)),
+    );
+    b.add_task(
         Task::new("com", Space::CenterOfMass)
             .level(1)
             .objective(Objective::impedance(20.0, 9.0)),
