@@ -258,3 +258,46 @@ points = [{ frame = "right_hand_tool", weight = 1.0 }, { frame = "left_hand_tool
         .unwrap_err();
     assert!(err.to_string().contains("`points`"), "{err}");
 }
+
+/// With equal gains on every row, holding two hands by their relative position and their midpoint
+/// is the same objective as holding each hand: the rows are an invertible linear map of each
+/// other, and so are their target accelerations, so GID gives the same torques.
+#[test]
+fn pair_rows_with_equal_gains_are_the_individual_rows_in_other_coordinates() {
+    let model = humanoid(BaseKind::Fixed);
+    let hands = ["right_hand_tool", "left_hand_tool"];
+    let (k, d) = (60.0, 11.0);
+    let imp = || Objective::impedance(k, d);
+    let mut single = Controller::new(
+        model.clone(),
+        hands
+            .iter()
+            .map(|h| Task::new(h, Space::position(h)).objective(imp()))
+            .collect(),
+    )
+    .unwrap();
+    let mut pair = Controller::new(
+        model.clone(),
+        vec![
+            Task::new("apart", Space::relative_position(hands[0], hands[1])).objective(imp()),
+            Task::new("mean", Space::mean_position(&hands)).objective(imp()),
+        ],
+    )
+    .unwrap();
+    let mut rng = Rng::new(21);
+    for trial in 0..10 {
+        let q0 = random_configuration(&model, &mut rng);
+        let q: Vec<f64> = q0.iter().map(|x| x + rng.uniform(-0.1, 0.1)).collect();
+        let v = rng.vector(model.nv, -0.5, 0.5);
+        single.set_targets_from_state(&q0).unwrap();
+        pair.set_targets_from_state(&q0).unwrap();
+        let a = single.compute(&q, &v).unwrap().tau.clone();
+        let b = pair.compute(&q, &v).unwrap().tau.clone();
+        let diff = (&a - &b).amax();
+        assert!(
+            diff < 1e-8 * (1.0 + a.amax()),
+            "trial {trial}: |τ_single − τ_pair| = {diff:e} (|τ| = {})",
+            a.amax()
+        );
+    }
+}
