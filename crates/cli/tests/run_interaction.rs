@@ -171,7 +171,6 @@ fn the_checks_hold_with_the_push_25_percent_weaker() {
 }
 
 #[test]
-#[ignore = "issue 5 open: the twist leaves a hand 2.31 cm from its target under 7.5 N·m (2 cm)"]
 fn the_checks_hold_with_the_twist_25_percent_stronger() {
     assert_variation_passes("twist-1.25", &["twist.torque=[0.0,0.0,7.5]"]);
 }

@@ -32,6 +32,23 @@ pub struct Gains {
     pub k_hand: [f64; 6],
     /// Hands' damping per row [1/s].
     pub d_hand: [f64; 6],
+    /// The pose rows each hand holds on its own, of `[rx, ry, rz, x, y, z]`.
+    pub hand_rows: Vec<usize>,
+    /// The world axes `[x, y, z]` the hands hold as a pair instead of one by one: their relative
+    /// position (right palm minus left) and their midpoint, two tasks (points spaces) with gains
+    /// of their own. A twist of the base moves the hands apart along its forward axis, a pull on
+    /// one hand moves their midpoint as much as it moves them apart: a stiff relative and a soft
+    /// midpoint objective resist the one and yield to the other. An axis here is not also a
+    /// hand row (the rows would be linearly dependent).
+    pub pair_axes: Vec<usize>,
+    /// Relative position stiffness per axis `[x, y, z]` [1/s²].
+    pub k_hands_relative: [f64; 3],
+    /// Relative position damping per axis [1/s].
+    pub d_hands_relative: [f64; 3],
+    /// Midpoint stiffness per axis [1/s²].
+    pub k_hands_mean: [f64; 3],
+    /// Midpoint damping per axis [1/s].
+    pub d_hands_mean: [f64; 3],
     /// Head stiffness per row [1/s²].
     pub k_head: [f64; 6],
     /// Head damping per row [1/s].
@@ -225,22 +242,32 @@ pub fn defaults() -> Table {
         // forward row and the hands' forward rows have no integral: the base can only yield to a
         // push through the head's forward error (head x, z and pitch pin base x, waist and neck
         // pitch), and a hand pulled forward by a person must keep yielding. The hands' forward
-        // stiffness sets both the twist's hand error and the pull's yield (the same row): 125.5
-        // passes the weaker pull by 0.4 mm and fails the stronger twist (2.3 cm, see issue 5).
+        // axis is held as a pair (`pair_axes`): a twist moves the hands apart along it, a pull on
+        // one hand moves their midpoint as much as it moves them apart, so a stiff relative
+        // objective (1.8× the hands' former forward stiffness) and a soft midpoint one (0.7×)
+        // keep the twisted hands in place while the pulled one yields as far as before. With
+        // the forward rows held one by one, the twist's hand error and the pull's yield were the
+        // same row's trade-off and could not both pass (twist ×1.25 left 2.3 cm).
         gains: Gains {
-            k_hand: [236.3, 665.6, 399.4, 125.5, 146.2, 184.6],
-            d_hand: [30.74, 51.6, 39.97, 22.41, 24.19, 27.17],
-            k_head: [108.0, 1182.0, 230.4, 123.1, 300.0, 60.0],
-            d_head: [20.78, 68.75, 30.36, 22.19, 34.64, 15.49],
+            k_hand: [236.3, 798.7, 527.2, 125.5, 110.8, 139.9],
+            d_hand: [30.74, 56.52, 45.92, 22.41, 21.05, 23.65],
+            hand_rows: vec![0, 1, 2, 4, 5],
+            pair_axes: vec![0],
+            k_hands_relative: [181.5, 110.8, 139.9],
+            d_hands_relative: [26.94, 21.05, 23.65],
+            k_hands_mean: [92.0, 110.8, 139.9],
+            d_hands_mean: [19.18, 21.05, 23.65],
+            k_head: [108.0, 1418.0, 230.4, 123.1, 300.0, 60.0],
+            d_head: [20.78, 75.31, 30.36, 22.19, 34.64, 15.49],
             head_rows: vec![0, 1, 2, 3, 5],
             head_max_force: 1000.0,
             head_max_moment: 1000.0,
-            k_posture: 6.644,
-            d_posture: 5.155,
-            k_base: [81.25, 4.16],
-            d_base: [18.03, 4.079],
+            k_posture: 5.034,
+            d_posture: 4.487,
+            k_base: [73.86, 4.992],
+            d_base: [17.19, 4.469],
             i_head: [0.0, 1.0, 7.68, 0.0, 0.0, 0.0],
-            i_hand: [6.24, 3.9, 1.385, 0.0, 7.68, 3.9],
+            i_hand: [5.2, 3.9, 1.385, 0.0, 10.14, 4.68],
             i_head_limit: [0.03, 0.02],
             i_hand_limit: [0.05, 0.007692],
         },
@@ -315,8 +342,29 @@ pub fn resolve_path(p: &str) -> PathBuf {
     }
 }
 
-/// The section VI-B task set with the scenario's gains.
-fn tasks(g: &Gains) -> Vec<Task> {
+/// The section VI-B task set with the scenario's gains, or what is wrong with the rows chosen.
+fn tasks(g: &Gains) -> Result<Vec<Task>, RunError> {
+    let bad = |what: String| RunError::invalid("gains", what);
+    for (name, rows, dim) in [
+        ("head_rows", &g.head_rows, 6),
+        ("hand_rows", &g.hand_rows, 6),
+        ("pair_axes", &g.pair_axes, 3),
+    ] {
+        if let Some(r) = rows.iter().find(|r| **r >= dim) {
+            return Err(bad(format!("{name}: row {r} is outside 0..{dim}")));
+        }
+    }
+    if let Some(a) = g
+        .pair_axes
+        .iter()
+        .find(|a| g.hand_rows.contains(&(**a + 3)))
+    {
+        return Err(bad(format!(
+            "axis {a} is in pair_axes and its row {} in hand_rows: a hand row and the pair's \
+             relative and midpoint rows on one axis are linearly dependent",
+            a + 3
+        )));
+    }
     let pose = |name: &str, frame: &str, k: &[f64; 6], d: &[f64; 6]| {
         Task::new(name, Space::pose(frame))
             .level(2)
@@ -327,15 +375,15 @@ fn tasks(g: &Gains) -> Vec<Task> {
     };
     let (mf, mm) = (g.head_max_force, g.head_max_moment);
     let head_bound = vec![mm, mm, mm, mf, mf, mf];
-    vec![
+    let mut tasks = vec![
         pose("head", "head", &g.k_head, &g.d_head)
             .bounds(
                 PerAxis::Each(head_bound.iter().map(|x| -x).collect()),
                 PerAxis::Each(head_bound.clone()),
             )
             .select(&g.head_rows),
-        pose("l_hand", "l_palm", &g.k_hand, &g.d_hand),
-        pose("r_hand", "r_palm", &g.k_hand, &g.d_hand),
+        pose("l_hand", "l_palm", &g.k_hand, &g.d_hand).select(&g.hand_rows),
+        pose("r_hand", "r_palm", &g.k_hand, &g.d_hand).select(&g.hand_rows),
         Task::new("posture", Space::Joints(JointSet::Body))
             .level(1)
             .objective(Objective::impedance(g.k_posture, g.d_posture)),
@@ -345,7 +393,31 @@ fn tasks(g: &Gains) -> Vec<Task> {
                 stiffness: PerAxis::Each(g.k_base.to_vec()),
                 damping: PerAxis::Each(g.d_base.to_vec()),
             }),
-    ]
+    ];
+    if !g.pair_axes.is_empty() {
+        let pair = |name: &str, space: Space, k: &[f64; 3], d: &[f64; 3]| {
+            Task::new(name, space)
+                .level(2)
+                .select(&g.pair_axes)
+                .objective(Objective::Impedance {
+                    stiffness: PerAxis::Each(k.to_vec()),
+                    damping: PerAxis::Each(d.to_vec()),
+                })
+        };
+        tasks.push(pair(
+            "hands_relative",
+            Space::relative_position("r_palm", "l_palm"),
+            &g.k_hands_relative,
+            &g.d_hands_relative,
+        ));
+        tasks.push(pair(
+            "hands_mean",
+            Space::mean_position(&["l_palm", "r_palm"]),
+            &g.k_hands_mean,
+            &g.d_hands_mean,
+        ));
+    }
+    Ok(tasks)
 }
 
 /// Position and orientation error [m, deg] of `pose` from `target`.
@@ -460,7 +532,7 @@ pub fn build_loop(
     let robot = Robot::load(&urdf, &toml_path).map_err(|e| RunError::invalid("robot", e))?;
     let q0 = robot.reaching_posture();
     let mut b = robot.builder();
-    for t in tasks(gains).into_iter().chain(extra) {
+    for t in tasks(gains)?.into_iter().chain(extra) {
         b.add_task(t);
     }
     let mut ctrl = b.build().map_err(|e| RunError::invalid("controller", e))?;
@@ -913,7 +985,30 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
 
 #[cfg(test)]
 mod tests {
-    use super::excursion;
+    use super::{defaults, excursion, scenario, tasks, InteractionScenario};
+
+    #[test]
+    fn an_axis_held_both_by_the_pair_and_by_each_hand_is_refused_by_name() {
+        let sc: InteractionScenario = scenario::from_table(&defaults()).unwrap();
+        assert!(tasks(&sc.gains).is_ok());
+        let mut g = sc.gains.clone();
+        g.hand_rows = vec![0, 1, 2, 3, 4, 5];
+        g.pair_axes = vec![0];
+        let err = tasks(&g).unwrap_err().to_string();
+        assert!(
+            err.contains("pair_axes") && err.contains("hand_rows") && err.contains("row 3"),
+            "{err}"
+        );
+        g.hand_rows = vec![0, 1, 2];
+        g.pair_axes = vec![3];
+        let err = tasks(&g).unwrap_err().to_string();
+        assert!(err.contains("pair_axes: row 3"), "{err}");
+        // Without pair axes there are no pair tasks; with them, two.
+        g.pair_axes = vec![];
+        let n0 = tasks(&g).unwrap().len();
+        g.pair_axes = vec![0, 2];
+        assert_eq!(tasks(&g).unwrap().len(), n0 + 2);
+    }
 
     #[test]
     fn an_excursion_counts_from_where_the_window_starts_not_from_the_origin() {
