@@ -189,3 +189,16 @@ fn the_checks_hold_with_the_pull_25_percent_stronger() {
 fn the_checks_hold_with_the_pull_25_percent_weaker() {
     assert_variation_passes("pull-0.75", &["pull.force=[11.25,0.0,0.0]"]);
 }
+
+// Beyond the variations: half the plant's joint friction and 10 % lighter links make the
+// twist turn the base 19°, which stretches the left arm until its shoulder and elbow yaw axes
+// nearly align. The mode between them (the upper arm turning about its length) is light on two
+// stiff gear springs; integrated explicitly it blew up within 10 ms (53 J from nothing), and
+// every later check was lost. The plant takes the gear springs implicitly on the link side.
+#[test]
+fn a_twist_that_stretches_an_arm_nearly_singular_stays_bounded() {
+    assert_variation_passes(
+        "stretched-arm",
+        &["plant.friction_scale=0.5", "plant.mass_scale=0.9"],
+    );
+}

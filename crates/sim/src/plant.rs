@@ -733,8 +733,20 @@ impl RobotPlant {
         self.scene_contacts();
         let m = &self.model;
         self.v_prev.copy_from_slice(&self.v);
-        // 2. Smooth dynamics.
+        // 2. Smooth dynamics. Each drive's spring-damper acts on its link implicitly in the
+        // step's velocity change: `(H + h c + h² k) Δv = h (τ̄ − b)`, with τ̄ the spring torque
+        // the drive delivered with the link held. Explicitly (`H Δv`), a mode of tiny inertia on
+        // stiff springs is unstable once `h² k / m > 4`, and the body makes such modes itself:
+        // with an arm stretched, shoulder yaw and elbow yaw turn nearly the same axis, and their
+        // difference moves only the upper arm about its length. Implicitly the factor
+        // `m / (m + h² k)` keeps every mode stable and changes the well-conditioned ones by
+        // `h² k / m` (under 1 % for the arms' links).
         crba(m, &mut self.data, &self.q);
+        for d in &self.drives {
+            let p = d.actuator.params();
+            self.data.mass_matrix[(d.v_index, d.v_index)] +=
+                h * p.sensor_damping + h * h * p.sensor_stiffness;
+        }
         factorize_mass_matrix(m, &mut self.data);
         let b = rnea_with_forces(m, &mut self.data, &self.q, &self.v, &self.zero, &self.fext);
         for k in 0..m.nv {
