@@ -5,17 +5,20 @@
 //! # The step (`dt`, 250 µs by default: one IJU period)
 //! 1. **Actuation**: each drive advances over `dt` (its own 25 µs substeps) against its link held
 //!    at the step's start; the mean spring (gear + sensor) torque acts on the link.
-//! 2. **Smooth dynamics**: `v* = v + dt H⁻¹ (τ − b + Σ Jᵢᵀ fᵢ)` with `H` by CRBA and its sparse
-//!    factorization, the human forces `fᵢ` included.
+//! 2. **Smooth dynamics**: `v* = v + dt M⁻¹ (τ − b + Σ Jᵢᵀ fᵢ)` with `M = H + dt C + dt² K`:
+//!    `H` by CRBA and its sparse factorization, `K` and `C` the drives' gear spring stiffness and
+//!    damping on the diagonal (the link side of each spring taken implicitly in the velocity
+//!    change, so that light modes on stiff springs stay stable in any posture), the human forces
+//!    `fᵢ` included.
 //!    The ball casters are sprung (a stiff suspension, `caster_stiffness`, `caster_damping`) and
 //!    frictionless: their push on the base is one of these forces. A rigid four-point support
 //!    would leave the load split between wheels and casters undetermined (and with it the
 //!    wheels' traction); the suspension fixes it as on a real base.
 //! 3. **Wheel contacts** (velocity level, as in Anitescu's time-stepping): the contact impulses
-//!    `λ` solve the convex QP `min ½ λᵀ(G + εI)λ + λᵀ b`, with `G = J_c H⁻¹ J_cᵀ` and `b` the
+//!    `λ` solve the convex QP `min ½ λᵀ(G + εI)λ + λᵀ b`, with `G = J_c M⁻¹ J_cᵀ` and `b` the
 //!    contact velocities of `v*` plus the gap over `dt`, under `λ_n ≥ 0` and the friction
 //!    pyramid `|λ_t| ≤ μ λ_n` (longitudinal and lateral). Where friction holds, the wheel's
-//!    contact point ends the step at rest: rolling without slipping. `v = v* + H⁻¹ J_cᵀ λ`.
+//!    contact point ends the step at rest: rolling without slipping. `v = v* + M⁻¹ J_cᵀ λ`.
 //! 4. **Positions**: `q ← q ⊕ dt v` (semi-implicit Euler), quaternion renormalized.
 
 use std::path::Path;
@@ -547,7 +550,6 @@ impl RobotPlant {
             model,
         };
         plant.q_prev = plant.q.clone();
-        plant.limit_drive_damping()?;
         plant.build_friction_rows();
         plant.preload_drives();
         plant.read_sensors();
@@ -570,31 +572,6 @@ impl RobotPlant {
             }
             col += rows_of(c);
         }
-    }
-
-    /// Caps each drive's gear damping so that its explicit coupling to the link is stable at the
-    /// multibody step: `c dt / m ≤ 0.5`, with `m = 1/(H⁻¹)_jj` the lightest inertia the link can
-    /// show at the initial posture (every other joint free). A light finger on a stiff, well
-    /// damped gear would otherwise be integrated unstably.
-    fn limit_drive_damping(&mut self) -> Result<(), PlantError> {
-        crba(&self.model, &mut self.data, &self.q);
-        factorize_mass_matrix(&self.model, &mut self.data);
-        for d in &mut self.drives {
-            self.x.iter_mut().for_each(|x| *x = 0.0);
-            self.x[d.v_index] = 1.0;
-            solve_mass_matrix(&self.model, &self.data, &mut self.x);
-            let m_link = 1.0 / self.x[d.v_index];
-            let mut p = *d.actuator.params();
-            let cap = 0.5 * m_link / self.settings.dt;
-            if p.sensor_damping > cap {
-                p.sensor_damping = cap;
-                d.actuator = Actuator::new(p).map_err(|source| PlantError::Actuator {
-                    joint: d.name.clone(),
-                    source,
-                })?;
-            }
-        }
-        Ok(())
     }
 
     /// Winds each drive's spring to hold its link against gravity at the initial posture, so the
