@@ -23,6 +23,9 @@
 
 use std::path::Path;
 
+/// A speed no part of a robot reaches [rad/s, m/s]: beyond it [`RobotPlant::has_diverged`].
+pub const DIVERGED_SPEED: f64 = 1e3;
+
 use gid_rbd::{
     body_point_jacobian, body_point_velocity, crba, factorize_mass_matrix,
     forward_kinematics_velocity, integrate, normalize, read_urdf_file, rnea_with_forces,
@@ -1041,6 +1044,13 @@ impl RobotPlant {
     /// Whether the whole state is finite (a diverging run shows here before anything else).
     pub fn is_finite(&self) -> bool {
         self.q.iter().chain(self.v.iter()).all(|x| x.is_finite())
+    }
+
+    /// Whether the run has left physics: a non-finite state, or a velocity beyond
+    /// [`DIVERGED_SPEED`] (no joint, wheel or base of a robot gets near it, while an unstable
+    /// integration passes it within milliseconds, long before anything overflows).
+    pub fn has_diverged(&self) -> bool {
+        !self.is_finite() || self.v.iter().any(|x| x.abs() > DIVERGED_SPEED)
     }
 
     /// The plant's model (the truth: for evaluation and logging, never for the controller).

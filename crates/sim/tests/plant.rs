@@ -190,3 +190,35 @@ fn the_wrist_force_sensor_reads_the_hand_weight_and_a_pull() {
         "the wrist resists the pull: {w2:?}"
     );
 }
+
+/// A state that has left physics counts as diverged while it is still finite: a 1 MN shove
+/// throws the base far beyond any speed a robot reaches, long before anything overflows.
+#[test]
+fn an_absurd_speed_counts_as_diverged_before_anything_overflows() {
+    let mut p = RobotPlant::new(&robot_file(), PlantSettings::default(), &[]).unwrap();
+    assert!(!p.has_diverged());
+    p.add_interaction(&Interaction {
+        link: "base_link".into(),
+        point: Vector3::new(0.0, 0.0, 0.3),
+        push: Push::Wrench {
+            force: Vector3::new(1e6, 0.0, 0.0),
+            torque: Vector3::zeros(),
+        },
+        profile: Profile {
+            start: 0.0,
+            duration: 0.1,
+            ramp: 0.0,
+        },
+    })
+    .unwrap();
+    let mut diverged_at = None;
+    for k in 0..40 {
+        p.step();
+        if p.has_diverged() {
+            diverged_at = Some(k);
+            break;
+        }
+    }
+    assert!(diverged_at.is_some(), "10 ms of a 1 MN push is not flagged");
+    assert!(p.is_finite(), "flagged only once it overflowed");
+}

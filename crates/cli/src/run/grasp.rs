@@ -853,7 +853,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     let lift_done = tl.hold;
     for k in 0..steps {
         lp.tick_with(|c, q, v, t| sup.supervise(c, q, v, t));
-        if !lp.plant.is_finite() {
+        if lp.plant.has_diverged() {
             diverged_at = Some(lp.time());
             break;
         }

@@ -686,7 +686,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             }
         }
         lp.tick();
-        if !lp.plant.is_finite() {
+        if lp.plant.has_diverged() {
             diverged_at = Some(lp.time());
             break;
         }
