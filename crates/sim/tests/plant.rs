@@ -222,3 +222,23 @@ fn an_absurd_speed_counts_as_diverged_before_anything_overflows() {
     assert!(diverged_at.is_some(), "10 ms of a 1 MN push is not flagged");
     assert!(p.is_finite(), "flagged only once it overflowed");
 }
+
+/// The gear springs act on their links implicitly, so the step is stable for them at any step
+/// size: at 1 ms, four times the default, the light wrist and finger links on their 3000 N·m/rad
+/// springs (`h² k / m` well above the explicit bound of 4) still stand still.
+#[test]
+fn light_links_on_stiff_gear_springs_stay_still_at_a_long_step() {
+    let settings = PlantSettings {
+        dt: 1e-3,
+        ..PlantSettings::default()
+    };
+    let mut p = RobotPlant::new(&robot_file(), settings, &[]).unwrap();
+    let hold = hold_commands(&p);
+    for _ in 0..1000 {
+        p.set_commands(&hold);
+        p.step();
+        assert!(!p.has_diverged(), "diverged at t = {}", p.time());
+    }
+    let ke = p.kinetic_energy();
+    assert!(ke < 1e-3, "kinetic energy after 1 s standing: {ke} J");
+}
