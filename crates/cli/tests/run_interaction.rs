@@ -100,6 +100,9 @@ fn a_bad_override_exits_2() {
     let dir = std::env::temp_dir().join(format!("gid-interaction-bad-{}", std::process::id()));
     assert_eq!(run(&dir, &["--set", "gains.k_hand=fast"]), 2);
     assert_eq!(run(&dir, &["--set", "push.link=\"no_such_link\""]), 2);
+    // A spring and a force on one push, or spring values without a stiffness.
+    assert_eq!(run(&dir, &["--set", "pull.stiffness=300.0"]), 2);
+    assert_eq!(run(&dir, &["--set", "pull.velocity=[0.1,0.0,0.0]"]), 2);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -200,5 +203,23 @@ fn a_twist_that_stretches_an_arm_nearly_singular_stays_bounded() {
     assert_variation_passes(
         "stretched-arm",
         &["plant.friction_scale=0.5", "plant.mass_scale=0.9"],
+    );
+}
+
+// The pull as a person would do it: holding the hand by a spring (300 N/m) and walking the
+// target off at 6 cm/s for 2 s; the spring's force grows to 21 N. The hand follows and yields at
+// least 3 cm, the base comes along, the head stays and everything returns: the same checks as the
+// force pull. (At 5 cm/s the force peaks lower and the base moves only 0.8 cm: its wheels'
+// friction holds it.)
+#[test]
+fn a_pull_by_a_spring_toward_a_moving_target_passes_the_same_checks() {
+    assert_variation_passes(
+        "spring-pull",
+        &[
+            "pull.force=[0.0,0.0,0.0]",
+            "pull.stiffness=300.0",
+            "pull.damping=20.0",
+            "pull.velocity=[0.06,0.0,0.0]",
+        ],
     );
 }

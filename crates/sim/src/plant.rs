@@ -140,10 +140,14 @@ pub enum Push {
         /// Moment [N·m], world axes.
         torque: Vector3<f64>,
     },
-    /// A spring-damper pulling the point toward where it was at the start plus `offset`.
+    /// A spring-damper pulling the point toward a target that starts where the point was at the
+    /// start plus `offset` and moves at `velocity` (a person holding the hand and walking off):
+    /// `f = s(t) (k (p̄(t) − p) + c (v̄ − ṗ))`, `p̄(t) = p₀ + offset + v̄ (t − t₀)`.
     Spring {
         /// Target offset from the point's position at the start [m], world axes.
         offset: Vector3<f64>,
+        /// Target velocity `v̄` [m/s], world axes.
+        velocity: Vector3<f64>,
         /// Stiffness [N/m].
         stiffness: f64,
         /// Damping [N·s/m].
@@ -169,7 +173,10 @@ struct ResolvedInteraction {
     point_in_body: Vector3<f64>,
     push: Push,
     profile: Profile,
-    anchor: Option<Vector3<f64>>,
+    /// Where the point was, and when, as the interaction began.
+    anchor: Option<(Vector3<f64>, f64)>,
+    /// Force and moment (world axes, moment about the point) of the last step.
+    applied: (Vector3<f64>, Vector3<f64>),
 }
 
 /// One actuated joint of the plant.
@@ -589,9 +596,54 @@ impl RobotPlant {
         }
     }
 
-    /// Adds a scripted interaction. The link must exist.
+    /// Adds a scripted interaction. The link must exist, every value be finite, stiffness,
+    /// damping, duration and ramp non-negative.
     pub fn add_interaction(&mut self, i: &Interaction) -> Result<(), PlantError> {
         let f = self.model.require_frame(&i.link)?;
+        let bad = |what: &str| {
+            Err(PlantError::Setup(format!(
+                "the interaction on '{}': {what}",
+                i.link
+            )))
+        };
+        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        if !finite(&i.point) {
+            return bad("its point is not finite");
+        }
+        match &i.push {
+            Push::Wrench { force, torque } => {
+                if !(finite(force) && finite(torque)) {
+                    return bad("its force or torque is not finite");
+                }
+            }
+            Push::Spring {
+                offset,
+                velocity,
+                stiffness,
+                damping,
+            } => {
+                if !(finite(offset) && finite(velocity)) {
+                    return bad("its spring's offset or velocity is not finite");
+                }
+                if !(stiffness.is_finite() && *stiffness >= 0.0) {
+                    return bad("its spring's stiffness must be finite and non-negative");
+                }
+                if !(damping.is_finite() && *damping >= 0.0) {
+                    return bad("its spring's damping must be finite and non-negative");
+                }
+            }
+        }
+        let pr = &i.profile;
+        if ![pr.start, pr.duration, pr.ramp]
+            .iter()
+            .all(|x| x.is_finite())
+            || pr.duration < 0.0
+            || pr.ramp < 0.0
+        {
+            return bad(
+                "its start, duration and ramp must be finite, duration and ramp non-negative",
+            );
+        }
         let frame = &self.model.frames[f];
         let point_in_body = frame.placement.act_point(&i.point);
         self.interactions.push(ResolvedInteraction {
@@ -600,8 +652,16 @@ impl RobotPlant {
             push: i.push.clone(),
             profile: i.profile,
             anchor: None,
+            applied: (Vector3::zeros(), Vector3::zeros()),
         });
         Ok(())
+    }
+
+    /// The force and moment [N, N·m] (world axes, the moment about the point of application)
+    /// that interaction `k` (in the order added) applied in the last step: the truth, for
+    /// evaluation and logs.
+    pub fn interaction_wrench(&self, k: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        self.interactions.get(k).map(|i| i.applied)
     }
 
     /// Names of the drives, in the order of commands and sensors.
@@ -656,19 +716,22 @@ impl RobotPlant {
             let x = self.data.o_m_i[i.body];
             let p = x.act_point(&i.point_in_body);
             if i.anchor.is_none() && s > 0.0 {
-                i.anchor = Some(p);
+                i.anchor = Some((p, self.t));
             }
             if s == 0.0 {
+                i.applied = (Vector3::zeros(), Vector3::zeros());
                 continue;
             }
             let (force, torque) = match &i.push {
                 Push::Wrench { force, torque } => (force * s, torque * s),
                 Push::Spring {
                     offset,
+                    velocity,
                     stiffness,
                     damping,
                 } => {
-                    let target = i.anchor.unwrap_or(p) + offset;
+                    let (p0, t0) = i.anchor.unwrap_or((p, self.t));
+                    let target = p0 + offset + velocity * (self.t - t0);
                     let at = Se3::from_translation(i.point_in_body);
                     let vel = body_point_velocity(
                         &self.data,
@@ -678,11 +741,12 @@ impl RobotPlant {
                     )
                     .lin;
                     (
-                        (target - p) * (stiffness * s) - vel * (damping * s),
+                        (target - p) * (stiffness * s) + (velocity - vel) * (damping * s),
                         Vector3::zeros(),
                     )
                 }
             };
+            i.applied = (force, torque);
             let w = Force::new(p.cross(&force) + torque, force);
             let wb = x.inv_act_force(&w);
             self.fext[i.body] += wb;

@@ -242,3 +242,87 @@ fn light_links_on_stiff_gear_springs_stay_still_at_a_long_step() {
     let ke = p.kinetic_energy();
     assert!(ke < 1e-3, "kinetic energy after 1 s standing: {ke} J");
 }
+
+/// A spring toward a moving target (a person walking off with the robot in tow): once the
+/// transient is over the base rolls at the target's speed, and the spring's force is what the
+/// plant reports applying, `k (p̄ − p) + c (v̄ − ṗ)`, with a lag that holds the rolling friction.
+#[test]
+fn a_spring_toward_a_moving_target_tows_the_base_at_its_speed() {
+    let mut p = RobotPlant::new(&robot_file(), PlantSettings::default(), &[]).unwrap();
+    let (k, c, speed) = (400.0, 60.0, 0.1);
+    let point = Vector3::new(0.0, 0.0, 0.05);
+    p.add_interaction(&Interaction {
+        link: "base_link".into(),
+        point,
+        push: Push::Spring {
+            offset: Vector3::zeros(),
+            velocity: Vector3::new(speed, 0.0, 0.0),
+            stiffness: k,
+            damping: c,
+        },
+        profile: Profile {
+            start: 0.1,
+            duration: 10.0,
+            ramp: 0.0,
+        },
+    })
+    .unwrap();
+    let hold = hold_commands(&p);
+    let base = p.model().frame_id("base_link").unwrap();
+    let x0 = p.frame_pose(base).act_point(&point);
+    let dt = p.dt();
+    let steps = (4.0 / dt) as usize;
+    let mut x_prev = 0.0;
+    for n in 0..steps {
+        p.set_commands(&hold);
+        p.step();
+        if n == 10 {
+            assert_eq!(
+                p.interaction_wrench(0).unwrap().0.norm(),
+                0.0,
+                "before the start"
+            );
+        }
+        if n + 2 == steps {
+            x_prev = p.q()[0];
+        }
+    }
+    let vx = (p.q()[0] - x_prev) / dt;
+    assert!(
+        (vx - speed).abs() < 0.05 * speed,
+        "the base rolls at {vx} m/s behind a target at {speed} m/s"
+    );
+    // The force the plant applied in its last step, from the target's position then.
+    let t = p.time() - dt;
+    let target = x0.x + speed * (t - 0.1);
+    let here = p.frame_pose(base).act_point(&point);
+    let (f, m) = p.interaction_wrench(0).unwrap();
+    let lag = target - here.x;
+    assert!(lag > 0.0 && f.x > 0.0, "lag {lag} m, force {f:?}");
+    assert!(
+        (f.x - k * lag).abs() < 0.02 * f.x + 0.5,
+        "force {} N against k · lag = {} N",
+        f.x,
+        k * lag
+    );
+    assert_eq!(m, Vector3::zeros());
+    assert!(p
+        .add_interaction(&Interaction {
+            link: "base_link".into(),
+            point,
+            push: Push::Spring {
+                offset: Vector3::zeros(),
+                velocity: Vector3::zeros(),
+                stiffness: -1.0,
+                damping: 0.0,
+            },
+            profile: Profile {
+                start: 0.0,
+                duration: 1.0,
+                ramp: 0.1,
+            },
+        })
+        .unwrap_err()
+        .to_string()
+        .contains("stiffness"));
+}

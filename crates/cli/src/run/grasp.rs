@@ -200,6 +200,7 @@ pub fn defaults() -> Table {
         start,
         duration: 1.0,
         ramp: 0.1,
+        ..PushConfig::default()
     };
     let s = GraspScenario {
         kind: "grasp".into(),
@@ -275,6 +276,7 @@ pub fn defaults() -> Table {
             start: 23.0,
             duration: 1.0,
             ramp: 0.1,
+            ..PushConfig::default()
         },
         checks: Checks {
             approach_base_travel: 0.3,
@@ -780,7 +782,7 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
         .chain(std::iter::once(&sc.object_push))
     {
         lp.plant
-            .add_interaction(&e.interaction())
+            .add_interaction(&e.interaction("event")?)
             .map_err(|err| RunError::invalid(format!("event {}", e.name), err))?;
     }
     Ok(Setup { lp, sup, axle })

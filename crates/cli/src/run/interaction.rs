@@ -111,8 +111,10 @@ impl PlantConfig {
     }
 }
 
-/// A scripted push: a force, a moment, or both, on a link at a point, with a time profile.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// A scripted push: a force, a moment, or both, on a link at a point, with a time profile; or,
+/// with a `stiffness`, a spring-damper pulling the point toward a target that starts at its
+/// position plus `offset` and moves at `velocity` (the force and moment then stay zero).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PushConfig {
     /// A name for checks and metrics, where a scenario has several pushes (optional).
@@ -132,24 +134,66 @@ pub struct PushConfig {
     pub duration: f64,
     /// Ramp at each end [s].
     pub ramp: f64,
+    /// Spring stiffness [N/m]; zero: no spring, the force and moment above.
+    #[serde(default)]
+    pub stiffness: f64,
+    /// Spring damping [N·s/m], against the point's velocity relative to the target's.
+    #[serde(default)]
+    pub damping: f64,
+    /// The spring target's offset from where the point is at the start, world axes [m].
+    #[serde(default)]
+    pub offset: [f64; 3],
+    /// The spring target's velocity, world axes [m/s].
+    #[serde(default)]
+    pub velocity: [f64; 3],
 }
 
 impl PushConfig {
-    /// The plant's scripted interaction.
-    pub(super) fn interaction(&self) -> Interaction {
-        Interaction {
-            link: self.link.clone(),
-            point: Vector3::from(self.point),
-            push: Push::Wrench {
+    /// The plant's scripted interaction, or why it is not one (a spring with a force or
+    /// moment as well; spring values without a stiffness). Errors name the push by its `name`,
+    /// or else by `key` (its table in the scenario).
+    pub(super) fn interaction(&self, key: &str) -> Result<Interaction, RunError> {
+        let owner = if self.name.is_empty() {
+            key
+        } else {
+            &self.name
+        };
+        let nonzero = |v: &[f64; 3]| v.iter().any(|x| *x != 0.0);
+        let spring_values = self.damping != 0.0 || nonzero(&self.offset) || nonzero(&self.velocity);
+        let push = if self.stiffness != 0.0 {
+            if nonzero(&self.force) || nonzero(&self.torque) {
+                return Err(RunError::invalid(
+                    owner,
+                    "a spring (stiffness) and a force or torque at once: give one of them",
+                ));
+            }
+            Push::Spring {
+                offset: Vector3::from(self.offset),
+                velocity: Vector3::from(self.velocity),
+                stiffness: self.stiffness,
+                damping: self.damping,
+            }
+        } else if spring_values {
+            return Err(RunError::invalid(
+                owner,
+                "damping, offset or velocity without a stiffness: set `stiffness` for a spring",
+            ));
+        } else {
+            Push::Wrench {
                 force: Vector3::from(self.force),
                 torque: Vector3::from(self.torque),
-            },
+            }
+        };
+        Ok(Interaction {
+            link: self.link.clone(),
+            point: Vector3::from(self.point),
+            push,
             profile: Profile {
                 start: self.start,
                 duration: self.duration,
                 ramp: self.ramp,
             },
-        }
+        })
     }
     /// When the push is over [s].
     pub(super) fn end(&self) -> f64 {
@@ -287,6 +331,7 @@ pub fn defaults() -> Table {
             start: 1.0,
             duration: 2.0,
             ramp: 0.1,
+            ..PushConfig::default()
         },
         twist: PushConfig {
             name: String::new(),
@@ -297,6 +342,7 @@ pub fn defaults() -> Table {
             start: 6.0,
             duration: 2.0,
             ramp: 0.1,
+            ..PushConfig::default()
         },
         pull: PushConfig {
             name: String::new(),
@@ -307,6 +353,7 @@ pub fn defaults() -> Table {
             start: 11.0,
             duration: 2.0,
             ramp: 0.1,
+            ..PushConfig::default()
         },
         checks: Checks {
             hand_position: 0.02,
@@ -559,9 +606,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         sc.friction_compensation,
         vec![],
     )?;
-    for p in [&sc.push, &sc.twist, &sc.pull] {
+    for (key, p) in [("push", &sc.push), ("twist", &sc.twist), ("pull", &sc.pull)] {
         lp.plant
-            .add_interaction(&p.interaction())
+            .add_interaction(&p.interaction(key)?)
             .map_err(|e| RunError::invalid("interaction", e))?;
     }
     let id = |name: &str| -> Result<TaskId, RunError> {
@@ -702,6 +749,12 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             let dr = rpose.trans - t_rh.trans;
             let (er, rr) = pose_error(&rpose, &t_rh);
             let ke = lp.plant.kinetic_energy();
+            // What the plant applied for push, twist and pull (in the order added).
+            let applied: [(Vector3<f64>, Vector3<f64>); 3] = std::array::from_fn(|k| {
+                lp.plant
+                    .interaction_wrench(k)
+                    .unwrap_or((Vector3::zeros(), Vector3::zeros()))
+            });
             // The evaluation-only wrist sensor (paper V-B), in world axes.
             let wrist_x =
                 (lp.plant.frame_pose(f_rwrist).rot * lp.plant.force_sensor(f_rwrist).lin).x;
@@ -732,9 +785,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 rh_,
                 (rpose.trans - t_rh.trans).norm(),
                 ke,
-                sc.push.force[0] * sc.push.interaction().profile.at(t),
-                sc.twist.torque[2] * sc.twist.interaction().profile.at(t),
-                sc.pull.force[0] * sc.pull.interaction().profile.at(t),
+                applied[0].0.x,
+                applied[1].1.z,
+                applied[2].0.x,
                 pick(waist),
                 pick(lsp),
                 pick(rsp),
