@@ -223,3 +223,57 @@ fn a_pull_by_a_spring_toward_a_moving_target_passes_the_same_checks() {
         ],
     );
 }
+
+// Minutes of simulated time: the nominal scenario run for 3 minutes (the events are over after
+// 13 s). The loop neither diverges nor drifts: after the events, kinetic energy stays in the
+// micro-joules and both hands within 5 mm of their targets.
+#[test]
+fn three_minutes_of_the_closed_loop_stay_still_and_bounded() {
+    let dir = std::env::temp_dir().join(format!("gid-interaction-long-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args(["run", "interaction", "--out", dir.to_str().unwrap()])
+        .args(["--duration", "180"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(
+        matches!(out.status.code(), Some(0) | Some(1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let check = |name: &str| {
+        s["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == name)
+            .unwrap()["value"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(check("simulation_diverged_at_s"), 0.0);
+    assert_eq!(check("iju_faults"), 0.0);
+    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let mut rows = 0;
+    let mut t_last = 0.0;
+    for line in log.lines().skip(1) {
+        let r: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        t_last = r[0];
+        if r[0] < 20.0 {
+            continue;
+        }
+        rows += 1;
+        assert!(r[14] < 1e-4, "t = {} s: kinetic energy {} J", r[0], r[14]);
+        assert!(
+            r[7] < 0.005 && r[9] < 0.005,
+            "t = {} s: hands {} m and {} m from their targets",
+            r[0],
+            r[7],
+            r[9]
+        );
+    }
+    assert!(t_last > 179.0 && rows > 10_000, "log ends at {t_last} s");
+}
