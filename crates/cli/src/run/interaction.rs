@@ -661,7 +661,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         "r_hand_rot_err [deg]",
         "head_err [m]",
         "head_rot_err [deg]",
-        "r_hand_disp [m]",
+        "r_hand_pull_disp [m]",
         "kinetic_energy [J]",
         "push_force [N]",
         "twist_torque [N m]",
@@ -724,6 +724,8 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     }
     let mut rows: Vec<[f64; 43]> = Vec::with_capacity(steps / log_every + 1);
     let mut diverged_at = None;
+    // Where the right hand was when the pull began (truth, for the log).
+    let mut r_at_pull: Option<Vector3<f64>> = None;
     for k in 0..steps {
         // The integrals run with GID, on the state the loop estimated for it last period.
         if k % gid_every == 0 {
@@ -736,6 +738,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         if lp.plant.has_diverged() {
             diverged_at = Some(lp.time());
             break;
+        }
+        if r_at_pull.is_none() && lp.time() >= sc.pull.start {
+            r_at_pull = Some(lp.plant.frame_pose(f_rh).trans);
         }
         if k % log_every == 0 || k + 1 == steps {
             let t = lp.time();
@@ -783,7 +788,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 rr,
                 eh,
                 rh_,
-                (rpose.trans - t_rh.trans).norm(),
+                r_at_pull.map_or(0.0, |p0| (rpose.trans - p0).norm()),
                 ke,
                 applied[0].0.x,
                 applied[1].1.z,
