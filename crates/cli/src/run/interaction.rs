@@ -542,7 +542,7 @@ impl PoseIntegral {
 /// of columns `cols` from where it was at the first of those rows: how far an event moved
 /// something from where the event found it. NaN when no row falls in the window.
 fn excursion<const N: usize>(rows: &[[f64; N]], a: f64, b: f64, cols: &[usize]) -> f64 {
-    let mut window = rows.iter().filter(|r| r[0] >= a && r[0] <= b).peekable();
+    let mut window = window(rows, a, b).peekable();
     let Some(r0) = window.peek().copied() else {
         return f64::NAN;
     };
@@ -554,6 +554,11 @@ fn excursion<const N: usize>(rows: &[[f64; N]], a: f64, b: f64, cols: &[usize]) 
                 .sqrt()
         })
         .fold(0.0, f64::max)
+}
+
+/// The log rows with time (column 0) in `[a, b]`.
+fn window<const N: usize>(rows: &[[f64; N]], a: f64, b: f64) -> impl Iterator<Item = &[f64; N]> {
+    rows.iter().filter(move |r| r[0] >= a && r[0] <= b)
 }
 
 fn yaw(rot: &nalgebra::Matrix3<f64>) -> f64 {
@@ -832,12 +837,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
 
     // Evaluation over time windows of the log.
     let col = |c: usize| rows.iter().map(move |r| (r[0], r[c]));
-    let max_in = |c: usize, a: f64, b: f64| {
-        col(c)
-            .filter(|(t, _)| *t >= a && *t <= b)
-            .map(|(_, v)| v)
-            .fold(0.0, f64::max)
-    };
+    let max_in = |c: usize, a: f64, b: f64| window(&rows, a, b).map(|r| r[c]).fold(0.0, f64::max);
     let at = |c: usize, t0: f64| col(c).find(|(t, _)| *t >= t0).map_or(f64::NAN, |(_, v)| v);
     // Every event's travel is measured from where the body was when that event began (see
     // `excursion`): what an earlier event left behind never counts toward a later one.
