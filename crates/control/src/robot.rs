@@ -274,6 +274,12 @@ impl Robot {
     ///   `d_posture`) on the wheel-equivalent joint, so that the redundancy converges to the
     ///   neutral posture and the base rests when nothing pushes it;
     /// - below them, gravity compensation (the controller's [`crate::Compensation`]).
+    ///
+    /// This is the plain form, one stiffness for every axis. The `interaction` scenario of the
+    /// `gid` runner builds its own, tuned for the closed loop with the plant: gains per row, the
+    /// head's unreachable lateral row left out, and the hands' forward axis held as a pair
+    /// (relative position stiff, midpoint soft, [`Space::relative_position`] and
+    /// [`Space::mean_position`]).
     pub fn interaction_tasks(gains: &InteractionGains) -> Vec<Task> {
         let g = gains;
         let top = |name: &str, frame: &str| {
