@@ -81,7 +81,8 @@ pub enum Space {
     /// A weighted sum of points' positions, `x = Σ wᵢ pᵢ`, world axes: 3 rows. With weights
     /// `(1, −1)` it is where one point is relative to another (two hands' placement on a held
     /// object), with `(½, ½)` their midpoint: a stiff relative and a soft mean objective make a
-    /// pair of hands resist what moves them apart and yield to what moves them together.
+    /// pair of hands resist what moves one relative to the other and yield to what moves both
+    /// the same way.
     Points(Vec<WeightedPoint>),
     /// The centre of mass of the moving bodies, world axes: 3 rows.
     CenterOfMass,

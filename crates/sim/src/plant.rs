@@ -4,7 +4,9 @@
 //!
 //! # The step (`dt`, 250 µs by default: one IJU period)
 //! 1. **Actuation**: each drive advances over `dt` (its own 25 µs substeps) against its link held
-//!    at the step's start; the mean spring (gear + sensor) torque acts on the link.
+//!    at the step's start; the mean spring (gear + sensor) torque `τ̄` acts on the link, and is
+//!    what the joint torque sensor and [`RobotPlant::drive_torques`] report (the link's own
+//!    velocity change within the step corrects it by `−(c + dt k) Δv`, step 2).
 //! 2. **Smooth dynamics**: `v* = v + dt M⁻¹ (τ − b + Σ Jᵢᵀ fᵢ)` with `M = H + dt C + dt² K`:
 //!    `H` by CRBA and its sparse factorization, `K` and `C` the drives' gear spring stiffness and
 //!    damping on the diagonal (the link side of each spring taken implicitly in the velocity
@@ -716,7 +718,8 @@ impl RobotPlant {
             let x = self.data.o_m_i[i.body];
             let p = x.act_point(&i.point_in_body);
             if i.anchor.is_none() && s > 0.0 {
-                i.anchor = Some((p, self.t));
+                // The target starts moving at the profile's start.
+                i.anchor = Some((p, i.profile.start));
             }
             if s == 0.0 {
                 i.applied = (Vector3::zeros(), Vector3::zeros());
@@ -779,12 +782,15 @@ impl RobotPlant {
         self.v_prev.copy_from_slice(&self.v);
         // 2. Smooth dynamics. Each drive's spring-damper acts on its link implicitly in the
         // step's velocity change: `(H + h c + h² k) Δv = h (τ̄ − b)`, with τ̄ the spring torque
-        // the drive delivered with the link held. Explicitly (`H Δv`), a mode of tiny inertia on
-        // stiff springs is unstable once `h² k / m > 4`, and the body makes such modes itself:
-        // with an arm stretched, shoulder yaw and elbow yaw turn nearly the same axis, and their
-        // difference moves only the upper arm about its length. Implicitly the factor
-        // `m / (m + h² k)` keeps every mode stable and changes the well-conditioned ones by
-        // `h² k / m` (under 1 % for the arms' links).
+        // the drive delivered with the link held (the link receives `τ̄ − (c + h k) Δv`).
+        // Explicitly (`H Δv`), a mode of tiny inertia on stiff springs is unstable once
+        // `h² k / m > 4` (or `h c / m > 2`), and the body makes such modes itself: with an arm
+        // stretched, shoulder yaw and elbow yaw turn nearly the same axis, and their difference
+        // moves only the upper arm about its length. Implicitly every mode is stable. Within one
+        // step a light link then answers a force as if heavier by `h c + h² k` (at 250 µs up to
+        // 2.8× for an elbow yaw link at the reaching posture, a few % for the wrists), which
+        // is still small against the rotor inertia its spring ties it to over a few steps:
+        // the interaction checks move by under 0.5 mm.
         crba(m, &mut self.data, &self.q);
         for d in &self.drives {
             let p = d.actuator.params();

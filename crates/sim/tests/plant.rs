@@ -224,8 +224,9 @@ fn an_absurd_speed_counts_as_diverged_before_anything_overflows() {
 }
 
 /// The gear springs act on their links implicitly, so the step is stable for them at any step
-/// size: at 1 ms, four times the default, the light wrist and finger links on their 3000 N·m/rad
-/// springs (`h² k / m` well above the explicit bound of 4) still stand still.
+/// size: at 1 ms, four times the default, the robot still stands still, though the light yaw
+/// links of the arms on their 1500 N·m/rad springs have `h² k / m` up to 10 (the explicit bound
+/// is 4) and the gripper's gear damping `h c / m` is beyond its explicit bound of 2.
 #[test]
 fn light_links_on_stiff_gear_springs_stay_still_at_a_long_step() {
     let settings = PlantSettings {

@@ -776,13 +776,17 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
         ..LoopSettings::default()
     };
     let mut lp = RobotLoop::new(&toml_path, settings, &q0, robot, ctrl)?;
-    for e in sc
+    let events = sc
         .base_events
         .iter()
-        .chain(std::iter::once(&sc.object_push))
-    {
+        .enumerate()
+        .map(|(i, e)| (format!("base_events[{i}]"), e));
+    for (key, e) in events.chain(std::iter::once((
+        "object_push".to_string(),
+        &sc.object_push,
+    ))) {
         lp.plant
-            .add_interaction(&e.interaction("event")?)
+            .add_interaction(&e.interaction(&key)?)
             .map_err(|err| RunError::invalid(format!("event {}", e.name), err))?;
     }
     Ok(Setup { lp, sup, axle })

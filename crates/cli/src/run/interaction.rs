@@ -36,10 +36,10 @@ pub struct Gains {
     pub hand_rows: Vec<usize>,
     /// The world axes `[x, y, z]` the hands hold as a pair instead of one by one: their relative
     /// position (right palm minus left) and their midpoint, two tasks (points spaces) with gains
-    /// of their own. A twist of the base moves the hands apart along its forward axis, a pull on
-    /// one hand moves their midpoint as much as it moves them apart: a stiff relative and a soft
-    /// midpoint objective resist the one and yield to the other. An axis here is not also a
-    /// hand row (the rows would be linearly dependent).
+    /// of their own. A twist of the base moves the hands apart along its forward axis and leaves
+    /// their midpoint; a pull on one hand moves them apart and their midpoint half as far: a
+    /// stiff relative and a soft midpoint objective resist the twist and let the pull move the
+    /// pair. An axis here is not also a hand row (the rows would be linearly dependent).
     pub pair_axes: Vec<usize>,
     /// Relative position stiffness per axis `[x, y, z]` [1/s²].
     pub k_hands_relative: [f64; 3],
@@ -286,23 +286,24 @@ pub fn defaults() -> Table {
         // forward row and the hands' forward rows have no integral: the base can only yield to a
         // push through the head's forward error (head x, z and pitch pin base x, waist and neck
         // pitch), and a hand pulled forward by a person must keep yielding. The hands' forward
-        // axis is held as a pair (`pair_axes`): a twist moves the hands apart along it, a pull on
-        // one hand moves their midpoint as much as it moves them apart, so a stiff relative
-        // objective (1.8× the hands' former forward stiffness) and a soft midpoint one (0.7×)
-        // keep the twisted hands in place while the pulled one yields as far as before. With
+        // axis is held as a pair (`pair_axes`): a twist moves the hands apart along it and leaves
+        // their midpoint, a pull on one hand moves them apart and their midpoint half as far, so
+        // a stiff relative objective (1.45× the hands' former forward stiffness, 125.5) and a
+        // soft midpoint one (0.73×) keep the twisted hands in place while the pulled one yields
+        // further than before. Rows not held have zero gains (others are refused). With
         // the forward rows held one by one, the twist's hand error and the pull's yield were the
         // same row's trade-off and could not both pass (twist ×1.25 left 2.3 cm).
         gains: Gains {
-            k_hand: [236.3, 798.7, 527.2, 125.5, 110.8, 139.9],
-            d_hand: [30.74, 56.52, 45.92, 22.41, 21.05, 23.65],
+            k_hand: [236.3, 798.7, 527.2, 0.0, 110.8, 139.9],
+            d_hand: [30.74, 56.52, 45.92, 0.0, 21.05, 23.65],
             hand_rows: vec![0, 1, 2, 4, 5],
             pair_axes: vec![0],
-            k_hands_relative: [181.5, 110.8, 139.9],
-            d_hands_relative: [26.94, 21.05, 23.65],
-            k_hands_mean: [92.0, 110.8, 139.9],
-            d_hands_mean: [19.18, 21.05, 23.65],
-            k_head: [108.0, 1418.0, 230.4, 123.1, 300.0, 60.0],
-            d_head: [20.78, 75.31, 30.36, 22.19, 34.64, 15.49],
+            k_hands_relative: [181.5, 0.0, 0.0],
+            d_hands_relative: [26.94, 0.0, 0.0],
+            k_hands_mean: [92.0, 0.0, 0.0],
+            d_hands_mean: [19.18, 0.0, 0.0],
+            k_head: [108.0, 1418.0, 230.4, 123.1, 0.0, 60.0],
+            d_head: [20.78, 75.31, 30.36, 22.19, 0.0, 15.49],
             head_rows: vec![0, 1, 2, 3, 5],
             head_max_force: 1000.0,
             head_max_moment: 1000.0,
@@ -412,6 +413,36 @@ fn tasks(g: &Gains) -> Result<Vec<Task>, RunError> {
             a + 3
         )));
     }
+    // A gain on a row nobody holds would be silently ignored: refuse it.
+    let unheld = |task: &str, list: &str, rows: &[usize], gains: [&[f64]; 3]| {
+        let [k, d, i] = gains;
+        match (0..k.len())
+            .find(|r| !rows.contains(r) && (k[*r] != 0.0 || d[*r] != 0.0 || i[*r] != 0.0))
+        {
+            Some(r) => Err(bad(format!(
+                "row {r} of {task} is not in {list}, yet its stiffness, damping or integral rate \
+                 is not zero: hold the row or set them to 0"
+            ))),
+            None => Ok(()),
+        }
+    };
+    let z3 = [0.0; 3];
+    unheld(
+        "head",
+        "head_rows",
+        &g.head_rows,
+        [&g.k_head, &g.d_head, &g.i_head],
+    )?;
+    unheld(
+        "hands",
+        "hand_rows",
+        &g.hand_rows,
+        [&g.k_hand, &g.d_hand, &g.i_hand],
+    )?;
+    let (kr, dr) = (&g.k_hands_relative, &g.d_hands_relative);
+    unheld("hands_relative", "pair_axes", &g.pair_axes, [kr, dr, &z3])?;
+    let (km, dm) = (&g.k_hands_mean, &g.d_hands_mean);
+    unheld("hands_mean", "pair_axes", &g.pair_axes, [km, dm, &z3])?;
     let pose = |name: &str, frame: &str, k: &[f64; 6], d: &[f64; 6]| {
         Task::new(name, Space::pose(frame))
             .level(2)
@@ -614,7 +645,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     for (key, p) in [("push", &sc.push), ("twist", &sc.twist), ("pull", &sc.pull)] {
         lp.plant
             .add_interaction(&p.interaction(key)?)
-            .map_err(|e| RunError::invalid("interaction", e))?;
+            .map_err(|e| RunError::invalid(key, e))?;
     }
     let id = |name: &str| -> Result<TaskId, RunError> {
         lp.ctrl
@@ -1061,10 +1092,25 @@ mod tests {
         g.pair_axes = vec![3];
         let err = tasks(&g).unwrap_err().to_string();
         assert!(err.contains("pair_axes: row 3"), "{err}");
-        // Without pair axes there are no pair tasks; with them, two.
+        // A gain on a row nobody holds is refused, by row and task.
+        g.hand_rows = vec![0, 1, 2, 4, 5];
         g.pair_axes = vec![];
+        let err = tasks(&g).unwrap_err().to_string();
+        assert!(err.contains("row 0 of hands_relative"), "{err}");
+        let mut h = sc.gains.clone();
+        h.i_head[4] = 1.0;
+        let err = tasks(&h).unwrap_err().to_string();
+        assert!(
+            err.contains("row 4 of head") && err.contains("head_rows"),
+            "{err}"
+        );
+        // Without pair axes there are no pair tasks; with them, two.
+        g.k_hands_relative = [0.0; 3];
+        g.d_hands_relative = [0.0; 3];
+        g.k_hands_mean = [0.0; 3];
+        g.d_hands_mean = [0.0; 3];
         let n0 = tasks(&g).unwrap().len();
-        g.pair_axes = vec![0, 2];
+        g.pair_axes = vec![0];
         assert_eq!(tasks(&g).unwrap().len(), n0 + 2);
     }
 
