@@ -261,6 +261,27 @@ fn frame_resolve(model: &Model, owner: &str, frame: &str) -> Result<usize, Confi
         })
 }
 
+/// The body and placement of the point `offset` (frame coordinates) on frame `frame`.
+fn point_resolve(
+    model: &Model,
+    owner: &str,
+    frame: &str,
+    offset: &Vector3<f64>,
+) -> Result<(usize, Se3), ConfigError> {
+    let f = frame_resolve(model, owner, frame)?;
+    if !offset.iter().all(|x| x.is_finite()) {
+        return Err(ConfigError::invalid(
+            owner,
+            format!("the offset on '{frame}' is not finite"),
+        ));
+    }
+    let fr = &model.frames[f];
+    Ok((
+        fr.body,
+        fr.placement.compose(&Se3::from_translation(*offset)),
+    ))
+}
+
 fn joint_resolve(model: &Model, owner: &str, name: &str) -> Result<usize, ConfigError> {
     model
         .joint_id(name)
@@ -1270,15 +1291,10 @@ fn resolve_task(
             part,
             axes,
         } => {
-            let f = frame_resolve(model, owner, frame)?;
-            if !offset.iter().all(|x| x.is_finite()) {
-                return Err(ConfigError::invalid(owner, "offset is not finite"));
-            }
-            let fr = &model.frames[f];
-            let placement = fr.placement.compose(&Se3::from_translation(*offset));
+            let (body, placement) = point_resolve(model, owner, frame, offset)?;
             (
                 Resolved::Frame {
-                    body: fr.body,
+                    body,
                     placement,
                     part: *part,
                     axes: *axes,
@@ -1326,13 +1342,7 @@ fn resolve_task(
             }
             let mut points = Vec::with_capacity(terms.len());
             for p in terms {
-                let f = frame_resolve(model, owner, &p.frame)?;
-                if !p.offset.iter().all(|x| x.is_finite()) {
-                    return Err(ConfigError::invalid(
-                        owner,
-                        format!("the offset on '{}' is not finite", p.frame),
-                    ));
-                }
+                let (body, placement) = point_resolve(model, owner, &p.frame, &p.offset)?;
                 if !(p.weight.is_finite() && p.weight != 0.0) {
                     return Err(ConfigError::invalid(
                         owner,
@@ -1342,9 +1352,7 @@ fn resolve_task(
                         ),
                     ));
                 }
-                let fr = &model.frames[f];
-                let placement = fr.placement.compose(&Se3::from_translation(p.offset));
-                points.push((fr.body, placement, p.weight));
+                points.push((body, placement, p.weight));
             }
             (Resolved::Points(points), 3, 0)
         }
@@ -1542,7 +1550,7 @@ fn points_task(
     let rf = ReferenceFrame::LocalWorldAligned;
     t.bias.fill(0.0);
     t.xd.fill(0.0);
-    for (i, _) in t.select.iter().enumerate() {
+    for i in 0..t.select.len() {
         lvl.jac.row_mut(t.row0 + i).fill(0.0);
     }
     for (body, placement, w) in points {

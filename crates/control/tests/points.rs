@@ -103,10 +103,11 @@ fn points_acceleration_objective_is_met_exactly() {
 #[test]
 fn relative_position_error_and_velocity_match_kinematics() {
     let model = humanoid(BaseKind::Fixed);
-    let pts = match Space::relative_position("right_hand_tool", "left_hand_tool") {
-        Space::Points(p) => p,
-        _ => unreachable!(),
-    };
+    // What `relative_position` must mean, written out for the independent evaluation.
+    let pts = vec![
+        WeightedPoint::new("right_hand_tool", 1.0),
+        WeightedPoint::new("left_hand_tool", -1.0),
+    ];
     let (k, d) = ([40.0, 90.0, 10.0], [5.0, 2.0, 8.0]);
     let mut ctrl = Controller::new(
         model.clone(),
@@ -185,17 +186,13 @@ fn relative_and_mean_rows_share_a_level() {
     assert_eq!(out.report.status, Status::Ok);
     let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
     let p = |f: &str| {
-        let (body, pl) = frame(&model, f);
-        let a = frame_acceleration(
+        acceleration(
             &model,
             &q,
             &v,
             qdd.as_slice(),
-            body,
-            &pl,
-            ReferenceFrame::LocalWorldAligned,
-        );
-        Vector3::new(a[3], a[4], a[5])
+            &[WeightedPoint::new(f, 1.0)],
+        )
     };
     let (r, l) = (p(hands[0]), p(hands[1]));
     assert!((r - l - Vector3::from_column_slice(&ta)).amax() < 1e-9);
