@@ -106,26 +106,33 @@ fn a_bad_override_exits_2() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Runs the full `interaction` scenario with `overrides` and returns the checks of its
-/// summary.json that fail, the real-time factor left out: it measures this machine (and whatever
-/// else runs on it), not the physics, and is reported by the run instead.
-fn failed_physical_checks(tag: &str, overrides: &[&str]) -> Vec<Value> {
+/// Runs the full `interaction` scenario with `args` into a directory of its own, asserts that it
+/// ran (exit 0: every check passed; 1: some check failed; anything else is not a run), and
+/// returns the directory and its summary.json.
+fn full_run(tag: &str, args: &[&str]) -> (PathBuf, Value) {
     let dir = std::env::temp_dir().join(format!("gid-interaction-{tag}-{}", std::process::id()));
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_gid"));
-    cmd.args(["run", "interaction", "--out", dir.to_str().unwrap()]);
-    for o in overrides {
-        cmd.args(["--set", o]);
-    }
-    let out = cmd.current_dir(root()).output().unwrap();
-    // 0: every check passed; 1: some check failed. Anything else is not a run.
+    let out = Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args(["run", "interaction", "--out", dir.to_str().unwrap()])
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap();
     assert!(
         matches!(out.status.code(), Some(0) | Some(1)),
         "{tag}: exit {:?}: {}",
         out.status.code(),
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let s = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap());
+    (dir, s.unwrap())
+}
+
+/// Runs the full `interaction` scenario with `overrides` and returns the checks of its
+/// summary.json that fail, the real-time factor left out: it measures this machine (and whatever
+/// else runs on it), not the physics, and is reported by the run instead.
+fn failed_physical_checks(tag: &str, overrides: &[&str]) -> Vec<Value> {
+    let args: Vec<&str> = overrides.iter().flat_map(|o| ["--set", o]).collect();
+    let (dir, s) = full_run(tag, &args);
     std::fs::remove_dir_all(&dir).ok();
     let checks = s["checks"].as_array().unwrap();
     assert!(checks.len() > 20, "{tag}: only {} checks", checks.len());
@@ -229,20 +236,7 @@ fn a_pull_by_a_spring_toward_a_moving_target_passes_the_same_checks() {
 // micro-joules and both hands within 5 mm of their targets.
 #[test]
 fn three_minutes_of_the_closed_loop_stay_still_and_bounded() {
-    let dir = std::env::temp_dir().join(format!("gid-interaction-long-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_gid"))
-        .args(["run", "interaction", "--out", dir.to_str().unwrap()])
-        .args(["--duration", "180"])
-        .current_dir(root())
-        .output()
-        .unwrap();
-    assert!(
-        matches!(out.status.code(), Some(0) | Some(1)),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let (dir, s) = full_run("long", &["--duration", "180"]);
     let check = |name: &str| {
         s["checks"]
             .as_array()
