@@ -89,7 +89,7 @@ def main() -> int:
     lows, highs = zip(*(shape_z_extent(o, gdata.oMg[i]) for i, o in enumerate(geom.geometryObjects)))
     ground = min(lows)  # the wheels and casters rest on it
     height = max(highs) - ground
-    radius = cfg["wheels"]["radius"]
+    radius = cfg["base"]["radius"]
     print(f"ground at z = {ground:.4f} m in base_link (wheel radius {radius} m); height {height:.4f} m")
     ok = check(ok, abs(ground + radius) < 1e-9 and abs(height - 0.67) < 0.005)
 

@@ -562,9 +562,9 @@ def main() -> int:
     for name, cls in actuator_of.items():
         if cls not in actuators:
             sys.exit(f"{TOML_IN}: joint {name}: unknown actuator class {cls!r}")
-    wh = cfg["wheels"]
+    wh = cfg["base"]
     if not (math.isclose(wh["radius"], WHEEL_RADIUS) and math.isclose(wh["half_track"], WHEEL_HALF_TRACK)):
-        sys.exit(f"{TOML_IN}: [wheels] radius/half_track {wh['radius']}/{wh['half_track']} differ from "
+        sys.exit(f"{TOML_IN}: [base] radius/half_track {wh['radius']}/{wh['half_track']} differ from "
                  f"tools/make_robot.py {WHEEL_RADIUS}/{WHEEL_HALF_TRACK}")
 
     links, joints = build(actuator_of)

@@ -34,7 +34,12 @@ fn interaction_runs_writes_its_files_and_is_deterministic() {
     let (a, b) = (dir.join("a"), dir.join("b"));
     let code = run(
         &a,
-        &["--set", "push.start=0.3", "--set", "push.duration=0.6"],
+        &[
+            "--set",
+            "events.push.start=0.3",
+            "--set",
+            "events.push.duration=0.6",
+        ],
     );
     assert!(code == 0 || code == 1, "exit {code}");
     let s: Value =
@@ -56,7 +61,13 @@ fn interaction_runs_writes_its_files_and_is_deterministic() {
         assert!(c.get("threshold").is_some() && c.get("pass").is_some());
     }
     // The push moved the base: the plant and the controller are connected.
-    assert!(s["metrics"]["push_base_travel_m"].as_f64().unwrap() > 0.005);
+    let travel = checks
+        .iter()
+        .find(|c| c["name"] == "push_base_travel_m")
+        .unwrap()["value"]
+        .as_f64()
+        .unwrap();
+    assert!(travel > 0.005, "{travel}");
     for png in [
         "task_errors.png",
         "base_motion.png",
@@ -70,7 +81,12 @@ fn interaction_runs_writes_its_files_and_is_deterministic() {
     // Bit-identical logs from the same scenario.
     run(
         &b,
-        &["--set", "push.start=0.3", "--set", "push.duration=0.6"],
+        &[
+            "--set",
+            "events.push.start=0.3",
+            "--set",
+            "events.push.duration=0.6",
+        ],
     );
     assert_eq!(
         std::fs::read(a.join("log.csv")).unwrap(),
@@ -98,11 +114,20 @@ fn the_controller_crate_does_not_depend_on_the_simulator() {
 #[test]
 fn a_bad_override_exits_2() {
     let dir = std::env::temp_dir().join(format!("gid-interaction-bad-{}", std::process::id()));
-    assert_eq!(run(&dir, &["--set", "gains.k_hand=fast"]), 2);
-    assert_eq!(run(&dir, &["--set", "push.link=\"no_such_link\""]), 2);
+    assert_eq!(
+        run(&dir, &["--set", "controller.task.r_hand.stiffness=fast"]),
+        2
+    );
+    assert_eq!(
+        run(&dir, &["--set", "events.push.link=\"no_such_link\""]),
+        2
+    );
     // A spring and a force on one push, or spring values without a stiffness.
-    assert_eq!(run(&dir, &["--set", "pull.stiffness=300.0"]), 2);
-    assert_eq!(run(&dir, &["--set", "pull.velocity=[0.1,0.0,0.0]"]), 2);
+    assert_eq!(run(&dir, &["--set", "events.pull.stiffness=300.0"]), 2);
+    assert_eq!(
+        run(&dir, &["--set", "events.pull.velocity=[0.1,0.0,0.0]"]),
+        2
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -172,32 +197,32 @@ fn the_checks_hold_with_plant_masses_10_percent_lighter() {
 
 #[test]
 fn the_checks_hold_with_the_push_25_percent_stronger() {
-    assert_variation_passes("push-1.25", &["push.force=[50.0,0.0,0.0]"]);
+    assert_variation_passes("push-1.25", &["events.push.force=[50.0,0.0,0.0]"]);
 }
 
 #[test]
 fn the_checks_hold_with_the_push_25_percent_weaker() {
-    assert_variation_passes("push-0.75", &["push.force=[30.0,0.0,0.0]"]);
+    assert_variation_passes("push-0.75", &["events.push.force=[30.0,0.0,0.0]"]);
 }
 
 #[test]
 fn the_checks_hold_with_the_twist_25_percent_stronger() {
-    assert_variation_passes("twist-1.25", &["twist.torque=[0.0,0.0,7.5]"]);
+    assert_variation_passes("twist-1.25", &["events.twist.torque=[0.0,0.0,7.5]"]);
 }
 
 #[test]
 fn the_checks_hold_with_the_twist_25_percent_weaker() {
-    assert_variation_passes("twist-0.75", &["twist.torque=[0.0,0.0,4.5]"]);
+    assert_variation_passes("twist-0.75", &["events.twist.torque=[0.0,0.0,4.5]"]);
 }
 
 #[test]
 fn the_checks_hold_with_the_pull_25_percent_stronger() {
-    assert_variation_passes("pull-1.25", &["pull.force=[18.75,0.0,0.0]"]);
+    assert_variation_passes("pull-1.25", &["events.pull.force=[18.75,0.0,0.0]"]);
 }
 
 #[test]
 fn the_checks_hold_with_the_pull_25_percent_weaker() {
-    assert_variation_passes("pull-0.75", &["pull.force=[11.25,0.0,0.0]"]);
+    assert_variation_passes("pull-0.75", &["events.pull.force=[11.25,0.0,0.0]"]);
 }
 
 // Beyond the variations: half the plant's joint friction and 10 % lighter links make the
@@ -223,10 +248,10 @@ fn a_pull_by_a_spring_toward_a_moving_target_passes_the_same_checks() {
     assert_variation_passes(
         "spring-pull",
         &[
-            "pull.force=[0.0,0.0,0.0]",
-            "pull.stiffness=300.0",
-            "pull.damping=20.0",
-            "pull.velocity=[0.06,0.0,0.0]",
+            "events.pull.force=[0.0,0.0,0.0]",
+            "events.pull.stiffness=300.0",
+            "events.pull.damping=20.0",
+            "events.pull.velocity=[0.06,0.0,0.0]",
         ],
     );
 }
@@ -251,22 +276,30 @@ fn three_minutes_of_the_closed_loop_stay_still_and_bounded() {
     assert_eq!(check("iju_faults"), 0.0);
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     std::fs::remove_dir_all(&dir).ok();
+    let mut lines = log.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (ke, lh, rh) = (
+        col("kinetic_energy [J]"),
+        col("l_palm position_error [m]"),
+        col("r_palm position_error [m]"),
+    );
     let mut rows = 0;
     let mut t_last = 0.0;
-    for line in log.lines().skip(1) {
+    for line in lines {
         let r: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
         t_last = r[0];
         if r[0] < 20.0 {
             continue;
         }
         rows += 1;
-        assert!(r[14] < 1e-4, "t = {} s: kinetic energy {} J", r[0], r[14]);
+        assert!(r[ke] < 1e-4, "t = {} s: kinetic energy {} J", r[0], r[ke]);
         assert!(
-            r[7] < 0.005 && r[9] < 0.005,
+            r[lh] < 0.005 && r[rh] < 0.005,
             "t = {} s: hands {} m and {} m from their targets",
             r[0],
-            r[7],
-            r[9]
+            r[lh],
+            r[rh]
         );
     }
     assert!(t_last > 179.0 && rows > 10_000, "log ends at {t_last} s");

@@ -15,6 +15,9 @@ pub enum ConfigError {
     /// The dynamics model could not be built (URDF, unknown joint, bad inertia).
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The robot file is unreadable or wrong.
+    #[error(transparent)]
+    Robot(#[from] gid_robot::RobotError),
     /// A file could not be read.
     #[error("{file}: cannot read: {source}")]
     Io {

@@ -32,6 +32,7 @@
 pub mod contact;
 mod controller;
 mod error;
+mod from_robot;
 pub mod grasp;
 mod opspace;
 mod realforce;

@@ -17,60 +17,18 @@
 //! A TOML joint entry may give `inertia` / `viscosity` for a non-IJU joint too; they then
 //! replace the values above.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use gid_rbd::{BaseKind, JointKind, Model, UrdfOptions};
-use nalgebra::Vector3;
+use gid_rbd::{JointKind, Model};
+use gid_robot::RobotFile;
 
 use crate::controller::{Controller, ControllerBuilder};
 use crate::error::ConfigError;
 use crate::task::{JointSet, Objective, Space, Task, TaskId};
 use crate::wheels::{WheelConfig, WheelGeometry};
 
-#[derive(serde::Deserialize)]
-struct RobotToml {
-    wheels: WheelsToml,
-    joints: BTreeMap<String, JointToml>,
-    #[serde(default)]
-    actuators: BTreeMap<String, ActuatorToml>,
-}
-
-#[derive(serde::Deserialize)]
-struct WheelsToml {
-    left_joint: String,
-    right_joint: String,
-    radius: f64,
-    half_track: f64,
-}
-
-#[derive(serde::Deserialize)]
-struct JointToml {
-    actuator: Option<String>,
-    iju: bool,
-    inertia: Option<f64>,
-    viscosity: Option<f64>,
-}
-
-#[derive(serde::Deserialize)]
-struct ActuatorToml {
-    gear_ratio: f64,
-    rotor_inertia: f64,
-    max_effort: Option<f64>,
-}
-
-/// The joint dynamics the loader gave one joint.
-#[derive(Clone, Debug, PartialEq)]
-pub struct JointDynamics {
-    /// The joint.
-    pub name: String,
-    /// Whether it is an IJU.
-    pub iju: bool,
-    /// Armature per DOF [kg m² or kg].
-    pub armature: Vec<f64>,
-    /// Viscosity per DOF [N m s or N s/m].
-    pub viscosity: Vec<f64>,
-}
+/// What the controller's model gave one joint.
+pub use gid_robot::JointDynamics;
 
 /// The robot's controller model and parameters.
 #[derive(Clone, Debug)]
@@ -85,152 +43,44 @@ pub struct Robot {
     pub urdf: PathBuf,
 }
 
-fn read(path: &Path) -> Result<String, ConfigError> {
-    std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-        file: path.into(),
-        source,
-    })
-}
-
 impl Robot {
-    /// Loads the controller model from the URDF and the robot's TOML (`[wheels]`, `[joints]`,
-    /// `[actuators]` of `robots/mobile21.toml`).
+    /// Loads the controller model of a wheeled robot from its robot file `params` (which names
+    /// its URDF; `urdf` must be that file): see [`gid_robot::RobotFile::controller_model`].
     pub fn load(urdf: impl AsRef<Path>, params: impl AsRef<Path>) -> Result<Robot, ConfigError> {
         let (urdf, params) = (urdf.as_ref(), params.as_ref());
-        let text = read(params)?;
-        let cfg: RobotToml = toml::from_str(&text).map_err(|e| ConfigError::Toml {
-            file: params.into(),
-            message: e.to_string(),
-        })?;
-        let owner = params.display().to_string();
-        let w = &cfg.wheels;
-        if !(w.radius > 0.0
-            && w.radius.is_finite()
-            && w.half_track > 0.0
-            && w.half_track.is_finite())
-        {
+        let rf = RobotFile::load(params)?;
+        let same = match (urdf.canonicalize(), rf.urdf.canonicalize()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        if !same {
             return Err(ConfigError::invalid(
-                &owner,
+                &params.display().to_string(),
                 format!(
-                    "[wheels] radius {} and half_track {} must be positive",
-                    w.radius, w.half_track
+                    "names the URDF {}, not {}",
+                    rf.urdf.display(),
+                    urdf.display()
                 ),
             ));
         }
-        // The full tree (wheels free, fixed base) gives the wheels' own spin inertia.
-        let full = Model::from_urdf_file(urdf, &UrdfOptions::default())?;
-        let mut model = Model::from_urdf_file(
-            urdf,
-            &UrdfOptions {
-                base: BaseKind::Planar,
-                locked_joints: vec![w.left_joint.clone(), w.right_joint.clone()],
-            },
-        )?;
-        let reflected = |name: &str, j: &JointToml| -> Result<f64, ConfigError> {
-            match &j.actuator {
-                None => Ok(0.0),
-                Some(a) => {
-                    let act = cfg.actuators.get(a).ok_or_else(|| {
-                        ConfigError::invalid(
-                            &owner,
-                            format!("joint '{name}' names actuator class '{a}', which [actuators] lacks"),
-                        )
-                    })?;
-                    Ok(act.gear_ratio * act.gear_ratio * act.rotor_inertia)
-                }
-            }
+        let cm = rf.controller_model()?;
+        let Some(w) = cm.wheels else {
+            return Err(ConfigError::invalid(
+                &params.display().to_string(),
+                "Robot is the wheeled robot's loader: [base] kind must be \"wheeled\"",
+            ));
         };
-        let mut dynamics = Vec::new();
-        let mut wheel_inertia = [0.0; 2];
-        let mut wheel_limit: Option<f64> = None;
-        for (name, j) in &cfg.joints {
-            let jid = full
-                .joint_id(name)
-                .ok_or_else(|| ConfigError::UnknownName {
-                    owner: format!("{owner} [joints]"),
-                    what: "joint",
-                    name: name.clone(),
-                    model: full.name.clone(),
-                })?;
-            for (what, x) in [("inertia", j.inertia), ("viscosity", j.viscosity)] {
-                if let Some(x) = x {
-                    if !(x.is_finite() && x >= 0.0) {
-                        return Err(ConfigError::invalid(
-                            &owner,
-                            format!("joint '{name}': {what} {x} must be finite and non-negative"),
-                        ));
-                    }
-                }
-            }
-            let side = [&w.left_joint, &w.right_joint]
-                .iter()
-                .position(|s| *s == name);
-            if let Some(side) = side {
-                let jt = &full.joints[jid];
-                let axis = match jt.kind {
-                    JointKind::Revolute { axis } => axis,
-                    _ => Vector3::y(),
-                };
-                let spin = axis.dot(&(full.inertias[jid].rot_about_origin() * axis));
-                wheel_inertia[side] = j.inertia.unwrap_or(spin + reflected(name, j)?);
-                if let Some(a) = j.actuator.as_ref().and_then(|a| cfg.actuators.get(a)) {
-                    wheel_limit = a.max_effort.or(jt.effort);
-                } else {
-                    wheel_limit = jt.effort;
-                }
-                continue;
-            }
-            let (arm, visc) = if j.iju {
-                match (j.inertia, j.viscosity) {
-                    (Some(i), Some(v)) => (i, v),
-                    _ => {
-                        return Err(ConfigError::invalid(
-                            &owner,
-                            format!("IJU joint '{name}' needs both inertia and viscosity"),
-                        ))
-                    }
-                }
-            } else {
-                (
-                    j.inertia.map_or_else(|| reflected(name, j), Ok)?,
-                    j.viscosity.unwrap_or(0.0),
-                )
-            };
-            model = model.with_joint_dynamics(name, arm, visc)?;
-            dynamics.push(JointDynamics {
-                name: name.clone(),
-                iju: j.iju,
-                armature: vec![arm],
-                viscosity: vec![visc],
-            });
-        }
-        // The base joint: both wheels' spin through eq. 9 (v = [ω_z, v_x]).
-        let (r, hw) = (w.radius, w.half_track);
-        let iw = wheel_inertia[0] + wheel_inertia[1];
-        let base_arm = [hw * hw * iw / (r * r), iw / (r * r)];
-        let root = model.require_joint("root_joint")?;
-        let iv = model.joints[root].v_index;
-        model.armature[iv] = base_arm[0];
-        model.armature[iv + 1] = base_arm[1];
-        model.damping[iv] = 0.0;
-        model.damping[iv + 1] = 0.0;
-        dynamics.push(JointDynamics {
-            name: "root_joint".into(),
-            iju: false,
-            armature: base_arm.to_vec(),
-            viscosity: vec![0.0, 0.0],
-        });
         Ok(Robot {
-            model,
+            model: cm.model,
             wheels: WheelConfig {
                 geometry: WheelGeometry {
-                    radius: r,
-                    half_track: hw,
+                    radius: w.radius,
+                    half_track: w.half_track,
                 },
-                max_torque: wheel_limit,
+                max_torque: w.max_torque,
             },
-            dynamics,
-            urdf: urdf.into(),
+            dynamics: cm.dynamics,
+            urdf: rf.urdf,
         })
     }
 

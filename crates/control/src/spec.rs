@@ -1,11 +1,11 @@
 //! Controllers described in TOML, naming the links and joints of any URDF.
 //!
 //! ```toml
-//! # The model: a URDF with a base kind, or a mobile21-style robot file (wheels, IJUs).
+//! # The model: a URDF with a base kind, or a robot file (gid-robot: base, IJUs, wheels).
 //! # Paths are relative to this file; both are optional when the caller gives the model.
 //! urdf = "../robots/panda.urdf"
 //! base = "fixed"                       # fixed | planar | free
-//! # robot = "../robots/mobile21.toml"  # instead: the robot loader (urdf = its URDF)
+//! # robot = "../robots/mobile21.toml"  # instead: a robot file, which names its URDF
 //! passive_joints = []                  # unactuated joints besides a free base
 //!
 //! [settings]                           # all optional
@@ -61,7 +61,6 @@ use gid_rbd::{BaseKind, Model, Se3, UrdfOptions};
 use crate::contact::{Contact, ContactModel};
 use crate::controller::{Compensation, Controller, ControllerBuilder, Settings};
 use crate::error::ConfigError;
-use crate::robot::Robot;
 use crate::task::{Axes, FramePart, JointSet, Objective, PerAxis, Space, Task, WeightedPoint};
 use nalgebra::Vector3;
 
@@ -273,6 +272,25 @@ impl ControllerSpec {
         b.build()
     }
 
+    /// Builds the controller for a robot file's controller model (its base, passive joints
+    /// and wheel map; the file's own model keys are ignored).
+    pub fn build_for_robot(
+        &self,
+        robot: &gid_robot::ControllerModel,
+    ) -> Result<Controller, ConfigError> {
+        let mut b = ControllerBuilder::for_robot(robot);
+        self.fill(&mut b)?;
+        b.build()
+    }
+
+    /// Whether the file names a model of its own (`urdf`, `base`, `robot`, `locked_joints`).
+    pub fn names_a_model(&self) -> bool {
+        self.urdf.is_some()
+            || self.base.is_some()
+            || self.robot.is_some()
+            || !self.locked_joints.is_empty()
+    }
+
     fn fill(&self, b: &mut ControllerBuilder) -> Result<(), ConfigError> {
         for t in self.tasks()? {
             b.add_task(t);
@@ -291,11 +309,15 @@ impl ControllerSpec {
     pub fn build_with_own_model(&self) -> Result<Controller, ConfigError> {
         let owner = self.dir.display().to_string();
         let mut b = match (&self.robot, &self.urdf) {
-            (Some(robot), Some(urdf)) => {
-                Robot::load(self.dir.join(urdf), self.dir.join(robot))?.builder()
+            (Some(_), Some(_)) => {
+                return Err(ConfigError::invalid(
+                    &owner,
+                    "`robot` and `urdf` at once: a robot file names its URDF, give one of them",
+                ));
             }
-            (Some(_), None) => {
-                return Err(ConfigError::invalid(&owner, "`robot` needs `urdf` too"));
+            (Some(robot), None) => {
+                let rf = gid_robot::RobotFile::load(self.dir.join(robot))?;
+                ControllerBuilder::for_robot(&rf.controller_model()?)
             }
             (None, Some(urdf)) => {
                 let base: BaseKind = match &self.base {

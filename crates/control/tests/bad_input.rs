@@ -84,7 +84,11 @@ fn unknown_names_are_config_errors() {
         "{err}"
     );
     let err = Robot::load(robot_path("mobile21.urdf"), robot_path("missing.toml")).unwrap_err();
-    assert!(matches!(err, ConfigError::Io { .. }), "{err}");
+    assert!(
+        matches!(err, ConfigError::Robot(gid_robot::RobotError::Io { .. }))
+            && err.to_string().contains("missing.toml"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -69,7 +69,6 @@ fn panda_spec_builds_and_meets_its_top_task() {
 #[test]
 fn robot_spec_with_contacts_and_file_errors() {
     let text = r#"
-urdf = "mobile21.urdf"
 robot = "mobile21.toml"
 [[task]]
 name = "head"
@@ -103,6 +102,16 @@ max_normal = 10.0
         .unwrap_err();
     assert!(
         matches!(err, ConfigError::UnknownName { ref name, .. } if name == "hed"),
+        "{err}"
+    );
+    // A robot file names its URDF: a second one beside it is refused, not silently ignored.
+    let both = format!("urdf = \"mobile21.urdf\"\n{text}");
+    let err = ControllerSpec::from_toml_str(&both, robot_path("c.toml"))
+        .unwrap()
+        .build_with_own_model()
+        .unwrap_err();
+    assert!(
+        err.to_string().contains("`robot` and `urdf` at once"),
         "{err}"
     );
     let err = load_controller(robot_path("no_such_controller.toml")).unwrap_err();

@@ -23,26 +23,25 @@
 //!    contact point ends the step at rest: rolling without slipping. `v = v* + M⁻¹ J_cᵀ λ`.
 //! 4. **Positions**: `q ← q ⊕ dt v` (semi-implicit Euler), quaternion renormalized.
 
-use std::path::Path;
-
 /// A speed no part of a robot reaches [rad/s, m/s]: beyond it [`RobotPlant::has_diverged`].
 pub const DIVERGED_SPEED: f64 = 1e3;
 
 use gid_rbd::{
     body_point_jacobian, body_point_velocity, crba, factorize_mass_matrix,
-    forward_kinematics_velocity, integrate, normalize, read_urdf_file, rnea_with_forces,
-    solve_mass_matrix, update_frame_placements, BaseKind, Data, Force, Inertia, JointKind, Model,
-    ModelBuilder, Motion, OperationalSpace, ReferenceFrame, Se3, Shape, UrdfOptions,
+    forward_kinematics_velocity, integrate, normalize, rnea_with_forces, solve_mass_matrix,
+    update_frame_placements, BaseKind, Data, Force, Inertia, JointKind, Model, ModelBuilder,
+    Motion, OperationalSpace, ReferenceFrame, Se3, Shape, UrdfOptions,
 };
 use gid_solve::{DenseQp, QpProblem, QpStatus};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 
 use crate::actuator::{Actuator, TorqueSensor};
-use crate::robot::RobotFile;
+use crate::robot::actuator_params;
 use crate::scene::{
     box_corners, normal_force, penetration, tangents, ContactParams, Scene, OCTAGON,
     OCTAGON_APOTHEM,
 };
+use gid_robot::{Base, RobotFile};
 
 /// Settings of the plant, all with a default.
 #[derive(Clone, Debug)]
@@ -92,9 +91,9 @@ pub enum PlantError {
     /// The URDF failed to load.
     #[error(transparent)]
     Model(#[from] gid_rbd::ModelError),
-    /// The robot file failed to load.
+    /// The robot file's URDF failed to load.
     #[error(transparent)]
-    Robot(#[from] crate::robot::RobotFileError),
+    Robot(#[from] gid_robot::RobotError),
     /// An actuator's parameters are invalid.
     #[error("joint '{joint}': {source}")]
     Actuator {
@@ -319,28 +318,40 @@ fn rows_of(c: &Contact) -> usize {
 }
 
 impl RobotPlant {
-    /// Builds the plant from the robot file (`robots/<robot>.toml`, which names its URDF), at the
-    /// posture `initial` (joint name, angle; others zero), standing on the floor at the origin.
+    /// Builds the plant from the robot file (read once by the caller, e.g. the closed loop), at
+    /// the posture `initial` (joint name, value; others zero). A wheeled base stands on the
+    /// floor at the origin, on its wheels and casters; a fixed base is bolted to the world at
+    /// its URDF root. A free base is refused: the plant has no ground contacts for feet yet.
     pub fn new(
-        robot_file: &Path,
+        rf: &RobotFile,
         settings: PlantSettings,
         initial: &[(String, f64)],
     ) -> Result<Self, PlantError> {
-        let rf = RobotFile::read(robot_file)?;
-        let urdf = robot_file.parent().unwrap_or(Path::new(".")).join(&rf.urdf);
-        let um = read_urdf_file(
-            &urdf,
-            &UrdfOptions {
-                base: BaseKind::Free,
-                locked_joints: vec![],
-            },
-        )?;
+        let file = rf.path.display().to_string();
+        let base = match &rf.base {
+            Base::Wheeled(_) => BaseKind::Free,
+            Base::Fixed(_) => BaseKind::Fixed,
+            Base::Free(_) => {
+                return Err(PlantError::Setup(format!(
+                    "{file}: [base] kind = \"free\": the plant models no ground contacts for a free base yet"
+                )))
+            }
+        };
+        let um = rf.urdf_model(&UrdfOptions {
+            base,
+            locked_joints: vec![],
+        })?;
         let mut model = um.model;
-        if !(settings.mass_scale.is_finite() && settings.mass_scale > 0.0) {
-            return Err(PlantError::Setup(format!(
-                "mass scale {} must be positive",
-                settings.mass_scale
-            )));
+        for (key, x) in [
+            ("mass_scale", settings.mass_scale),
+            ("friction_scale", settings.friction_scale),
+            ("dt", settings.dt),
+        ] {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(PlantError::Setup(format!(
+                    "plant {key} = {x} must be finite and > 0"
+                )));
+            }
         }
         for inertia in model.inertias.iter_mut() {
             inertia.mass *= settings.mass_scale;
@@ -348,22 +359,22 @@ impl RobotPlant {
         }
         // Drives for every movable joint but the base.
         let mut drives = Vec::new();
-        for (k, j) in model.joints.iter().enumerate().skip(2) {
-            let params = rf
-                .actuator_params(&j.name, settings.friction_scale)
-                .ok_or_else(|| {
-                    PlantError::Setup(format!(
-                        "joint '{}' has no entry in {}",
-                        j.name,
-                        robot_file.display()
-                    ))
-                })?;
+        for (k, j) in model.joints.iter().enumerate().skip(1) {
+            if matches!(j.kind, JointKind::Free | JointKind::Planar) {
+                continue;
+            }
+            let class = rf.actuator_of(&j.name).ok_or_else(|| {
+                PlantError::Setup(format!(
+                    "{file}: joint '{}' has no entry in [joints]",
+                    j.name
+                ))
+            })?;
+            let params = actuator_params(class, settings.friction_scale);
             let actuator = Actuator::new(params).map_err(|source| PlantError::Actuator {
                 joint: j.name.clone(),
                 source,
             })?;
-            let has_sensor = rf.actuators[&rf.joints[&j.name].actuator].torque_sensor;
-            let sensor = has_sensor.then(|| {
+            let sensor = class.torque_sensor.then(|| {
                 TorqueSensor::new(
                     &params,
                     settings.seed.wrapping_mul(7919).wrapping_add(k as u64),
@@ -381,26 +392,36 @@ impl RobotPlant {
         // Contacts from the collision primitives: the wheels' cylinders, the casters' spheres.
         let mut contacts = Vec::new();
         let mut casters = Vec::new();
-        for wheel in [&rf.wheels.left_joint, &rf.wheels.right_joint] {
-            let body = model.joint_id(wheel).ok_or_else(|| {
-                PlantError::Setup(format!("wheel joint '{wheel}' is not in the URDF"))
-            })?;
-            let radius = um
-                .collisions
-                .iter()
-                .find_map(|c| match (c.link == model.body_names[body], &c.shape) {
-                    (true, Shape::Cylinder { radius, .. }) => Some(*radius),
-                    _ => None,
-                })
-                .unwrap_or(rf.wheels.radius);
-            contacts.push(Contact::Wheel { body, radius });
-        }
-        for c in &um.collisions {
-            if let (Shape::Sphere { radius }, true) = (&c.shape, c.link.contains("caster")) {
-                let frame = model.frame_id(&c.link).ok_or_else(|| {
-                    PlantError::Setup(format!("caster '{}' has no frame", c.link))
+        if let Some(w) = rf.wheels() {
+            for wheel in [&w.left_joint, &w.right_joint] {
+                let body = model.joint_id(wheel).ok_or_else(|| {
+                    PlantError::Setup(format!("wheel joint '{wheel}' is not in the URDF"))
                 })?;
-                casters.push((frame, *radius));
+                let radius = um
+                    .collisions
+                    .iter()
+                    .find_map(|c| match (c.link == model.body_names[body], &c.shape) {
+                        (true, Shape::Cylinder { radius, .. }) => Some(*radius),
+                        _ => None,
+                    })
+                    .unwrap_or(w.radius);
+                contacts.push(Contact::Wheel { body, radius });
+            }
+            for name in &w.casters {
+                let radius = um
+                    .collisions
+                    .iter()
+                    .find_map(|c| match (&c.shape, c.link == *name) {
+                        (Shape::Sphere { radius }, true) => Some(*radius),
+                        _ => None,
+                    })
+                    .ok_or_else(|| {
+                        PlantError::Setup(format!("caster '{name}' has no collision sphere"))
+                    })?;
+                let frame = model
+                    .frame_id(name)
+                    .ok_or_else(|| PlantError::Setup(format!("caster '{name}' has no frame")))?;
+                casters.push((frame, radius));
             }
         }
         let wheel_rows: usize = contacts.iter().map(rows_of).sum();
@@ -506,8 +527,9 @@ impl RobotPlant {
         let n_in = wheel_in + 8 * max_points;
         let data = Data::new(&model);
         let mut q = gid_rbd::neutral(&model);
-        let base_height = rf.wheels.radius;
-        q[2] = base_height;
+        if let Some(w) = rf.wheels() {
+            q[2] = w.radius;
+        }
         for (name, angle) in initial {
             let j = model.require_joint(name)?;
             q[model.joints[j].q_index] = *angle;
@@ -664,6 +686,17 @@ impl RobotPlant {
     /// evaluation and logs.
     pub fn interaction_wrench(&self, k: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
         self.interactions.get(k).map(|i| i.applied)
+    }
+
+    /// Removes interaction `k` (in the order added; later ones move up by one). `false` if there
+    /// is no such interaction.
+    pub fn remove_interaction(&mut self, k: usize) -> bool {
+        if k < self.interactions.len() {
+            self.interactions.remove(k);
+            true
+        } else {
+            false
+        }
     }
 
     /// Names of the drives, in the order of commands and sensors.
@@ -995,6 +1028,10 @@ impl RobotPlant {
             row += 2;
         }
         let n = row;
+        if n == 0 {
+            // Nothing touches (a fixed base with no scene): v* stands.
+            return;
+        }
         // Inequalities: the wheels' rows are fixed; each point's octagon bounds its impulse by
         // its normal force, `|d · λ_t| ≤ μ f_n h cos(π/8)`.
         let mut r_in = self.wheel_in;

@@ -6,8 +6,11 @@ use std::path::Path;
 use gid_sim::plant::{Interaction, PlantSettings, Profile, Push, RobotPlant};
 use nalgebra::Vector3;
 
-fn robot_file() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/mobile21.toml")
+fn robot_file() -> gid_robot::RobotFile {
+    gid_robot::RobotFile::load(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/mobile21.toml"),
+    )
+    .unwrap()
 }
 
 fn hold_commands(p: &RobotPlant) -> Vec<f64> {

@@ -10,8 +10,11 @@ use gid_sim::plant::{Interaction, PlantSettings, Profile, Push, RobotPlant};
 use gid_sim::scene::{BoxObject, ContactParams, Pad, Scene, Support};
 use nalgebra::Vector3;
 
-fn robot_file() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/mobile21.toml")
+fn robot_file() -> gid_robot::RobotFile {
+    gid_robot::RobotFile::load(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/mobile21.toml"),
+    )
+    .unwrap()
 }
 
 const MASS: f64 = 0.3;

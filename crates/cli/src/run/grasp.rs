@@ -13,10 +13,12 @@
 //! read the plant's truth.
 
 use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
-use gid_control::robot::Robot;
 use gid_control::{
-    Contact, ContactModel, Controller, JointSet, Objective, PerAxis, Space, Task, TaskId,
+    Contact, ContactModel, Controller, ControllerBuilder, JointSet, Objective, PerAxis, Space,
+    Task, TaskId,
 };
+use gid_loop::scenario::{EventSpec, PlantSpec as PlantConfig};
+use gid_loop::{ClosedLoop, LoopSettings};
 use gid_rbd::{forward_kinematics_velocity, Data, Model, Motion, ReferenceFrame, Se3};
 use gid_sim::plant::PlantSettings;
 use gid_sim::scene::{BoxObject, ContactParams, Pad, Scene, Support};
@@ -25,11 +27,9 @@ use serde::{Deserialize, Serialize};
 use toml::Table;
 
 use super::error::RunError;
-use super::interaction::{resolve_path, PlantConfig, PushConfig};
 use super::output::{Check, Log, Metrics};
 use super::plot::{Legend, Plot, Series};
 use super::progress::Progress;
-use super::robot_loop::{LoopSettings, RobotLoop};
 use super::scenario;
 use super::{Context, Outcome};
 
@@ -200,7 +200,6 @@ pub fn defaults() -> Table {
         start,
         duration: 1.0,
         ramp: 0.1,
-        ..PushConfig::default()
     };
     let s = GraspScenario {
         kind: "grasp".into(),
@@ -276,7 +275,6 @@ pub fn defaults() -> Table {
             start: 23.0,
             duration: 1.0,
             ramp: 0.1,
-            ..PushConfig::default()
         },
         checks: Checks {
             approach_base_travel: 0.3,
@@ -585,21 +583,18 @@ impl Supervisor {
 
 /// Builds the closed loop, the supervisor and what the run needs to evaluate.
 struct Setup {
-    lp: RobotLoop,
+    lp: ClosedLoop,
     sup: Supervisor,
     /// Height of the controller's world above the plant's floor (the axle height).
     axle: f64,
 }
 
 fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
-    let toml_path = resolve_path(&sc.robot);
-    let rf =
-        gid_sim::robot::RobotFile::read(&toml_path).map_err(|e| RunError::invalid("robot", e))?;
-    let urdf = toml_path
-        .parent()
-        .unwrap_or(std::path::Path::new("."))
-        .join(&rf.urdf);
-    let robot = Robot::load(&urdf, &toml_path).map_err(|e| RunError::invalid("robot", e))?;
+    let rf = gid_robot::RobotFile::load(resolve_path(&sc.robot))
+        .map_err(|e| RunError::invalid("robot", e))?;
+    let robot = rf
+        .controller_model()
+        .map_err(|e| RunError::invalid("robot", e))?;
     let b = &sc.box_;
     let positive = |what: &str, x: f64| {
         if x.is_finite() && x > 0.0 {
@@ -620,7 +615,10 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
             format!("{} must be in (0, 1]", sc.grasp.friction_margin),
         ));
     }
-    let axle = rf.wheels.radius;
+    let axle = rf
+        .wheels()
+        .map(|w| w.radius)
+        .ok_or_else(|| RunError::invalid("robot", "grasp needs a wheeled base"))?;
     // The scene in the plant's world.
     let half = Vector3::from(b.size) * 0.5;
     let centre = Vector3::from(b.position);
@@ -654,7 +652,7 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
     };
     // The controller: both hands' pad poses (top), posture and base (below).
     let g = &sc.gains;
-    let mut cb = robot.builder();
+    let mut cb = ControllerBuilder::for_robot(&robot);
     let mut hand = |k: usize| {
         cb.add_task(
             Task::new(
@@ -683,7 +681,7 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
             }),
     );
     let mut ctrl = cb.build().map_err(|e| RunError::invalid("controller", e))?;
-    let q0 = robot.reaching_posture();
+    let q0 = reaching_posture(&robot.model);
     ctrl.set_targets_from_state(&q0)
         .map_err(|e| RunError::invalid("controller", e))?;
     ctrl.set_enabled(base, false)
@@ -775,7 +773,8 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
         },
         ..LoopSettings::default()
     };
-    let mut lp = RobotLoop::new(&toml_path, settings, &q0, robot, ctrl)?;
+    let mut lp =
+        ClosedLoop::new(&rf, ctrl, &q0, settings).map_err(|e| RunError::invalid("loop", e))?;
     let events = sc
         .base_events
         .iter()
@@ -785,8 +784,12 @@ fn build(sc: &GraspScenario) -> Result<Setup, RunError> {
         "object_push".to_string(),
         &sc.object_push,
     ))) {
-        lp.plant
-            .add_interaction(&e.interaction(&key)?)
+        let name = if e.name.is_empty() {
+            key.clone()
+        } else {
+            e.name.clone()
+        };
+        lp.add_interaction(&name, &e.interaction(&key)?)
             .map_err(|err| RunError::invalid(format!("event {}", e.name), err))?;
     }
     Ok(Setup { lp, sup, axle })
@@ -805,7 +808,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     let steps = (sc.duration / dt).round() as usize;
     let log_every = ((1.0 / sc.log_rate.max(1e-3)) / dt).round().max(1.0) as usize;
     let f_base = lp
-        .plant
+        .plant()
         .model()
         .frame_id("base_link")
         .ok_or_else(|| RunError::invalid("robot", "no base_link"))?;
@@ -848,7 +851,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(steps / log_every + 2);
     let mut progress = Progress::new(&ctx.name, sc.duration);
     let wall = std::time::Instant::now();
-    let base0 = lp.plant.frame_pose(f_base);
+    let base0 = lp.plant().frame_pose(f_base);
     let mut diverged_at = None;
     let mut grip0: Option<[Vector3<f64>; 2]> = None;
     let mut max_slip = [0.0f64; 2];
@@ -859,7 +862,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     let lift_done = tl.hold;
     for k in 0..steps {
         lp.tick_with(|c, q, v, t| sup.supervise(c, q, v, t));
-        if lp.plant.has_diverged() {
+        if lp.plant().has_diverged() {
             diverged_at = Some(lp.time());
             break;
         }
@@ -868,12 +871,12 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         }
         let t = lp.time();
         if base_at_close.is_none() && t >= tl.close {
-            base_at_close = Some(lp.plant.frame_pose(f_base).trans);
+            base_at_close = Some(lp.plant().frame_pose(f_base).trans);
         }
-        let obj = lp.plant.object_pose().unwrap_or(Se3::identity());
+        let obj = lp.plant().object_pose().unwrap_or(Se3::identity());
         let mut pads = [Vector3::zeros(); 2];
-        lp.plant.pad_centres(&mut pads);
-        let forces = [lp.plant.pad_forces()[0], lp.plant.pad_forces()[1]];
+        lp.plant().pad_centres(&mut pads);
+        let forces = [lp.plant().pad_forces()[0], lp.plant().pad_forces()[1]];
         // Slip: the pad centre's drift over the box face since the squeeze was complete.
         let mut slip = [0.0; 2];
         if t >= tl.lift && sup.infeasible_at.is_none() {
@@ -894,7 +897,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             }
         }
         if k % log_every == 0 || k + 1 == steps {
-            let base = lp.plant.frame_pose(f_base);
+            let base = lp.plant().frame_pose(f_base);
             let mut target = sup.target.trans;
             target.z += axle;
             let mut est = sup.estimate.trans;
@@ -918,7 +921,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 let n = cmd_normal(i);
                 (f.norm_squared() - n * n).max(0.0).sqrt()
             };
-            let ke = lp.plant.kinetic_energy();
+            let ke = lp.plant().kinetic_energy();
             rows.push(vec![
                 t,
                 base.trans.x,
@@ -944,7 +947,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 cmd_normal(1),
                 cmd_tan(0),
                 cmd_tan(1),
-                lp.plant.support_force().z,
+                lp.plant().support_force().z,
                 pads[0].x,
                 pads[0].y,
                 pads[0].z,
@@ -1056,16 +1059,16 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     ));
     checks.push(Check::at_most(
         "plant_contact_failures",
-        lp.plant.contact_failures() as f64,
+        lp.plant().contact_failures() as f64,
         0.0,
     ));
     let simulated = lp.time();
     metrics.set("closed_loop_real_time_factor", simulated / wall_s.max(1e-9));
     metrics.set(
         "gid_mean_us",
-        1e6 * lp.gid_wall / (lp.gid_cycles.max(1) as f64),
+        1e6 * lp.stats().gid_wall / (lp.stats().gid_cycles.max(1) as f64),
     );
-    metrics.set("gid_safe_cycles", lp.gid_safe as f64);
+    metrics.set("gid_safe_cycles", lp.stats().gid_safe as f64);
     let plots = plots(&rows, &headers, &sc, axle);
     Ok(Outcome {
         metrics,
@@ -1073,6 +1076,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         log,
         plots,
         simulated_s: simulated,
+        interrupted: false,
     })
 }
 
@@ -1291,5 +1295,93 @@ mod tests {
         let (p0, _, _) = seg.at(0.5 - h);
         let fd = (p1.trans - p0.trans) / (2.0 * h);
         assert!((fd - Vector3::new(v[3], v[4], v[5])).norm() < 1e-6);
+    }
+}
+
+/// A path as given, or else relative to the repository this binary was built from.
+pub fn resolve_path(p: &str) -> std::path::PathBuf {
+    let given = std::path::PathBuf::from(p);
+    if given.exists() || given.is_absolute() {
+        return given;
+    }
+    let repo = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(p);
+    if repo.exists() {
+        repo
+    } else {
+        given
+    }
+}
+
+/// Both arms reaching forward, elbows bent, hands in front of the torso (no arm singularity),
+/// base at the origin: where the approach starts.
+fn reaching_posture(model: &Model) -> Vec<f64> {
+    let mut q = gid_rbd::neutral(model);
+    for (name, value) in [
+        ("l_shoulder_pitch", -0.6),
+        ("r_shoulder_pitch", -0.6),
+        ("l_elbow_pitch", -1.1),
+        ("r_elbow_pitch", -1.1),
+        ("l_shoulder_roll", 0.15),
+        ("r_shoulder_roll", -0.15),
+        ("l_wrist_pitch", 0.3),
+        ("r_wrist_pitch", 0.3),
+    ] {
+        if let Some(j) = model.joint_id(name) {
+            q[model.joints[j].q_index] = value;
+        }
+    }
+    q
+}
+
+/// A scripted push of the grasp scenario, with a name for its checks (see [`EventSpec`]).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushConfig {
+    /// A name for checks and metrics.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub name: String,
+    /// The link pushed.
+    pub link: String,
+    /// Point of application in the link frame [m].
+    pub point: [f64; 3],
+    /// Force, world axes [N].
+    pub force: [f64; 3],
+    /// Moment, world axes [N·m].
+    pub torque: [f64; 3],
+    /// Start [s].
+    pub start: f64,
+    /// Duration [s].
+    pub duration: f64,
+    /// Ramp at each end [s].
+    pub ramp: f64,
+}
+
+impl PushConfig {
+    /// The plant's scripted interaction; errors name the push by `name`, or else by `key`.
+    fn interaction(&self, key: &str) -> Result<gid_sim::plant::Interaction, RunError> {
+        let owner = if self.name.is_empty() {
+            key
+        } else {
+            &self.name
+        };
+        EventSpec {
+            link: self.link.clone(),
+            point: self.point,
+            force: self.force,
+            torque: self.torque,
+            start: self.start,
+            duration: self.duration,
+            ramp: self.ramp,
+            ..EventSpec::default()
+        }
+        .interaction(owner)
+        .map_err(|e| RunError::invalid(owner, e))
+    }
+
+    /// When the push is over [s].
+    fn end(&self) -> f64 {
+        self.start + self.duration
     }
 }

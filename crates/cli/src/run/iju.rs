@@ -537,6 +537,7 @@ pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         log,
         plots,
         simulated_s: progress.simulated(),
+        interrupted: false,
     })
 }
 
@@ -896,6 +897,7 @@ pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         log,
         plots,
         simulated_s: progress.simulated(),
+        interrupted: false,
     })
 }
 

@@ -24,14 +24,13 @@ use std::time::Instant;
 
 use toml::{Table, Value};
 
+pub mod closed_loop;
 pub mod error;
 pub mod grasp;
 pub mod iju;
-pub mod interaction;
 pub mod output;
 pub mod plot;
 pub mod progress;
-pub mod robot_loop;
 pub mod scenario;
 
 use error::RunError;
@@ -50,15 +49,31 @@ pub struct RunArgs {
     #[arg(long)]
     pub duration: Option<f64>,
     /// Override any scenario value by dotted path, as key=value (repeatable), e.g.
-    /// `--set plant.friction_scale=1.5`.
+    /// `--set plant.friction_scale=1.5`; an array of named tables is entered by name, e.g.
+    /// `--set controller.task.head.stiffness=[...]`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Also check that the run is at least this many times faster than real time (the
+    /// real-time factor is otherwise a metric only: exit codes measure physics, not the
+    /// machine).
+    #[arg(long = "min-rtf", value_name = "X")]
+    pub min_rtf: Option<f64>,
 }
 
 /// What a kind's run gets besides its table.
 pub struct Context {
     /// The scenario's name (for the progress bar).
     pub name: String,
+    /// The directory its relative paths are read from (the file's, or the repository's
+    /// `scenarios/` for a built-in).
+    pub dir: PathBuf,
+}
+
+impl Context {
+    /// Whether the user asked the run to stop (SIGINT/SIGTERM).
+    pub fn interrupted(&self) -> bool {
+        false
+    }
 }
 
 /// What a kind's run returns; the runner writes it out.
@@ -73,6 +88,8 @@ pub struct Outcome {
     pub plots: Vec<Plot>,
     /// Simulated seconds of all the runs made (for the real-time factor).
     pub simulated_s: f64,
+    /// Whether the run was stopped before its end.
+    pub interrupted: bool,
 }
 
 /// A scenario kind: its name, its complete default table and its runner.
@@ -98,9 +115,9 @@ pub const KINDS: &[Kind] = &[
         run: iju::run_step,
     },
     Kind {
-        name: "interaction",
-        defaults: interaction::defaults,
-        run: interaction::run,
+        name: closed_loop::KIND,
+        defaults: Table::new,
+        run: closed_loop::run,
     },
     Kind {
         name: "grasp",
@@ -132,25 +149,45 @@ pub fn main(args: RunArgs) -> ExitCode {
     }
 }
 
-/// The scenario's table after defaults, file, `--set` and `--duration`, with its kind.
-pub fn resolve(args: &RunArgs) -> Result<(String, &'static Kind, Table), RunError> {
+/// A resolved scenario: its name, kind, table, and the directory of its relative paths.
+pub struct Resolved {
+    /// Built-in name or the file's stem.
+    pub name: String,
+    /// Its kind.
+    pub kind: &'static Kind,
+    /// Defaults ⊕ file ⊕ `--set` ⊕ `--duration`.
+    pub table: Table,
+    /// Where its relative paths start.
+    pub dir: PathBuf,
+}
+
+/// The scenario's table after defaults, file, `--set` and `--duration`, with its kind. A file
+/// with no `kind` is a closed-loop scenario (data: robot file, task set, events, checks).
+pub fn resolve(args: &RunArgs) -> Result<Resolved, RunError> {
     let source = scenario::load(&args.scenario)?;
-    let kind_name = scenario::kind(&source.table).map(str::to_string);
+    let kind_name = scenario::kind(&source.table)
+        .unwrap_or(closed_loop::KIND)
+        .to_string();
     let kind = KINDS
         .iter()
-        .find(|k| Some(k.name) == kind_name.as_deref())
+        .find(|k| k.name == kind_name)
         .ok_or_else(|| RunError::UnknownKind {
             scenario: source.name.clone(),
-            kind: kind_name.clone(),
+            kind: Some(kind_name.clone()),
             known: KINDS.iter().map(|k| k.name).collect(),
         })?;
-    let mut table = (kind.defaults)();
-    scenario::overlay(
-        &mut table,
-        &source.table,
-        "",
-        &format!("scenario `{}`", args.scenario),
-    )?;
+    let mut table = if kind.name == closed_loop::KIND {
+        closed_loop::with_defaults(source.table.clone())
+    } else {
+        let mut table = (kind.defaults)();
+        scenario::overlay(
+            &mut table,
+            &source.table,
+            "",
+            &format!("scenario `{}`", args.scenario),
+        )?;
+        table
+    };
     for s in &args.set {
         scenario::apply_set(&mut table, s)?;
     }
@@ -166,12 +203,30 @@ pub fn resolve(args: &RunArgs) -> Result<(String, &'static Kind, Table), RunErro
             ))
         }
     }
-    Ok((source.name, kind, table))
+    if let Some(x) = args.min_rtf {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(RunError::invalid(
+                "--min-rtf",
+                format!("{x} must be finite and >= 0"),
+            ));
+        }
+    }
+    Ok(Resolved {
+        name: source.name,
+        kind,
+        table,
+        dir: source.dir,
+    })
 }
 
 /// Runs and writes everything; `Ok(all checks passed)`.
 fn run(args: &RunArgs) -> Result<bool, RunError> {
-    let (name, kind, table) = resolve(args)?;
+    let Resolved {
+        name,
+        kind,
+        table,
+        dir: scenario_dir,
+    } = resolve(args)?;
     let duration = table
         .get("duration")
         .and_then(Value::as_float)
@@ -183,7 +238,10 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
     })?;
     output::write_file(&dir.join("scenario.toml"), table.to_string().as_bytes())?;
 
-    let ctx = Context { name: name.clone() };
+    let ctx = Context {
+        name: name.clone(),
+        dir: scenario_dir,
+    };
     let start = Instant::now();
     let outcome = (kind.run)(&table, &ctx)?;
     let wall = start.elapsed().as_secs_f64();
@@ -192,17 +250,24 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
     for p in &outcome.plots {
         plot::render(dir, p)?;
     }
+    let rtf = if wall > 0.0 {
+        outcome.simulated_s / wall
+    } else {
+        0.0
+    };
+    let mut checks = outcome.checks;
+    if let Some(x) = args.min_rtf {
+        checks.push(Check::at_least("real_time_factor", rtf, x));
+    }
     let summary = Summary {
         scenario: name.clone(),
         duration_s: duration,
         wall_time_s: wall,
-        real_time_factor: if wall > 0.0 {
-            outcome.simulated_s / wall
-        } else {
-            f64::INFINITY
-        },
+        real_time_factor: rtf,
+        interrupted: outcome.interrupted.then_some(true),
+        time_reached_s: outcome.interrupted.then_some(outcome.simulated_s),
         metrics: outcome.metrics.into_map(),
-        checks: outcome.checks,
+        checks,
     };
     summary.write(&dir.join("summary.json"))?;
 
@@ -212,13 +277,14 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
         outcome.simulated_s, wall, summary.real_time_factor
     );
     for c in &summary.checks {
-        println!(
-            "  {} {:<32} {:>12.6} (threshold {})",
-            if c.pass { "PASS" } else { "FAIL" },
-            c.name,
-            c.value,
-            c.threshold
-        );
+        let verdict = if c.pass { "PASS" } else { "FAIL" };
+        match &c.note {
+            Some(note) => println!("  {verdict} {:<44} {note}", c.name),
+            None => println!(
+                "  {verdict} {:<44} {:>12.6} (threshold {})",
+                c.name, c.value, c.threshold
+            ),
+        }
     }
     let mut files = vec!["summary.json", "log.csv", "scenario.toml"];
     files.extend(outcome.plots.iter().map(|p| p.file.as_str()));

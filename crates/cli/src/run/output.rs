@@ -72,6 +72,9 @@ pub struct Check {
     pub threshold: f64,
     /// Whether it passed (a NaN value never passes).
     pub pass: bool,
+    /// Why there is no value (a check whose window held no sample: "not exercised").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 impl Check {
@@ -82,6 +85,7 @@ impl Check {
             value,
             threshold,
             pass: value <= threshold,
+            note: None,
         }
     }
 
@@ -92,6 +96,7 @@ impl Check {
             value,
             threshold,
             pass: value >= threshold,
+            note: None,
         }
     }
 }
@@ -107,6 +112,12 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// Simulated time over wall time (how many times faster than real time).
     pub real_time_factor: f64,
+    /// `true` when SIGINT/SIGTERM stopped the run (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interrupted: Option<bool>,
+    /// The simulated time reached when interrupted [s].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_reached_s: Option<f64>,
     /// The scenario's measured figures, by name.
     pub metrics: Map<String, Value>,
     /// The checks, in order.

@@ -34,6 +34,10 @@ pub const BUILTINS: &[Builtin] = &[
         text: include_str!("../../../../scenarios/iju-torque-step.toml"),
     },
     Builtin {
+        name: "panda-impedance",
+        text: include_str!("../../../../scenarios/panda-impedance.toml"),
+    },
+    Builtin {
         name: "interaction",
         text: include_str!("../../../../scenarios/interaction.toml"),
     },
@@ -47,6 +51,8 @@ pub const BUILTINS: &[Builtin] = &[
 pub struct Source {
     /// Built-in name or the file's stem.
     pub name: String,
+    /// The directory its relative paths are read from.
+    pub dir: std::path::PathBuf,
     /// Its table.
     pub table: Table,
 }
@@ -55,6 +61,7 @@ pub struct Source {
 pub fn load(spec: &str) -> Result<Source, RunError> {
     if let Some(b) = BUILTINS.iter().find(|b| b.name == spec) {
         return Ok(Source {
+            dir: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios"),
             name: b.name.to_string(),
             table: parse(b.name, b.text)?,
         });
@@ -76,6 +83,7 @@ pub fn load(spec: &str) -> Result<Source, RunError> {
         .unwrap_or_else(|| spec.to_string());
     Ok(Source {
         name,
+        dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         table: parse(spec, &text)?,
     })
 }
@@ -210,6 +218,22 @@ pub fn apply_set(table: &mut Table, arg: &str) -> Result<(), RunError> {
         }
         node = match node.get_mut(part) {
             Some(Value::Table(t)) => t,
+            // An array of tables is entered by an element's `name`: `controller.task.head.k`.
+            Some(Value::Array(items)) => {
+                let Some(name) = parts.next() else {
+                    return Err(unknown());
+                };
+                let found = items.iter_mut().find_map(|v| match v {
+                    Value::Table(t) if t.get("name").and_then(Value::as_str) == Some(name) => {
+                        Some(t)
+                    }
+                    _ => None,
+                });
+                match found {
+                    Some(t) if parts.peek().is_some() => t,
+                    _ => return Err(unknown()),
+                }
+            }
             Some(_) => return Err(unknown()),
             None => return Err(unknown()),
         };
@@ -324,7 +348,12 @@ mod tests {
     fn builtins_parse_and_name_their_kind() {
         for b in BUILTINS {
             let t = parse(b.name, b.text).unwrap();
-            assert!(kind(&t).is_some(), "{} has no kind", b.name);
+            // A file without a kind is a closed-loop scenario: it names its robot file.
+            assert!(
+                kind(&t).is_some() || t.contains_key("robot"),
+                "{} has neither a kind nor a robot",
+                b.name
+            );
             assert!(!description(&t).is_empty(), "{} has no description", b.name);
         }
     }

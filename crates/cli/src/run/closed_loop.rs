@@ -1,0 +1,119 @@
+//! The scenarios that are data: any robot, any task set, declared checks (`gid-loop`'s
+//! [`Scenario`]). A scenario file with no `kind`, or `kind = "closed_loop"`, is one.
+
+use gid_loop::scenario::{self, Comparison, Scenario};
+use toml::{Table, Value};
+
+use super::error::RunError;
+use super::output::{Check, Log, Metrics};
+use super::plot::{Legend, Plot, Series};
+use super::progress::Progress;
+use super::{Context, Outcome};
+
+/// The kind's name.
+pub const KIND: &str = "closed_loop";
+
+/// Fills the optional tables a file may leave out (`[loop]`, `[plant]`, an event's spring keys)
+/// with their defaults, so that `--set plant.mass_scale=1.1` or
+/// `--set events.pull.stiffness=300.0` finds its key in any closed-loop scenario.
+pub fn with_defaults(mut table: Table) -> Table {
+    if let (Some(Value::Table(events)), Ok(default)) = (
+        table.get_mut("events"),
+        Table::try_from(scenario::EventSpec::default()),
+    ) {
+        for (_, e) in events.iter_mut() {
+            if let Value::Table(e) = e {
+                for (k, v) in &default {
+                    e.entry(k.clone()).or_insert_with(|| v.clone());
+                }
+            }
+        }
+    }
+    for (key, default) in [
+        ("loop", Table::try_from(scenario::LoopSpec::default())),
+        ("plant", Table::try_from(scenario::PlantSpec::default())),
+    ] {
+        let Ok(default) = default else { continue };
+        match table.get_mut(key) {
+            Some(Value::Table(t)) => {
+                for (k, v) in default {
+                    t.entry(k).or_insert(v);
+                }
+            }
+            Some(_) => {}
+            None => {
+                table.insert(key.into(), Value::Table(default));
+            }
+        }
+    }
+    table
+}
+
+/// Runs a resolved closed-loop scenario.
+pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
+    let sc = Scenario::from_table(table.clone(), &ctx.name, &ctx.dir)
+        .map_err(|e| RunError::invalid("scenario", e))?;
+    let mut progress = Progress::new(&ctx.name, sc.duration);
+    let mut last = 0.0;
+    let result = scenario::run_with(&sc, &mut |t| {
+        progress.advance(t - last);
+        last = t;
+        !ctx.interrupted()
+    })
+    .map_err(|e| RunError::invalid("scenario", e))?;
+    progress.finish();
+    let mut log = Log::new(result.log.headers.iter().cloned());
+    for row in result.log.rows() {
+        log.push(row)?;
+    }
+    let mut metrics = Metrics::default();
+    for (k, v) in &result.metrics {
+        metrics.set_value(k, v.clone());
+    }
+    let checks = result
+        .checks
+        .iter()
+        .map(|c| {
+            let value = c.value.unwrap_or(f64::NAN);
+            let mut check = match c.comparison {
+                Comparison::AtMost => Check::at_most(&c.name, value, c.threshold),
+                Comparison::AtLeast => Check::at_least(&c.name, value, c.threshold),
+            };
+            check.note = c.note.clone();
+            check
+        })
+        .collect();
+    let mut plots = Vec::new();
+    for p in &sc.plots {
+        let mut series = Vec::new();
+        for c in &p.columns {
+            let points = result.log.column(c).ok_or_else(|| {
+                RunError::invalid(
+                    format!("plot {}", p.file),
+                    format!(
+                        "the log has no column '{c}' (its columns: {:?})",
+                        result.log.headers
+                    ),
+                )
+            })?;
+            series.push(Series::solid(c.as_str(), points));
+        }
+        plots.push(Plot {
+            file: p.file.clone(),
+            title: p.title.clone(),
+            x_label: "t [s]".into(),
+            y_label: p.y_label.clone(),
+            series,
+            y_range: None,
+            legend: Legend::UpperLeft,
+        });
+    }
+    Ok(Outcome {
+        metrics,
+        checks,
+        log,
+        plots,
+        simulated_s: result.simulated_s,
+        interrupted: result.interrupted,
+    })
+}

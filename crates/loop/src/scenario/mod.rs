@@ -1,0 +1,402 @@
+//! A closed-loop scenario as data (one TOML file) and its runner.
+//!
+//! ```toml
+//! description = "a human pushes the hand of an impedance-held arm"
+//! duration = 8.0
+//! robot = "../robots/panda.toml"      # the robot file, relative to this file
+//! log_rate = 100.0                    # [Hz]
+//!
+//! [loop]                              # optional
+//! observer = true                     # the IJUs' disturbance observers
+//! friction_compensation = 0.0         # of the catalogue friction, on boards without an IJU
+//!
+//! [plant]                             # optional: dt, wheel_friction, mass_scale, friction_scale, seed
+//!
+//! [initial]                           # joint values at the start (others zero)
+//! panda_joint4 = -2.0
+//!
+//! [controller]                        # the task set, in gid_control::spec form (no model keys:
+//! [[controller.task]]                 # the model is the robot file's)
+//! name = "hand"
+//! level = 2
+//! space = "pose"
+//! frame = "panda_hand"
+//! objective = "impedance"
+//! stiffness = 100.0
+//! damping = 20.0
+//!
+//! [integrals.hand]                    # integral action on a pose task's target (optional)
+//! rate = [0.0, 0.0, 0.0, 1.0, 1.0, 1.0]
+//! limit = [0.05, 0.01]
+//!
+//! [events.push]                       # a wrench, or a spring with `stiffness`
+//! link = "panda_hand"
+//! force = [20.0, 0.0, 0.0]
+//! start = 1.0
+//! duration = 2.0
+//!
+//! [checks.push_hand_travel_m]         # declared checks
+//! metric = "travel"                   # see Metric
+//! event = "push"                      # the window: the event's [start, end] ...
+//! at_least = 0.02                     # ... and the link, and the direction: the event's
+//!
+//! [metrics.push_hand_travel_y_m]      # measured like a check, reported without a threshold
+//! metric = "travel"
+//! event = "push"
+//! direction = [0.0, 1.0, 0.0]
+//!
+//! [[plot]]                            # optional PNG plots of log columns
+//! file = "hand.png"
+//! title = "Hand"
+//! y_label = "error [m]"
+//! columns = ["panda_hand position_error [m]"]
+//! ```
+//!
+//! Every frame a check reads is logged (`<frame> x|y|z [m]`, `<frame> position_error [m]`,
+//! `<frame> orientation_error [deg]`), with the base's true pose for a wheeled base
+//! (`base_x [m]`, `base_y [m]`, `base_yaw [rad]`), the kinetic energy, and each event's applied
+//! force and moment. A frame's error is from where it was at the start of the run, which is
+//! where the task targets are set from.
+
+mod checks;
+mod run;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use gid_control::spec::ControllerSpec;
+use gid_sim::plant::{Interaction, PlantSettings, Profile, Push};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
+pub use run::{run, run_with, Log, RunResult, Watch};
+
+use crate::LoopError;
+
+/// `[loop]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopSpec {
+    /// Whether the IJUs' disturbance observers run.
+    pub observer: bool,
+    /// Fraction of the catalogue friction the boards without an IJU compensate along the
+    /// estimated joint velocity (see `LoopSettings::friction_compensation`).
+    pub friction_compensation: f64,
+}
+
+impl Default for LoopSpec {
+    fn default() -> Self {
+        LoopSpec {
+            observer: true,
+            friction_compensation: 0.0,
+        }
+    }
+}
+
+/// `[plant]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantSpec {
+    /// Multibody step [s] (divides the board period).
+    pub dt: f64,
+    /// Wheel-floor friction coefficient.
+    pub wheel_friction: f64,
+    /// Scale of every link's mass and inertia in the plant only.
+    pub mass_scale: f64,
+    /// Scale of every drive's hidden friction.
+    pub friction_scale: f64,
+    /// Sensor noise seed.
+    pub seed: u64,
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        let d = PlantSettings::default();
+        PlantSpec {
+            dt: d.dt,
+            wheel_friction: d.wheel_friction,
+            mass_scale: d.mass_scale,
+            friction_scale: d.friction_scale,
+            seed: d.seed,
+        }
+    }
+}
+
+impl PlantSpec {
+    /// The plant's settings (no scene).
+    pub fn settings(&self) -> PlantSettings {
+        PlantSettings {
+            dt: self.dt,
+            wheel_friction: self.wheel_friction,
+            mass_scale: self.mass_scale,
+            friction_scale: self.friction_scale,
+            seed: self.seed,
+            ..PlantSettings::default()
+        }
+    }
+}
+
+/// `[integrals.<task>]`: integral action on a pose task's target ([`crate::PoseIntegral`]).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegralSpec {
+    /// Rate per row `[rx, ry, rz, x, y, z]` [1/s].
+    pub rate: [f64; 6],
+    /// Largest target shift `[orientation rad, position m]` (anti-windup).
+    pub limit: [f64; 2],
+}
+
+/// `[events.<name>]`: a force, a moment, or both, on a link at a point, with a time profile; or,
+/// with a `stiffness`, a spring-damper pulling the point toward a target that starts at its
+/// position plus `offset` and moves at `velocity` (force and moment then stay zero).
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EventSpec {
+    /// The link pushed.
+    pub link: String,
+    /// Point of application in the link frame [m].
+    pub point: [f64; 3],
+    /// Force, world axes [N].
+    pub force: [f64; 3],
+    /// Moment, world axes [N·m].
+    pub torque: [f64; 3],
+    /// Start [s].
+    pub start: f64,
+    /// Duration [s].
+    pub duration: f64,
+    /// Ramp at each end [s].
+    pub ramp: f64,
+    /// Spring stiffness [N/m]; zero: no spring, the force and moment above.
+    pub stiffness: f64,
+    /// Spring damping [N·s/m], against the point's velocity relative to the target's.
+    pub damping: f64,
+    /// The spring target's offset from where the point is at the start, world axes [m].
+    pub offset: [f64; 3],
+    /// The spring target's velocity, world axes [m/s].
+    pub velocity: [f64; 3],
+}
+
+impl EventSpec {
+    /// The plant's scripted interaction, or why it is not one.
+    pub fn interaction(&self, name: &str) -> Result<Interaction, LoopError> {
+        let bad = |why: &str| Err(LoopError::invalid(format!("events.{name}"), why));
+        if self.link.is_empty() {
+            return bad("names no `link`");
+        }
+        let nonzero = |v: &[f64; 3]| v.iter().any(|x| *x != 0.0);
+        let spring_values = self.damping != 0.0 || nonzero(&self.offset) || nonzero(&self.velocity);
+        let push = if self.stiffness != 0.0 {
+            if nonzero(&self.force) || nonzero(&self.torque) {
+                return bad("a spring (stiffness) and a force or torque at once: give one of them");
+            }
+            Push::Spring {
+                offset: Vector3::from(self.offset),
+                velocity: Vector3::from(self.velocity),
+                stiffness: self.stiffness,
+                damping: self.damping,
+            }
+        } else if spring_values {
+            return bad(
+                "damping, offset or velocity without a stiffness: set `stiffness` for a spring",
+            );
+        } else {
+            Push::Wrench {
+                force: Vector3::from(self.force),
+                torque: Vector3::from(self.torque),
+            }
+        };
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return bad("its duration must be finite and > 0");
+        }
+        if !(self.start.is_finite() && self.start >= 0.0) {
+            return bad("its start must be finite and >= 0");
+        }
+        Ok(Interaction {
+            link: self.link.clone(),
+            point: Vector3::from(self.point),
+            push,
+            profile: Profile {
+                start: self.start,
+                duration: self.duration,
+                ramp: self.ramp,
+            },
+        })
+    }
+
+    /// When the event is over [s].
+    pub fn end(&self) -> f64 {
+        self.start + self.duration
+    }
+
+    /// The direction the event pushes a point along (unit): its force, or its spring's offset
+    /// and velocity; `None` for a pure moment.
+    pub fn direction(&self) -> Option<Vector3<f64>> {
+        let f = Vector3::from(self.force);
+        let s = Vector3::from(self.offset) + Vector3::from(self.velocity);
+        f.try_normalize(1e-12).or_else(|| s.try_normalize(1e-12))
+    }
+
+    /// The axis the event turns about (unit): its moment's.
+    pub fn axis(&self) -> Option<Vector3<f64>> {
+        Vector3::from(self.torque).try_normalize(1e-12)
+    }
+}
+
+/// `[[plot]]`: a PNG of some log columns against time.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlotSpec {
+    /// File name in the output directory.
+    pub file: String,
+    /// Title.
+    pub title: String,
+    /// The y axis label.
+    pub y_label: String,
+    /// Log column headers.
+    pub columns: Vec<String>,
+}
+
+/// `[[signal]]`: an extra log column.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SignalSpec {
+    /// `gid_torque` (GID's torque of a joint, N·m), `estimated_q` (the controller's estimate
+    /// of a joint, rad), or `frame` (a frame's position and errors, like a check's).
+    pub kind: String,
+    /// The joint (`gid_torque`, `estimated_q`).
+    pub joint: Option<String>,
+    /// The frame (`frame`).
+    pub frame: Option<String>,
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Must be `closed_loop` where given (the CLI's other kinds have their own files).
+    #[serde(default)]
+    pub kind: Option<String>,
+    /// One sentence.
+    pub description: String,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// The robot file, relative to the scenario file.
+    pub robot: PathBuf,
+    /// Log rate [Hz].
+    #[serde(default = "default_log_rate")]
+    pub log_rate: f64,
+    /// `[loop]`.
+    #[serde(default, rename = "loop")]
+    pub loop_: LoopSpec,
+    /// `[plant]`.
+    #[serde(default)]
+    pub plant: PlantSpec,
+    /// Joint values at the start, by name (controller joints; others zero).
+    #[serde(default)]
+    pub initial: BTreeMap<String, f64>,
+    /// The task set.
+    pub controller: ControllerSpec,
+    /// Integral supervisors by task name.
+    #[serde(default)]
+    pub integrals: BTreeMap<String, IntegralSpec>,
+    /// Named events.
+    #[serde(default)]
+    pub events: BTreeMap<String, EventSpec>,
+    /// Declared checks by name.
+    #[serde(default)]
+    pub checks: BTreeMap<String, CheckSpec>,
+    /// Declared metrics by name: measured like checks, reported without a threshold.
+    #[serde(default)]
+    pub metrics: BTreeMap<String, CheckSpec>,
+    /// Extra log signals.
+    #[serde(default, rename = "signal")]
+    pub signals: Vec<SignalSpec>,
+    /// Plots.
+    #[serde(default, rename = "plot")]
+    pub plots: Vec<PlotSpec>,
+    /// The directory relative paths are read from.
+    #[serde(skip)]
+    pub dir: PathBuf,
+}
+
+fn default_log_rate() -> f64 {
+    100.0
+}
+
+impl Scenario {
+    /// Reads a scenario from a TOML table (as `gid run` resolves it: file, then `--set`);
+    /// `file` names it in errors, `dir` anchors its relative paths.
+    pub fn from_table(table: toml::Table, file: &str, dir: &Path) -> Result<Scenario, LoopError> {
+        let mut sc: Scenario = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| LoopError::invalid(file, e.message()))?;
+        sc.dir = dir.to_path_buf();
+        sc.validate(file)?;
+        Ok(sc)
+    }
+
+    /// Reads a scenario file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Scenario, LoopError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| LoopError::invalid(&file, e))?;
+        let table: toml::Table = text.parse().map_err(|e| LoopError::invalid(&file, e))?;
+        Scenario::from_table(table, &file, path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// The robot file's path.
+    pub fn robot_path(&self) -> PathBuf {
+        self.dir.join(&self.robot)
+    }
+
+    fn validate(&self, file: &str) -> Result<(), LoopError> {
+        let bad = |key: &str, why: String| Err(LoopError::invalid(format!("{file}: {key}"), why));
+        if let Some(k) = &self.kind {
+            if k != "closed_loop" {
+                return bad("kind", format!("'{k}' is not a closed-loop scenario"));
+            }
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= 1e6) {
+            return bad(
+                "duration",
+                format!("{} s must be in (0, 1e6]", self.duration),
+            );
+        }
+        if !(self.log_rate.is_finite() && self.log_rate > 0.0 && self.log_rate <= 1e4) {
+            return bad(
+                "log_rate",
+                format!("{} Hz must be in (0, 1e4]", self.log_rate),
+            );
+        }
+        if self.controller.names_a_model() {
+            return bad(
+                "controller",
+                "names a model (urdf, base, robot or locked_joints): a scenario's model is its robot file's".into(),
+            );
+        }
+        for (name, v) in &self.initial {
+            if !v.is_finite() {
+                return bad(&format!("initial.{name}"), format!("{v} is not finite"));
+            }
+        }
+        for (name, e) in &self.events {
+            e.interaction(name)?;
+        }
+        for (name, c) in &self.checks {
+            c.validate(name, &self.events, file, true)?;
+        }
+        for (name, c) in &self.metrics {
+            c.validate(name, &self.events, file, false)?;
+        }
+        for task in self.integrals.keys() {
+            if !self.controller.tasks.iter().any(|t| t.name == *task) {
+                return bad(
+                    &format!("integrals.{task}"),
+                    "names no task of [controller]".into(),
+                );
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,398 @@
+//! Running a scenario: build the loop from the files, step it, sample at the log rate, and
+//! evaluate the declared checks on the samples.
+
+use std::time::Instant;
+
+use gid_rbd::Se3;
+use gid_robot::RobotFile;
+use nalgebra::Vector3;
+use serde_json::Value;
+
+use super::checks::{evaluate, CheckOutcome, Samples};
+use super::Scenario;
+use crate::{ClosedLoop, LoopError, LoopSettings, PoseIntegral};
+
+/// A time series with one column per signal; each header names the signal and its SI unit.
+#[derive(Clone, Debug, Default)]
+pub struct Log {
+    /// Column headers, e.g. `t [s]`.
+    pub headers: Vec<String>,
+    /// The rows, one after the other (`headers.len()` values each).
+    pub values: Vec<f64>,
+}
+
+impl Log {
+    /// The rows.
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
+        self.values.chunks(self.headers.len().max(1))
+    }
+    /// The column called `header`, as `(t, value)` pairs.
+    pub fn column(&self, header: &str) -> Option<Vec<(f64, f64)>> {
+        let c = self.headers.iter().position(|h| h == header)?;
+        Some(self.rows().map(|r| (r[0], r[c])).collect())
+    }
+}
+
+/// What a run gives back.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// Measured figures, in order.
+    pub metrics: Vec<(String, Value)>,
+    /// The declared checks, then the loop's own (divergence, IJU faults).
+    pub checks: Vec<CheckOutcome>,
+    /// The log at the log rate.
+    pub log: Log,
+    /// Simulated time reached [s].
+    pub simulated_s: f64,
+    /// Wall time of the loop [s].
+    pub wall_s: f64,
+    /// Whether the watcher stopped the run before its end.
+    pub interrupted: bool,
+    /// The plant's true configuration at each log row (the plant model's layout).
+    pub plant_q: Vec<Vec<f64>>,
+}
+
+/// Called about every 0.1 s of simulated time with the time reached; returning `false` stops
+/// the run there (it is then reported as interrupted).
+pub type Watch<'a> = &'a mut dyn FnMut(f64) -> bool;
+
+/// Runs a scenario to its end.
+pub fn run(sc: &Scenario) -> Result<RunResult, LoopError> {
+    run_with(sc, &mut |_| true)
+}
+
+fn yaw(r: &nalgebra::Matrix3<f64>) -> f64 {
+    r[(1, 0)].atan2(r[(0, 0)])
+}
+
+/// Runs a scenario, with a watcher (progress, interruption).
+pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+    let robot_path = sc.robot_path();
+    let robot = RobotFile::load(&robot_path).map_err(|e| LoopError::invalid("robot", e))?;
+    let cm = robot
+        .controller_model()
+        .map_err(|e| LoopError::invalid("robot", e))?;
+    let mut ctrl = sc
+        .controller
+        .build_for_robot(&cm)
+        .map_err(|e| LoopError::invalid("controller", e))?;
+    let model = ctrl.model().clone();
+    let mut q0 = gid_rbd::neutral(&model);
+    for (name, v) in &sc.initial {
+        let j = model.joint_id(name).filter(|&j| model.joints[j].nq() == 1);
+        let Some(j) = j else {
+            return Err(LoopError::invalid(
+                format!("initial.{name}"),
+                format!(
+                    "is not a 1-DOF joint of the controller's model of {}",
+                    robot.urdf.display()
+                ),
+            ));
+        };
+        q0[model.joints[j].q_index] = *v;
+    }
+    ctrl.set_targets_from_state(&q0)
+        .map_err(|e| LoopError::invalid("initial", e))?;
+    let mut integrals = Vec::new();
+    for (task, spec) in &sc.integrals {
+        let id = ctrl
+            .task(task)
+            .ok_or_else(|| LoopError::invalid(format!("integrals.{task}"), "no such task"))?;
+        integrals.push(PoseIntegral::new(
+            &mut ctrl, id, &q0, spec.rate, spec.limit,
+        )?);
+    }
+    let settings = LoopSettings {
+        observer: sc.loop_.observer,
+        friction_compensation: sc.loop_.friction_compensation,
+        plant: sc.plant.settings(),
+        ..LoopSettings::default()
+    };
+    let mut lp = ClosedLoop::new(&robot, ctrl, &q0, settings)?;
+    for (name, e) in &sc.events {
+        lp.add_interaction(name, &e.interaction(name)?)
+            .map_err(|err| LoopError::invalid(format!("events.{name}"), err))?;
+    }
+
+    // What is sampled: every frame a check or a signal reads, and the base of a wheeled robot.
+    let wheeled = robot.wheels().is_some();
+    let mut frames: Vec<String> = Vec::new();
+    let mut track = |f: &str| {
+        if !frames.iter().any(|x| x == f) {
+            frames.push(f.to_string());
+        }
+    };
+    for c in sc.checks.values().chain(sc.metrics.values()) {
+        if let Some(l) = c.link(&sc.events) {
+            track(l);
+        }
+    }
+    let mut joint_cols: Vec<(String, usize, bool)> = Vec::new(); // header, index, is torque
+    for s in &sc.signals {
+        match (s.kind.as_str(), &s.joint, &s.frame) {
+            ("frame", None, Some(f)) => track(f),
+            (k @ ("gid_torque" | "estimated_q"), Some(j), None) => {
+                let jid = model.joint_id(j).filter(|&i| model.joints[i].nv() == 1).ok_or_else(|| {
+                    LoopError::invalid("signal", format!("'{j}' is not a 1-DOF joint of the controller"))
+                })?;
+                let jt = &model.joints[jid];
+                if k == "gid_torque" {
+                    joint_cols.push((format!("{j} gid_torque [N m]"), jt.v_index, true));
+                } else {
+                    joint_cols.push((format!("{j} estimated_q [rad]"), jt.q_index, false));
+                }
+            }
+            _ => {
+                return Err(LoopError::invalid(
+                    "signal",
+                    format!(
+                        "kind '{}' needs `frame` (frame) or `joint` (gid_torque, estimated_q), nothing else",
+                        s.kind
+                    ),
+                ))
+            }
+        }
+    }
+    let base_frame = robot
+        .urdf_model(&gid_rbd::UrdfOptions::default())
+        .map_err(|e| LoopError::invalid("robot", e))?
+        .model
+        .body_names[0]
+        .clone();
+    if wheeled {
+        track(&base_frame);
+    }
+    let mut frame_ids = Vec::new();
+    for f in &frames {
+        let id = lp.plant().model().frame_id(f).ok_or_else(|| {
+            LoopError::invalid(
+                f.as_str(),
+                format!(
+                    "no such link in {} (read by a check or a signal)",
+                    robot.urdf.display()
+                ),
+            )
+        })?;
+        frame_ids.push(id);
+    }
+    let event_names: Vec<String> = sc.events.keys().cloned().collect();
+
+    let mut headers: Vec<String> = vec!["t [s]".into()];
+    if wheeled {
+        for h in [
+            "base_x [m]",
+            "base_y [m]",
+            "base_yaw [rad]",
+            "odometry_x [m]",
+            "odometry_y [m]",
+            "odometry_yaw [rad]",
+            "l_wheel gid_torque [N m]",
+            "r_wheel gid_torque [N m]",
+        ] {
+            headers.push(h.into());
+        }
+    }
+    headers.push("kinetic_energy [J]".into());
+    for e in &event_names {
+        for a in ["x", "y", "z"] {
+            headers.push(format!("{e} force_{a} [N]"));
+        }
+        for a in ["x", "y", "z"] {
+            headers.push(format!("{e} torque_{a} [N m]"));
+        }
+    }
+    for f in &frames {
+        for a in ["x", "y", "z"] {
+            headers.push(format!("{f} {a} [m]"));
+        }
+        headers.push(format!("{f} position_error [m]"));
+        headers.push(format!("{f} orientation_error [deg]"));
+    }
+    for (h, _, _) in &joint_cols {
+        headers.push(h.clone());
+    }
+
+    let board_dt = lp.board_dt();
+    let steps = (sc.duration / board_dt).round().max(1.0) as u64;
+    let log_every = ((1.0 / (sc.log_rate * board_dt)).round() as u64).max(1);
+    let control_dt = lp.control_dt();
+    let start: Vec<Se3> = frame_ids
+        .iter()
+        .map(|&f| lp.plant().frame_pose(f))
+        .collect();
+    let mut samples = Samples {
+        t: Vec::new(),
+        frames: frames.clone(),
+        poses: Vec::new(),
+        start: start.clone(),
+        kinetic: Vec::new(),
+    };
+    let mut log = Log {
+        headers,
+        values: Vec::new(),
+    };
+    let mut plant_q = Vec::new();
+    let mut q_est = q0.clone();
+    let mut diverged_at = None;
+    let mut interrupted = false;
+    let watch_every = ((0.1 / board_dt).round() as u64).max(1);
+    let wall = Instant::now();
+    let mut row: Vec<f64> = Vec::with_capacity(log.headers.len());
+    for k in 0..steps {
+        // The integrals run with GID, on the state the loop estimated for it last period.
+        if lp.gid_due() {
+            q_est.copy_from_slice(lp.estimated_q());
+            for i in &mut integrals {
+                i.update(lp.controller(), &q_est, control_dt);
+            }
+        }
+        lp.tick();
+        if lp.plant().has_diverged() {
+            diverged_at = Some(lp.time());
+            break;
+        }
+        if k % log_every == 0 || k + 1 == steps {
+            row.clear();
+            let t = lp.time();
+            row.push(t);
+            let poses: Vec<Se3> = frame_ids
+                .iter()
+                .map(|&f| lp.plant().frame_pose(f))
+                .collect();
+            if wheeled {
+                let bi = frames.iter().position(|f| *f == base_frame).unwrap_or(0);
+                let b = poses[bi];
+                let qe = lp.estimated_q();
+                let w = lp.wheel_torques();
+                row.extend([
+                    b.trans.x,
+                    b.trans.y,
+                    yaw(&b.rot),
+                    qe[0],
+                    qe[1],
+                    qe[2],
+                    w[0],
+                    w[1],
+                ]);
+            }
+            let ke = lp.plant().kinetic_energy();
+            row.push(ke);
+            for e in &event_names {
+                let (f, m) = lp
+                    .interaction_wrench(e)
+                    .unwrap_or((Vector3::zeros(), Vector3::zeros()));
+                row.extend(f.iter().chain(m.iter()));
+            }
+            for (p, p0) in poses.iter().zip(&start) {
+                row.extend(p.trans.iter());
+                row.push((p.trans - p0.trans).norm());
+                let r = p0.rot.transpose() * p.rot;
+                row.push(
+                    ((r.trace() - 1.0) * 0.5)
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                        .to_degrees(),
+                );
+            }
+            for (_, i, torque) in &joint_cols {
+                row.push(if *torque {
+                    lp.gid_torques()[*i]
+                } else {
+                    lp.estimated_q()[*i]
+                });
+            }
+            log.values.extend_from_slice(&row);
+            samples.t.push(t);
+            samples.poses.push(poses);
+            samples.kinetic.push(ke);
+            plant_q.push(lp.plant().q().to_vec());
+        }
+        if k % watch_every == 0 && !watch(lp.time()) {
+            interrupted = true;
+            break;
+        }
+    }
+    let wall_s = wall.elapsed().as_secs_f64();
+    let simulated_s = lp.time();
+
+    let mut checks: Vec<CheckOutcome> = sc
+        .checks
+        .iter()
+        .map(|(name, c)| evaluate(name, c, &sc.events, sc.duration, &samples))
+        .collect();
+    let whole = [0.0, simulated_s];
+    // A run whose state left physics fails here, whatever the windows above saw.
+    checks.push(CheckOutcome::at_most(
+        "simulation_diverged_at_s",
+        diverged_at.unwrap_or(0.0),
+        0.0,
+        whole,
+    ));
+    let faults = lp.iju_faults();
+    checks.push(CheckOutcome::at_most(
+        "iju_faults",
+        faults.len() as f64,
+        0.0,
+        whole,
+    ));
+
+    let st = lp.stats().clone();
+    let mut metrics: Vec<(String, Value)> = Vec::new();
+    for (name, c) in &sc.metrics {
+        let v = evaluate(name, c, &sc.events, sc.duration, &samples).value;
+        metrics.push((
+            name.clone(),
+            v.and_then(serde_json::Number::from_f64)
+                .map_or(Value::Null, Value::Number),
+        ));
+    }
+    let mut num = |k: &str, v: f64| {
+        metrics.push((
+            k.into(),
+            serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number),
+        ))
+    };
+    num("gid_cycles", st.gid_cycles as f64);
+    num("gid_safe_cycles", st.gid_safe as f64);
+    num(
+        "gid_mean_us",
+        1e6 * st.gid_wall / st.gid_cycles.max(1) as f64,
+    );
+    num("iju_saturated_periods", st.iju_saturations as f64);
+    num("contact_failures", lp.plant().contact_failures() as f64);
+    num(
+        "closed_loop_real_time_factor",
+        if wall_s > 0.0 {
+            simulated_s / wall_s
+        } else {
+            0.0
+        },
+    );
+    let names: Vec<String> = lp
+        .plant()
+        .drive_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let sat: serde_json::Map<String, Value> = names
+        .iter()
+        .zip(&st.drive_saturations)
+        .filter(|(_, &n)| n > 0)
+        .map(|(name, &n)| (name.clone(), Value::from(n)))
+        .collect();
+    metrics.push(("iju_saturated_periods_by_joint".into(), Value::Object(sat)));
+    let fj: serde_json::Map<String, Value> = faults
+        .into_iter()
+        .map(|(n, f)| (n, Value::from(format!("{f:?}"))))
+        .collect();
+    metrics.push(("iju_faults_by_joint".into(), Value::Object(fj)));
+    Ok(RunResult {
+        metrics,
+        checks,
+        log,
+        simulated_s,
+        wall_s,
+        interrupted,
+        plant_q,
+    })
+}

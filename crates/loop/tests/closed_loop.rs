@@ -1,0 +1,261 @@
+//! The closed-loop library on its own: each interaction kind acts on the plant, the controller
+//! gets sensors only, and two runs of the same loop are bit-identical.
+
+use std::path::{Path, PathBuf};
+
+use gid_control::spec::ControllerSpec;
+use gid_loop::{ClosedLoop, LoopSettings};
+use gid_robot::RobotFile;
+use gid_sim::plant::{Interaction, Profile, Push};
+use nalgebra::Vector3;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The Panda of `robots/panda.toml` with its hand held by impedance over a weak posture, at the
+/// "ready" posture.
+fn panda_loop() -> ClosedLoop {
+    let robot = RobotFile::load(root().join("robots/panda.toml")).unwrap();
+    let spec = ControllerSpec::from_toml_str(
+        r#"
+        [settings]
+        compensation = "gravity_coriolis"
+        [[task]]
+        name = "hand"
+        level = 2
+        space = "pose"
+        frame = "panda_hand"
+        objective = "impedance"
+        stiffness = 150.0
+        damping = 24.5
+        [[task]]
+        name = "posture"
+        level = 1
+        space = "joints"
+        joints = "all"
+        objective = "impedance"
+        stiffness = 10.0
+        damping = 6.3
+        "#,
+        "<test>",
+    )
+    .unwrap();
+    let mut ctrl = spec
+        .build_for_robot(&robot.controller_model().unwrap())
+        .unwrap();
+    let mut q0 = gid_rbd::neutral(ctrl.model());
+    q0[1] = -0.785;
+    q0[3] = -2.356;
+    q0[5] = 1.571;
+    q0[6] = 0.785;
+    ctrl.set_targets_from_state(&q0).unwrap();
+    ClosedLoop::new(&robot, ctrl, &q0, LoopSettings::default()).unwrap()
+}
+
+fn hand(lp: &mut ClosedLoop) -> Vector3<f64> {
+    let f = lp.plant().model().frame_id("panda_hand").unwrap();
+    lp.plant().frame_pose(f).trans
+}
+
+fn run_for(lp: &mut ClosedLoop, seconds: f64) {
+    let n = (seconds / lp.board_dt()).round() as usize;
+    for _ in 0..n {
+        lp.tick();
+    }
+}
+
+#[test]
+fn with_nothing_acting_the_held_hand_stays_put() {
+    let mut lp = panda_loop();
+    let h0 = hand(&mut lp);
+    run_for(&mut lp, 1.0);
+    // The IJUs cancel the drives' friction and the controller compensates gravity with its own
+    // model (equal to the plant's here). What is left is the gear springs: the encoders sit on
+    // the motors, so the links sag by τ/k behind them unseen (joint 2 holds ~40 N m on
+    // 1e4 N m/rad, 4 mrad, about 2 mm at the hand 0.5 m out), downward and under 3 mm; the
+    // rest (encoder resolution, sensor noise) is well under that.
+    let d = hand(&mut lp) - h0;
+    assert!(
+        d.norm() < 3e-3 && d.z < 0.0 && d.z.abs() > d.x.abs().max(d.y.abs()),
+        "{d:?}"
+    );
+}
+
+#[test]
+fn a_wrench_on_the_hand_moves_it_along_the_force_and_is_reported_applied() {
+    let mut lp = panda_loop();
+    let h0 = hand(&mut lp);
+    let push = Interaction {
+        link: "panda_hand".into(),
+        point: Vector3::zeros(),
+        push: Push::Wrench {
+            force: Vector3::new(20.0, 0.0, 0.0),
+            torque: Vector3::zeros(),
+        },
+        profile: Profile {
+            start: 0.1,
+            duration: 1.5,
+            ramp: 0.1,
+        },
+    };
+    lp.add_interaction("push", &push).unwrap();
+    assert!(
+        lp.add_interaction("push", &push).is_err(),
+        "names are unique"
+    );
+    run_for(&mut lp, 1.0);
+    let (f, _) = lp.interaction_wrench("push").unwrap();
+    assert_eq!(f, Vector3::new(20.0, 0.0, 0.0));
+    let d = hand(&mut lp) - h0;
+    // Static deflection F / (Λ k) with Λ ≈ 4.5 kg, k = 150: about 3 cm; along the force
+    // mostly (the hand's operational inertia is not isotropic, hence the loose side bound).
+    assert!(
+        d.x > 0.015 && d.x > 3.0 * d.y.abs() && d.x > 3.0 * d.z.abs(),
+        "{d:?}"
+    );
+    // Removed, it no longer acts; the hand comes back.
+    assert!(lp.remove_interaction("push"));
+    assert!(!lp.remove_interaction("push"));
+    assert!(lp.interaction_wrench("push").is_none());
+    run_for(&mut lp, 3.0);
+    assert!((hand(&mut lp) - h0).norm() < 5e-3);
+}
+
+#[test]
+fn a_spring_drags_the_hand_toward_its_target() {
+    let mut lp = panda_loop();
+    let h0 = hand(&mut lp);
+    lp.add_interaction(
+        "drag",
+        &Interaction {
+            link: "panda_hand".into(),
+            point: Vector3::zeros(),
+            push: Push::Spring {
+                offset: Vector3::new(0.0, 0.1, 0.0),
+                velocity: Vector3::zeros(),
+                stiffness: 200.0,
+                damping: 10.0,
+            },
+            profile: Profile {
+                start: 0.05,
+                duration: 5.0,
+                ramp: 0.1,
+            },
+        },
+    )
+    .unwrap();
+    run_for(&mut lp, 2.0);
+    let d = hand(&mut lp) - h0;
+    // Two springs in series toward +y: the person's 200 N/m and the hand's Λk ≈ 700 N/m, so
+    // the hand settles about 0.1 × 200 / 900 ≈ 2 cm toward the target, not past it.
+    assert!(d.y > 0.01 && d.y < 0.1, "{d:?}");
+    let (f, _) = lp.interaction_wrench("drag").unwrap();
+    assert!(
+        f.y > 0.0 && (f.y - 200.0 * (0.1 - d.y)).abs() < 3.0,
+        "{f:?} {d:?}"
+    );
+}
+
+#[test]
+fn the_controller_sees_the_encoders_not_the_plant() {
+    let mut lp = panda_loop();
+    run_for(&mut lp, 0.3);
+    let est = lp.estimated_q().to_vec();
+    let truth = lp.plant().q().to_vec();
+    // The estimate is the encoder counts times the angle per count: it differs from the
+    // true link angle (behind the gear's spring) and is a whole number of counts.
+    let robot = RobotFile::load(root().join("robots/panda.toml")).unwrap();
+    let class = robot.actuator_of("panda_joint2").unwrap();
+    let per_count = std::f64::consts::TAU / (class.encoder_counts as f64 * class.gear_ratio);
+    let counts = est[1] / per_count;
+    assert!((counts - counts.round()).abs() < 1e-6, "{counts}");
+    assert_ne!(est[1], truth[1]);
+    assert!((est[1] - truth[1]).abs() < 1e-2);
+    // The counts read are the sensors'.
+    let c = lp.sensors().encoder_counts[1] as f64;
+    assert!((c * per_count - est[1]).abs() < 1e-12);
+}
+
+#[test]
+fn two_runs_of_the_same_loop_are_bit_identical() {
+    let trace = || {
+        let mut lp = panda_loop();
+        lp.add_interaction(
+            "push",
+            &Interaction {
+                link: "panda_link4".into(),
+                point: Vector3::zeros(),
+                push: Push::Wrench {
+                    force: Vector3::new(0.0, 20.0, 0.0),
+                    torque: Vector3::zeros(),
+                },
+                profile: Profile {
+                    start: 0.1,
+                    duration: 0.5,
+                    ramp: 0.1,
+                },
+            },
+        )
+        .unwrap();
+        run_for(&mut lp, 0.8);
+        (lp.plant().q().to_vec(), lp.gid_torques().to_vec())
+    };
+    assert_eq!(trace(), trace());
+}
+
+#[test]
+fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
+    let robot = RobotFile::load(root().join("robots/mobile21.toml")).unwrap();
+    let spec = ControllerSpec::from_toml_str(
+        r#"
+        [[task]]
+        name = "posture"
+        space = "joints"
+        joints = "body"
+        objective = "impedance"
+        stiffness = 5.0
+        damping = 4.5
+        "#,
+        "<test>",
+    )
+    .unwrap();
+    let mut ctrl = spec
+        .build_for_robot(&robot.controller_model().unwrap())
+        .unwrap();
+    let q0 = gid_rbd::neutral(ctrl.model());
+    ctrl.set_targets_from_state(&q0).unwrap();
+    let settings = LoopSettings {
+        friction_compensation: 0.7,
+        ..LoopSettings::default()
+    };
+    let mut lp = ClosedLoop::new(&robot, ctrl, &q0, settings).unwrap();
+    // The controller's world is the floor plane at the axle height.
+    assert_eq!(lp.controller_to_world().trans.z, 0.07);
+    lp.add_interaction(
+        "push",
+        &Interaction {
+            link: "base_link".into(),
+            point: Vector3::new(0.2, 0.0, 0.05),
+            push: Push::Wrench {
+                force: Vector3::new(40.0, 0.0, 0.0),
+                torque: Vector3::zeros(),
+            },
+            profile: Profile {
+                start: 0.1,
+                duration: 1.0,
+                ramp: 0.1,
+            },
+        },
+    )
+    .unwrap();
+    run_for(&mut lp, 1.5);
+    let q = lp.plant().q().to_vec();
+    let e = lp.estimated_q().to_vec();
+    assert!(q[0] > 0.02, "the base moved: {}", q[0]);
+    // Rolling without slipping: odometry within 2 mm of the truth after centimetres of travel.
+    assert!(
+        (q[0] - e[0]).abs() < 2e-3 && (q[1] - e[1]).abs() < 2e-3,
+        "{e:?} vs {q:?}"
+    );
+}

@@ -1,0 +1,114 @@
+//! Scenarios as data: bad files are refused with the file, key and reason named; a check whose
+//! window holds no sample fails as not exercised; a short panda run gives the checks it declares.
+
+use std::path::{Path, PathBuf};
+
+use gid_loop::scenario::{self, Scenario};
+
+fn scenarios() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn panda_table() -> toml::Table {
+    std::fs::read_to_string(scenarios().join("panda-impedance.toml"))
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+fn load(t: toml::Table) -> Result<Scenario, String> {
+    Scenario::from_table(t, "test.toml", &scenarios()).map_err(|e| e.to_string())
+}
+
+#[test]
+fn an_unknown_key_is_refused_with_the_file_and_the_key() {
+    let mut t = panda_table();
+    t.insert("durration".into(), toml::Value::Float(1.0));
+    let e = load(t).unwrap_err();
+    assert!(e.contains("test.toml") && e.contains("durration"), "{e}");
+    let mut t = panda_table();
+    let ev = t["events"]["hand_push"].as_table().unwrap().clone();
+    let mut ev2 = ev.clone();
+    ev2.insert("forse".into(), toml::Value::Float(1.0));
+    t["events"]
+        .as_table_mut()
+        .unwrap()
+        .insert("hand_push".into(), ev2.into());
+    let e = load(t).unwrap_err();
+    assert!(e.contains("forse"), "{e}");
+}
+
+#[test]
+fn a_check_naming_a_missing_event_is_refused_by_name() {
+    let mut t = panda_table();
+    t["checks"]["hand_push_hand_travel_m"]
+        .as_table_mut()
+        .unwrap()
+        .insert("event".into(), "no_such_event".into());
+    let e = load(t).unwrap_err();
+    assert!(
+        e.contains("checks.hand_push_hand_travel_m") && e.contains("no_such_event"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_check_naming_a_missing_link_is_refused_by_name_when_run() {
+    let mut t = panda_table();
+    t["checks"]["elbow_push_hand_position_error_max_m"]
+        .as_table_mut()
+        .unwrap()
+        .insert("link".into(), "no_such_link".into());
+    t.insert("duration".into(), toml::Value::Float(0.01));
+    let sc = load(t).unwrap();
+    let e = scenario::run(&sc).unwrap_err().to_string();
+    assert!(
+        e.contains("no_such_link") && e.contains("panda.urdf"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_check_without_a_threshold_or_with_two_is_refused() {
+    let mut t = panda_table();
+    t["checks"]["hand_push_hand_travel_m"]
+        .as_table_mut()
+        .unwrap()
+        .insert("at_most".into(), toml::Value::Float(1.0));
+    let e = load(t).unwrap_err();
+    assert!(e.contains("one finite threshold"), "{e}");
+}
+
+#[test]
+fn a_check_whose_window_holds_no_sample_fails_as_not_exercised() {
+    // Cut the run before the elbow push: its checks have no sample and must fail, never pass
+    // on a default value; the hand push's checks, whose windows ran, have values.
+    let mut t = panda_table();
+    t.insert("duration".into(), toml::Value::Float(3.5));
+    let sc = load(t).unwrap();
+    let r = scenario::run(&sc).unwrap();
+    let get = |n: &str| r.checks.iter().find(|c| c.name == n).unwrap().clone();
+    for n in [
+        "elbow_push_elbow_travel_m",
+        "elbow_push_hand_position_error_max_m",
+        "elbow_push_hand_error_after_return_m",
+        "hand_push_hand_error_after_return_m",
+    ] {
+        let c = get(n);
+        assert!(!c.pass && c.value.is_none(), "{n}: {c:?}");
+        assert!(
+            c.note.as_deref().unwrap_or("").contains("not exercised"),
+            "{c:?}"
+        );
+    }
+    let c = get("hand_push_hand_travel_m");
+    assert!(c.value.is_some_and(|v| v > 0.02) && c.pass, "{c:?}");
+    // The log holds the declared signals, one row per 10 ms.
+    assert!(r
+        .log
+        .headers
+        .iter()
+        .any(|h| h == "panda_hand position_error [m]"));
+    let rows = r.log.rows().count();
+    assert!((350..=352).contains(&rows), "{rows}");
+}
