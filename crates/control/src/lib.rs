@@ -37,7 +37,9 @@ mod opspace;
 mod realforce;
 mod report;
 pub mod robot;
+mod settings;
 pub mod spec;
+mod state;
 pub mod task;
 pub mod wheels;
 

@@ -24,8 +24,9 @@ use gid_solve::{DenseQp, QpProblem, QpStatus};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX};
 
 use crate::contact::write_contact_rows;
-use crate::controller::{ContactState, LevelState, Settings};
 use crate::report::{Output, RealForceMethod, SafeReason};
+use crate::settings::Settings;
+use crate::state::{ContactState, LevelState};
 use crate::ConfigError;
 
 #[derive(Clone, Debug)]

@@ -1,0 +1,259 @@
+//! The task kinematics of a cycle: each task's Jacobian rows stacked into its level's `J`,
+//! with `J̇q̇`, the error to its target and its velocity, for frames, points, joints, the centre
+//! of mass and the centroidal momentum (and the contact Jacobians of the real-force stage).
+
+use gid_rbd::{
+    body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
+    centroidal_momentum_bias, centroidal_momentum_matrix, fill_joint_jacobians,
+    forward_kinematics_with, jacobian_center_of_mass, Data, Force, Model, ReferenceFrame, Se3,
+};
+use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
+
+use super::objective::target_acceleration;
+use super::Controller;
+use crate::state::{LevelState, Resolved, TaskState};
+use crate::task::{Axes, FramePart};
+
+/// `log(R)` of SO(3) as a rotation vector (axis × angle), robust at 0 and π.
+pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
+    let q = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(*r));
+    q.scaled_axis()
+}
+
+impl Controller {
+    pub(super) fn kinematics(&mut self, q: &[f64], v: &[f64]) {
+        let model = &self.model;
+        let data = &mut self.data;
+        forward_kinematics_with(model, data, q, v, self.zeros.as_slice());
+        fill_joint_jacobians(model, data);
+        for t in self.tasks.iter_mut() {
+            let lvl = &mut self.levels[t.level];
+            match t.space {
+                Resolved::Frame { .. } => frame_task(model, data, t, &mut self.scratch6, lvl),
+                Resolved::Joints { .. } => joint_task(model, t, q, v, lvl),
+                Resolved::Points(_) => points_task(model, data, t, &mut self.scratch6, lvl),
+                _ => {}
+            }
+        }
+        for (c, contact) in self.contacts.iter().enumerate() {
+            if let Some(rf) = self.realforce.as_mut() {
+                rf.contact_jacobian(model, data, c, contact, &mut self.scratch6);
+            }
+        }
+        if self.need_com || self.need_momentum {
+            // Both read the subtree centres of mass and overwrite data.v / data.a: after the
+            // frame tasks.
+            if self.need_com {
+                jacobian_center_of_mass(model, data, q);
+            }
+            if self.need_momentum {
+                centroidal_momentum_matrix(model, data, q);
+            }
+            let hb = centroidal_momentum_bias(model, data, q, v);
+            for t in self.tasks.iter_mut() {
+                let lvl = &mut self.levels[t.level];
+                match t.space {
+                    Resolved::Com => com_task(model, data, t, v, &hb, lvl),
+                    Resolved::Momentum => momentum_task(model, data, t, v, &hb, lvl),
+                    _ => {}
+                }
+            }
+        }
+        for t in self.tasks.iter_mut() {
+            let lvl = &mut self.levels[t.level];
+            target_acceleration(t, lvl);
+        }
+    }
+}
+
+fn copy_rows<F: Fn(usize, usize) -> f64>(t: &TaskState, lvl: &mut LevelState, nv: usize, get: F) {
+    for (i, &s) in t.select.iter().enumerate() {
+        let r = t.row0 + i;
+        for k in 0..nv {
+            lvl.jac[(r, k)] = get(s, k);
+        }
+        lvl.jdot[r] = t.bias[s];
+    }
+}
+
+fn frame_task(
+    model: &Model,
+    data: &Data,
+    t: &mut TaskState,
+    scratch: &mut Matrix6xX<f64>,
+    lvl: &mut LevelState,
+) {
+    let Resolved::Frame {
+        body,
+        placement,
+        part,
+        axes,
+    } = &t.space
+    else {
+        return;
+    };
+    let rf = match axes {
+        Axes::World => ReferenceFrame::LocalWorldAligned,
+        Axes::Local => ReferenceFrame::Local,
+    };
+    body_point_jacobian(model, data, *body, placement, rf, scratch);
+    let bias = body_point_bias_acceleration(data, *body, placement, rf);
+    let vel = body_point_velocity(data, *body, placement, rf);
+    let m = data.o_m_i[*body].compose(placement);
+    let (e_pos, e_rot) = match axes {
+        Axes::World => (
+            t.target_pos - m.trans,
+            log3(&(t.target_rot * m.rot.transpose())),
+        ),
+        Axes::Local => (
+            m.rot.tr_mul(&(t.target_pos - m.trans)),
+            log3(&(m.rot.transpose() * t.target_rot)),
+        ),
+    };
+    // Rows of the 6D quantities used by this part: [angular; linear].
+    let first = match part {
+        FramePart::Position => 3,
+        FramePart::Orientation | FramePart::Pose => 0,
+    };
+    for i in 0..t.dim {
+        let r6 = first + i;
+        t.bias[i] = bias.get(r6);
+        t.xd[i] = vel.get(r6);
+        t.err[i] = if r6 < 3 { e_rot[r6] } else { e_pos[r6 - 3] };
+    }
+    copy_rows(t, lvl, model.nv, |s, k| scratch[(first + s, k)]);
+}
+
+/// `Σ wᵢ pᵢ` (world) from `data.o_m_i`.
+pub(super) fn points_position(data: &Data, points: &[(usize, Se3, f64)]) -> Vector3<f64> {
+    points
+        .iter()
+        .map(|(body, placement, w)| *w * data.o_m_i[*body].compose(placement).trans)
+        .sum()
+}
+
+/// A points task: `J = Σ wᵢ Jᵢ`, `J̇q̇ = Σ wᵢ J̇ᵢq̇`, `ẋ = Σ wᵢ ṗᵢ` from each point's
+/// world-aligned linear rows.
+fn points_task(
+    model: &Model,
+    data: &Data,
+    t: &mut TaskState,
+    scratch: &mut Matrix6xX<f64>,
+    lvl: &mut LevelState,
+) {
+    let Resolved::Points(points) = &t.space else {
+        return;
+    };
+    let rf = ReferenceFrame::LocalWorldAligned;
+    t.bias.fill(0.0);
+    t.xd.fill(0.0);
+    for i in 0..t.select.len() {
+        lvl.jac.row_mut(t.row0 + i).fill(0.0);
+    }
+    for (body, placement, w) in points {
+        body_point_jacobian(model, data, *body, placement, rf, scratch);
+        let bias = body_point_bias_acceleration(data, *body, placement, rf);
+        let vel = body_point_velocity(data, *body, placement, rf);
+        for i in 0..3 {
+            t.bias[i] += w * bias.lin[i];
+            t.xd[i] += w * vel.lin[i];
+        }
+        for (i, &s) in t.select.iter().enumerate() {
+            let r = t.row0 + i;
+            for k in 0..model.nv {
+                lvl.jac[(r, k)] += w * scratch[(3 + s, k)];
+            }
+        }
+    }
+    let x = points_position(data, points);
+    for i in 0..3 {
+        t.err[i] = t.target_pos[i] - x[i];
+    }
+    for (i, &s) in t.select.iter().enumerate() {
+        lvl.jdot[t.row0 + i] = t.bias[s];
+    }
+}
+
+fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut LevelState) {
+    let Resolved::Joints { joints } = &t.space else {
+        return;
+    };
+    let (mut iq, mut iv) = (0, 0);
+    for &j in joints {
+        let jt = &model.joints[j];
+        let (nq, nv) = (jt.nq(), jt.nv());
+        // e = q̄ ⊖ q, in the joint's velocity space.
+        jt.kind.difference(
+            &q[jt.q_index..jt.q_index + nq],
+            &t.target_q[iq..iq + nq],
+            &mut t.err[iv..iv + nv],
+        );
+        for d in 0..nv {
+            t.xd[iv + d] = v[jt.v_index + d];
+            t.bias[iv + d] = 0.0;
+        }
+        iq += nq;
+        iv += nv;
+    }
+    for (i, &s) in t.select.iter().enumerate() {
+        let r = t.row0 + i;
+        let dof = row_dof(model, t, s);
+        for k in 0..model.nv {
+            lvl.jac[(r, k)] = 0.0;
+        }
+        lvl.jac[(r, dof)] = 1.0;
+        lvl.jdot[r] = 0.0;
+    }
+}
+
+fn com_task(
+    model: &Model,
+    data: &Data,
+    t: &mut TaskState,
+    v: &[f64],
+    hb: &Force,
+    lvl: &mut LevelState,
+) {
+    let j = &data.com_jacobian;
+    let m = if data.mass > 0.0 { data.mass } else { 1.0 };
+    for i in 0..3 {
+        t.err[i] = t.target_pos[i] - data.com[i];
+        t.xd[i] = (0..model.nv).map(|k| j[(i, k)] * v[k]).sum();
+        // c̈ at q̈ = 0: the rate of change of linear momentum over the mass.
+        t.bias[i] = hb.lin[i] / m;
+    }
+    copy_rows(t, lvl, model.nv, |s, k| j[(s, k)]);
+}
+
+fn momentum_task(
+    model: &Model,
+    data: &Data,
+    t: &mut TaskState,
+    v: &[f64],
+    hb: &Force,
+    lvl: &mut LevelState,
+) {
+    let a = &data.centroidal_matrix;
+    for i in 0..6 {
+        t.err[i] = 0.0;
+        t.xd[i] = (0..model.nv).map(|k| a[(i, k)] * v[k]).sum();
+        t.bias[i] = hb.to_vector()[i];
+    }
+    copy_rows(t, lvl, model.nv, |s, k| a[(s, k)]);
+}
+
+/// The DOF of row `s` (full dimension) of a joint-space task.
+pub(super) fn row_dof(model: &Model, t: &TaskState, s: usize) -> usize {
+    let Resolved::Joints { joints } = &t.space else {
+        return 0;
+    };
+    let mut off = 0;
+    for &j in joints {
+        let jt = &model.joints[j];
+        if s < off + jt.nv() {
+            return jt.v_index + (s - off);
+        }
+        off += jt.nv();
+    }
+    0
+}

@@ -1,0 +1,227 @@
+//! One priority level (eq. 1-2): `Λ⁻¹ = J H⁻¹ Jᵀ` and `c` with the lower levels' forces as
+//! known forces, the dependent rows of a singular `Λ⁻¹`, the direct solve or the box LCP, the
+//! force objectives, and `τ += Jᵀ f_v`.
+
+use std::time::Instant;
+
+use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
+
+use super::{elapsed, Controller};
+use crate::state::LevelState;
+
+impl Controller {
+    /// Level `k`: Λ⁻¹, c with everything chosen so far, dependent rows, the LCP, force
+    /// objectives, τ += Jᵀ f_v. Returns whether the LCP solved, or `None` when the level's data
+    /// is not finite (absurd gains or targets).
+    pub(super) fn solve_level(&mut self, k: usize) -> Option<bool> {
+        let t0 = Instant::now();
+        let nv = self.model.nv;
+        let lvl = &mut self.levels[k];
+        let rep = &mut self.output.report.levels[k];
+        if lvl.rows == 0 {
+            rep.time_ns = elapsed(t0);
+            return Some(true);
+        }
+        // c = J H⁻¹ (τ − b) + J̇q̇: lower levels' forces are known forces here.
+        for i in 0..nv {
+            self.force_tmp[i] = self.tau[i] - self.b[i];
+        }
+        lvl.os
+            .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+        lvl.os.bias(
+            &self.model,
+            &self.data,
+            &lvl.jac,
+            self.force_tmp.as_slice(),
+            &lvl.jdot,
+        );
+        let dependent = find_dependent_rows(
+            lvl,
+            self.settings.singular_tolerance,
+            self.settings.weak_row_tolerance,
+        );
+        let ok;
+        // The linear solve on the kept rows is the LCP's solution whenever it lies inside every
+        // bound (all variables free, w = 0): try it first, and pivot only when a bound binds.
+        let free_ok = !self.settings.always_lcp && {
+            solve_free(lvl);
+            !lvl.finite_bounds
+                || (0..lvl.rows).all(|r| lvl.fv[r] >= lvl.lo_eff[r] && lvl.fv[r] <= lvl.up_eff[r])
+        };
+        if free_ok {
+            ok = true;
+            rep.status = LcpStatus::Solved;
+            rep.iterations = 0;
+            let mut resid = 0.0f64;
+            for r in 0..lvl.rows {
+                let free = !lvl.dependent[r] && lvl.lower[r] != lvl.upper[r];
+                rep.active[r] = if free {
+                    ActiveBound::Free
+                } else {
+                    ActiveBound::Fixed
+                };
+                if lvl.motion[r] {
+                    resid = resid.max(lvl.w[r].abs());
+                }
+            }
+            rep.bound_rows = 0;
+            rep.max_residual = resid;
+        } else {
+            let problem = LcpProblem::new(&lvl.os.lambda_inv, &lvl.os.bias, &lvl.xdd)
+                .with_bounds(&lvl.lo_eff, &lvl.up_eff);
+            match lvl.lcp.solve(&problem) {
+                Ok(sol) => {
+                    ok = sol.status.is_solved();
+                    rep.status = sol.status;
+                    rep.iterations = sol.iterations;
+                    lvl.fv.copy_from(&sol.f);
+                    let mut bound = 0;
+                    let mut resid = 0.0f64;
+                    for r in 0..lvl.rows {
+                        rep.active[r] = sol.active[r];
+                        if lvl.motion[r] {
+                            resid = resid.max(sol.w[r].abs());
+                            if !lvl.dependent[r]
+                                && matches!(sol.active[r], ActiveBound::Lower | ActiveBound::Upper)
+                            {
+                                bound += 1;
+                            }
+                        }
+                    }
+                    rep.bound_rows = bound;
+                    rep.max_residual = resid;
+                }
+                Err(_) => {
+                    // Sizes and bounds are checked at build: a rejection here means
+                    // non-finite data (overflowing gains or targets).
+                    rep.status = LcpStatus::NotConvex;
+                    rep.iterations = 0;
+                    rep.time_ns = elapsed(t0);
+                    return None;
+                }
+            }
+        }
+        rep.dependent_rows = dependent;
+        // Force objectives are added to f_v after the LCP (paper III-A).
+        for t in self.tasks.iter().filter(|t| t.level == k && t.enabled) {
+            for (i, &s) in t.select.iter().enumerate() {
+                lvl.fv[t.row0 + i] += t.force[s];
+            }
+        }
+        self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);
+        rep.time_ns = elapsed(t0);
+        if lvl.fv.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        Some(ok)
+    }
+}
+
+/// Finds the level's rows that depend linearly on others (singular Λ⁻¹) by a diagonally
+/// pivoted Cholesky factorization of the row-scaled Λ⁻¹, and sets the effective bounds: the
+/// task bounds, or `L = U = 0` for dependent rows. Returns the number of dependent rows.
+fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
+    let n = lvl.rows;
+    let a = &lvl.os.lambda_inv;
+    let max_diag = (0..n).fold(0.0f64, |m, i| m.max(a[(i, i)]));
+    lvl.order.clear();
+    for i in 0..n {
+        lvl.dependent[i] = false;
+        let fixed = lvl.lower[i] == lvl.upper[i];
+        if fixed {
+            continue;
+        }
+        if a[(i, i)].is_nan() || a[(i, i)] <= weak * max_diag {
+            // A row of J that moves nothing (or nearly): no force can act on it.
+            lvl.dependent[i] = true;
+            continue;
+        }
+        lvl.order.push(i);
+        lvl.resid[i] = 1.0;
+    }
+    // Pivoted Cholesky on M = D^{-1/2} Λ⁻¹ D^{-1/2}; column `step` of L stored at chol[step*n..],
+    // the row scales 1/√Λ⁻¹_ii in lo_eff (overwritten below).
+    let m = lvl.order.len();
+    for &i in &lvl.order {
+        lvl.scale[i] = 1.0 / a[(i, i)].sqrt();
+    }
+    let mut step = 0;
+    while step < m {
+        // Largest residual pivot among the rows not yet chosen (order[step..]).
+        let (mut best, mut best_r) = (step, -1.0);
+        for (pos, &i) in lvl.order.iter().enumerate().skip(step) {
+            if lvl.resid[i] > best_r {
+                best_r = lvl.resid[i];
+                best = pos;
+            }
+        }
+        if best_r <= tol {
+            for &i in &lvl.order[step..] {
+                lvl.dependent[i] = true;
+            }
+            break;
+        }
+        lvl.order.swap(step, best);
+        let p = lvl.order[step];
+        let sp = lvl.scale[p];
+        let inv_lpp = 1.0 / best_r.sqrt();
+        for pos in step + 1..m {
+            let i = lvl.order[pos];
+            let mut x = a[(i, p)] * lvl.scale[i] * sp;
+            for s in 0..step {
+                x -= lvl.chol[s * n + i] * lvl.chol[s * n + p];
+            }
+            let l = x * inv_lpp;
+            lvl.chol[step * n + i] = l;
+            lvl.resid[i] -= l * l;
+        }
+        lvl.chol[step * n + p] = 1.0 / inv_lpp;
+        step += 1;
+    }
+    lvl.rank = step;
+    let mut count = 0;
+    for i in 0..n {
+        if lvl.dependent[i] {
+            lvl.lo_eff[i] = 0.0;
+            lvl.up_eff[i] = 0.0;
+            count += 1;
+        } else {
+            lvl.lo_eff[i] = lvl.lower[i];
+            lvl.up_eff[i] = lvl.upper[i];
+        }
+    }
+    count
+}
+
+/// Solves `Λ⁻¹ f = ẍ − c` on the kept rows with the pivoted factors of
+/// [`find_dependent_rows`] (`M = S Λ⁻¹ S = L Lᵀ`, `f = S z`, `M z = S (ẍ − c)`), the other rows'
+/// force zero; then `w = Λ⁻¹ f + c − ẍ`.
+fn solve_free(lvl: &mut LevelState) {
+    let n = lvl.rows;
+    let m = lvl.rank;
+    lvl.fv.fill(0.0);
+    for s in 0..m {
+        let p = lvl.order[s];
+        let mut y = lvl.scale[p] * (lvl.xdd[p] - lvl.os.bias[p]);
+        for t in 0..s {
+            y -= lvl.chol[t * n + p] * lvl.y[t];
+        }
+        lvl.y[s] = y / lvl.chol[s * n + p];
+    }
+    for s in (0..m).rev() {
+        let p = lvl.order[s];
+        let mut z = lvl.y[s];
+        for t in s + 1..m {
+            z -= lvl.chol[s * n + lvl.order[t]] * lvl.y[t];
+        }
+        lvl.y[s] = z / lvl.chol[s * n + p];
+        lvl.fv[p] = lvl.scale[p] * lvl.y[s];
+    }
+    for r in 0..n {
+        let mut w = lvl.os.bias[r] - lvl.xdd[r];
+        for k in 0..n {
+            w += lvl.os.lambda_inv[(r, k)] * lvl.fv[k];
+        }
+        lvl.w[r] = w;
+    }
+}

@@ -1,0 +1,37 @@
+//! Eq. 3-4: a task's force bounds as its rows' LCP bounds, and its motion objective as the
+//! target accelerations of its rows.
+
+use crate::state::{LevelState, ObjKind, TaskState};
+
+/// Eq. 3-4: the motion objective as target accelerations of the selected rows.
+pub(super) fn target_acceleration(t: &TaskState, lvl: &mut LevelState) {
+    for (i, &s) in t.select.iter().enumerate() {
+        let r = t.row0 + i;
+        lvl.xdd[r] = match t.objective {
+            ObjKind::None => 0.0,
+            ObjKind::Acceleration => t.target_acc[s],
+            ObjKind::Velocity => t.target_acc[s] + t.kd[s] * (t.target_vel[s] - t.xd[s]),
+            ObjKind::Gains => {
+                t.target_acc[s] + t.kp[s] * t.err[s] + t.kd[s] * (t.target_vel[s] - t.xd[s])
+            }
+        };
+    }
+}
+
+/// Eq. 3: the bounds of a task's rows in its level: the task's force bounds while it has a
+/// motion objective and is enabled, else `L = U = 0` (no force acts on the row).
+pub(super) fn set_row_bounds(t: &TaskState, lvl: &mut LevelState) {
+    let moving = t.objective != ObjKind::None && t.enabled;
+    for (i, &s) in t.select.iter().enumerate() {
+        let r = t.row0 + i;
+        lvl.motion[r] = moving;
+        lvl.lower[r] = if moving { t.lower[s] } else { 0.0 };
+        lvl.upper[r] = if moving { t.upper[s] } else { 0.0 };
+    }
+}
+
+/// Whether any moving row of the level has a finite bound (else the direct solve is final).
+pub(super) fn update_finite_bounds(lvl: &mut LevelState) {
+    lvl.finite_bounds = (0..lvl.rows)
+        .any(|r| lvl.motion[r] && (lvl.lower[r].is_finite() || lvl.upper[r].is_finite()));
+}
