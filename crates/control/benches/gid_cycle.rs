@@ -6,12 +6,19 @@
 //!   the box LCP only when a bound binds);
 //! - `gid_cycle/mobile21_interaction_always_lcp`: every level through the box LCP.
 //!
-//! Then prints the time split measured by the controller's own stage timers.
+//! - `gid_cycle/mobile21_rnea`, `gid_cycle/mobile21_crba`: RNEA and CRBA of the controller's
+//!   own model on the same states (the yardstick of issue 16: cycle ≤ 3 × (RNEA + CRBA)).
+//!
+//! Then prints the time split measured by the controller's own stage timers, and the cycle's
+//! ratio to RNEA + CRBA from medians of interleaved batches (robust to a shared machine: all
+//! three are timed in the same seconds).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use gid_control::robot::{InteractionGains, Robot};
 use gid_control::{Controller, Settings};
-use gid_rbd::Rng;
+use std::time::Instant;
+
+use gid_rbd::{crba, rnea, Data, Rng};
 
 fn controller(robot: &Robot, q0: &[f64], always_lcp: bool) -> Controller {
     let (mut b, _) = robot.interaction_builder(&InteractionGains::default());
@@ -52,7 +59,68 @@ fn bench(c: &mut Criterion) {
             })
         });
         split(name, &mut ctrl, &states);
+        ratio(name, &mut ctrl, &states);
     }
+    let model = robot.model.clone();
+    let mut data = Data::new(&model);
+    let acc: Vec<Vec<f64>> = (0..states.len())
+        .map(|_| rng.vector(nv, -1.0, 1.0))
+        .collect();
+    let mut k = 0;
+    c.bench_function("gid_cycle/mobile21_rnea", |b| {
+        b.iter(|| {
+            let (q, v) = &states[k % states.len()];
+            let a = &acc[k % states.len()];
+            k += 1;
+            black_box(rnea(&model, &mut data, black_box(q), black_box(v), black_box(a))[0]);
+        })
+    });
+    c.bench_function("gid_cycle/mobile21_crba", |b| {
+        b.iter(|| {
+            let (q, _) = &states[k % states.len()];
+            k += 1;
+            black_box(crba(&model, &mut data, black_box(q))[(0, 0)]);
+        })
+    });
+}
+
+/// Median per-call times of the cycle, RNEA and CRBA of the controller's model, each call
+/// timed alone and the three interleaved state by state (so that a busy machine slows all
+/// three alike and a preemption spoils single samples, not the medians), and the cycle's ratio
+/// to RNEA + CRBA.
+fn ratio(name: &str, ctrl: &mut Controller, states: &[(Vec<f64>, Vec<f64>)]) {
+    let model = ctrl.model().clone();
+    let mut data = Data::new(&model);
+    let mut rng = Rng::new(7);
+    let acc: Vec<Vec<f64>> = (0..states.len())
+        .map(|_| rng.vector(model.nv, -1.0, 1.0))
+        .collect();
+    let rounds = 300;
+    let mut t = [Vec::new(), Vec::new(), Vec::new()];
+    for _ in 0..rounds {
+        for ((q, v), a) in states.iter().zip(&acc) {
+            let t0 = Instant::now();
+            black_box(ctrl.compute(black_box(q), black_box(v)).unwrap().tau[0]);
+            let t1 = Instant::now();
+            black_box(rnea(&model, &mut data, black_box(q), black_box(v), black_box(a))[0]);
+            let t2 = Instant::now();
+            black_box(crba(&model, &mut data, black_box(q))[(0, 0)]);
+            let t3 = Instant::now();
+            t[0].push((t1 - t0).as_nanos() as f64);
+            t[1].push((t2 - t1).as_nanos() as f64);
+            t[2].push((t3 - t2).as_nanos() as f64);
+        }
+    }
+    let med = |x: &mut Vec<f64>| {
+        x.sort_by(f64::total_cmp);
+        x[x.len() / 2] / 1000.0
+    };
+    let [mut a, mut b, mut c] = t;
+    let (cy, rn, cr) = (med(&mut a), med(&mut b), med(&mut c));
+    println!(
+        "{name} interleaved per-call medians (µs): cycle {cy:.2} | RNEA {rn:.2} | CRBA {cr:.2} | cycle / (RNEA + CRBA) = {:.2}",
+        cy / (rn + cr)
+    );
 }
 
 /// Mean stage times over many cycles, from the controller's own timers.

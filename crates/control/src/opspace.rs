@@ -11,12 +11,36 @@
 use gid_rbd::{solve_mass_matrix, Data, Model, NO_DOF};
 use nalgebra::{DMatrix, DVector};
 
+/// How the entry `Λ⁻¹_rs` is summed: over a common prefix of both rows' packed columns (two
+/// ancestor chains share exactly the chain of their deepest common DOF, which is a prefix of
+/// each in ascending order), or over an explicit list of position pairs (a points task's union
+/// of chains).
+#[derive(Clone, Copy, Debug)]
+enum PairDot {
+    Prefix(usize),
+    List(usize, usize),
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct OpSpace {
-    /// `Yᵀ`, nv × rows, zero outside each column's support.
-    yt: DMatrix<f64>,
     /// Each row's support, DOFs ascending.
     support: Vec<Vec<usize>>,
+    /// Start of row `r`'s packed column of `Yᵀ` (its support's entries, in support order) in
+    /// `packed`; `start[rows]` is the total length.
+    start: Vec<usize>,
+    /// The packed columns of `Yᵀ`.
+    packed: Vec<f64>,
+    /// Per row and support position `i`: the range of `sweep` that pushes entry `i` to its
+    /// ancestors (`sweep_start[start[r] + i]..sweep_start[start[r] + i + 1]`).
+    sweep_start: Vec<usize>,
+    /// `(position of the ancestor in the row's support, index of L[i, ancestor] in the
+    /// column-major nv × nv storage)`, nearest ancestor first.
+    sweep: Vec<(usize, usize)>,
+    /// For `r ≥ s`, entry `r (r + 1) / 2 + s`: how `Λ⁻¹_rs` is summed, with the row whose
+    /// support is shorter (`r` on ties) first in `pair_pos`.
+    pairs: Vec<PairDot>,
+    /// Position pairs `(in the shorter row, in the other)` of [`PairDot::List`].
+    pair_pos: Vec<(usize, usize)>,
     x: DVector<f64>,
     /// `Λ⁻¹`, rows × rows.
     pub(crate) lambda_inv: DMatrix<f64>,
@@ -25,11 +49,66 @@ pub(crate) struct OpSpace {
 }
 
 impl OpSpace {
-    pub(crate) fn new(nv: usize, support: Vec<Vec<usize>>) -> OpSpace {
+    /// The level's operational space for rows with the given supports (ancestor-closed DOF
+    /// sets, ascending).
+    pub(crate) fn new(model: &Model, support: Vec<Vec<usize>>) -> OpSpace {
+        let nv = model.nv;
         let rows = support.len();
+        let mut start = Vec::with_capacity(rows + 1);
+        let mut sweep_start = Vec::new();
+        let mut sweep = Vec::new();
+        let mut total = 0;
+        for sup in &support {
+            start.push(total);
+            total += sup.len();
+            for &i in sup {
+                sweep_start.push(sweep.len());
+                let mut j = model.dof_parent[i];
+                while j != NO_DOF {
+                    let pos = sup.binary_search(&j).expect("supports are ancestor-closed");
+                    sweep.push((pos, i + j * nv));
+                    j = model.dof_parent[j];
+                }
+            }
+        }
+        start.push(total);
+        sweep_start.push(sweep.len());
+        let mut pairs = Vec::with_capacity(rows * (rows + 1) / 2);
+        let mut pair_pos = Vec::new();
+        for r in 0..rows {
+            for s in 0..=r {
+                let (a, b) = if support[r].len() <= support[s].len() {
+                    (r, s)
+                } else {
+                    (s, r)
+                };
+                let (sa, sb) = (&support[a], &support[b]);
+                let common: Vec<(usize, usize)> = sa
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(pa, k)| sb.binary_search(k).ok().map(|pb| (pa, pb)))
+                    .collect();
+                if common
+                    .iter()
+                    .enumerate()
+                    .all(|(m, &(pa, pb))| pa == m && pb == m)
+                {
+                    pairs.push(PairDot::Prefix(common.len()));
+                } else {
+                    let first = pair_pos.len();
+                    pair_pos.extend(common);
+                    pairs.push(PairDot::List(first, pair_pos.len()));
+                }
+            }
+        }
         OpSpace {
-            yt: DMatrix::zeros(nv, rows),
             support,
+            start,
+            packed: vec![0.0; total],
+            sweep_start,
+            sweep,
+            pairs,
+            pair_pos,
             x: DVector::zeros(nv),
             lambda_inv: DMatrix::zeros(rows, rows),
             bias: DVector::zeros(rows),
@@ -38,55 +117,70 @@ impl OpSpace {
 
     /// `Λ⁻¹` from the level's Jacobian `jac` (rows × nv) and `data.ltdl` (factorized);
     /// `dinv_sqrt[k] = 1/√D_k`.
+    ///
+    /// Each column of `Yᵀ` lives packed on its support: the sweep `x ← L⁻ᵀ x` pushes each
+    /// entry to its ancestors (leaves to root), and each `Λ⁻¹_rs` is a dot product over the
+    /// supports' common part. The operations, and their order, are those of the dense sweep
+    /// and of the sum over the shorter support (the terms left out are exact zeros).
     pub(crate) fn inverse_inertia(
         &mut self,
-        model: &Model,
+        _model: &Model,
         data: &Data,
         jac: &DMatrix<f64>,
         dinv_sqrt: &[f64],
     ) {
-        let l = &data.ltdl;
-        let lambda = &model.dof_parent;
+        let l = data.ltdl.as_slice();
         let rows = self.support.len();
+        let nr = jac.nrows();
+        let jac = jac.as_slice();
         for r in 0..rows {
             let sup = &self.support[r];
-            let mut col = self.yt.column_mut(r);
-            for &k in sup {
-                col[k] = jac[(r, k)];
+            let base = self.start[r];
+            let col = &mut self.packed[base..base + sup.len()];
+            for (p, &k) in sup.iter().enumerate() {
+                col[p] = jac[r + k * nr];
             }
-            // x ← L⁻ᵀ x: leaves to root, each entry pushed to its ancestors.
-            for &i in sup.iter().rev() {
-                let xi = col[i];
+            for p in (0..sup.len()).rev() {
+                let xi = col[p];
                 if xi == 0.0 {
                     continue;
                 }
-                let mut j = lambda[i];
-                while j != NO_DOF {
-                    col[j] -= l[(i, j)] * xi;
-                    j = lambda[j];
+                let range = self.sweep_start[base + p]..self.sweep_start[base + p + 1];
+                for &(pos, li) in &self.sweep[range] {
+                    col[pos] -= l[li] * xi;
                 }
             }
-            for &k in sup {
-                col[k] *= dinv_sqrt[k];
+            for (p, &k) in sup.iter().enumerate() {
+                col[p] *= dinv_sqrt[k];
             }
         }
+        let lam = self.lambda_inv.as_mut_slice();
+        let mut idx = 0;
         for r in 0..rows {
             for s in 0..=r {
-                // Each column is zero outside its support: the shorter support bounds the
-                // common part.
                 let (a, b) = if self.support[r].len() <= self.support[s].len() {
                     (r, s)
                 } else {
                     (s, r)
                 };
-                let ca = self.yt.column(a);
-                let cb = self.yt.column(b);
+                let ca = &self.packed[self.start[a]..self.start[a + 1]];
+                let cb = &self.packed[self.start[b]..self.start[b + 1]];
                 let mut acc = 0.0;
-                for &k in &self.support[a] {
-                    acc += ca[k] * cb[k];
+                match self.pairs[idx] {
+                    PairDot::Prefix(m) => {
+                        for (x, y) in ca[..m].iter().zip(&cb[..m]) {
+                            acc += x * y;
+                        }
+                    }
+                    PairDot::List(from, to) => {
+                        for &(pa, pb) in &self.pair_pos[from..to] {
+                            acc += ca[pa] * cb[pb];
+                        }
+                    }
                 }
-                self.lambda_inv[(r, s)] = acc;
-                self.lambda_inv[(s, r)] = acc;
+                idx += 1;
+                lam[r + s * rows] = acc;
+                lam[s + r * rows] = acc;
             }
         }
     }
@@ -102,10 +196,13 @@ impl OpSpace {
     ) {
         self.x.as_mut_slice().copy_from_slice(f);
         solve_mass_matrix(model, data, self.x.as_mut_slice());
+        let nr = jac.nrows();
+        let jac = jac.as_slice();
+        let x = self.x.as_slice();
         for (r, sup) in self.support.iter().enumerate() {
             let mut acc = jdot[r];
             for &k in sup {
-                acc += jac[(r, k)] * self.x[k];
+                acc += jac[r + k * nr] * x[k];
             }
             self.bias[r] = acc;
         }

@@ -59,6 +59,14 @@ impl WorldInertia {
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     forward_kinematics(model, data, q);
     fill_joint_jacobians(model, data);
+    crba_from_kinematics(model, data)
+}
+
+/// [`crba`] without its kinematics: the body placements `data.o_m_i` and the joint Jacobian
+/// columns `data.joint_jacobian` must already be those of the configuration (e.g. from
+/// `forward_kinematics_with` and `fill_joint_jacobians` earlier in the same cycle). Same
+/// result, bit for bit, as [`crba`] at that configuration.
+pub fn crba_from_kinematics<'d>(model: &Model, data: &'d mut Data) -> &'d DMatrix<f64> {
     let nb = model.nbodies();
     // Composite inertias in world axes, leaves to root.
     for i in 1..nb {

@@ -33,7 +33,7 @@ pub use com::{
     jacobian_center_of_mass, kinetic_energy, potential_energy,
 };
 pub use config::{difference, integrate, neutral, normalize, random_configuration, Rng};
-pub use crba::{crba, factorize_mass_matrix, solve_mass_matrix};
+pub use crba::{crba, crba_from_kinematics, factorize_mass_matrix, solve_mass_matrix};
 pub use data::Data;
 pub use error::{check_vector, Location, ModelError, StateError};
 pub use jacobian::{

@@ -224,7 +224,7 @@ impl Controller {
                 up_eff: DVector::zeros(rows),
                 motion: vec![false; rows],
                 finite_bounds: false,
-                os: OpSpace::new(nv, vec![Vec::new(); rows]),
+                os: OpSpace::new(&model, Vec::new()),
                 lcp: BoxLcp::with_settings(rows, settings.lcp)?,
                 fv: DVector::zeros(rows),
                 chol: vec![0.0; rows * rows],
@@ -258,7 +258,7 @@ impl Controller {
                 }
             }
             update_finite_bounds(&mut lvl);
-            lvl.os = OpSpace::new(nv, support);
+            lvl.os = OpSpace::new(&model, support);
             levels.push(lvl);
         }
 

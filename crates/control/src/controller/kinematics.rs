@@ -198,9 +198,7 @@ fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut 
     for (i, &s) in t.select.iter().enumerate() {
         let r = t.row0 + i;
         let dof = row_dof(model, t, s);
-        for k in 0..model.nv {
-            lvl.jac[(r, k)] = 0.0;
-        }
+        // The rest of the row is zero from the build, and nothing else writes it.
         lvl.jac[(r, dof)] = 1.0;
         lvl.jdot[r] = 0.0;
     }

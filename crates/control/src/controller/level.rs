@@ -122,8 +122,9 @@ impl Controller {
 /// task bounds, or `L = U = 0` for dependent rows. Returns the number of dependent rows.
 fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
     let n = lvl.rows;
-    let a = &lvl.os.lambda_inv;
-    let max_diag = (0..n).fold(0.0f64, |m, i| m.max(a[(i, i)]));
+    // Column-major n × n (symmetric).
+    let a = lvl.os.lambda_inv.as_slice();
+    let max_diag = (0..n).fold(0.0f64, |m, i| m.max(a[i + i * n]));
     lvl.order.clear();
     for i in 0..n {
         lvl.dependent[i] = false;
@@ -131,7 +132,7 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
         if fixed {
             continue;
         }
-        if a[(i, i)].is_nan() || a[(i, i)] <= weak * max_diag {
+        if a[i + i * n].is_nan() || a[i + i * n] <= weak * max_diag {
             // A row of J that moves nothing (or nearly): no force can act on it.
             lvl.dependent[i] = true;
             continue;
@@ -139,11 +140,12 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
         lvl.order.push(i);
         lvl.resid[i] = 1.0;
     }
-    // Pivoted Cholesky on M = D^{-1/2} Λ⁻¹ D^{-1/2}; column `step` of L stored at chol[step*n..],
-    // the row scales 1/√Λ⁻¹_ii in lo_eff (overwritten below).
+    // Pivoted Cholesky on M = D^{-1/2} Λ⁻¹ D^{-1/2}, with the row scales 1/√Λ⁻¹_ii in `scale`;
+    // L[i, step] (row i of M, pivot step) stored at chol[i*n + step], so that each update is a
+    // contiguous dot product.
     let m = lvl.order.len();
     for &i in &lvl.order {
-        lvl.scale[i] = 1.0 / a[(i, i)].sqrt();
+        lvl.scale[i] = 1.0 / a[i + i * n].sqrt();
     }
     let mut step = 0;
     while step < m {
@@ -167,15 +169,19 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
         let inv_lpp = 1.0 / best_r.sqrt();
         for pos in step + 1..m {
             let i = lvl.order[pos];
-            let mut x = a[(i, p)] * lvl.scale[i] * sp;
-            for s in 0..step {
-                x -= lvl.chol[s * n + i] * lvl.chol[s * n + p];
+            let mut x = a[i + p * n] * lvl.scale[i] * sp;
+            let (li, lp) = (
+                &lvl.chol[i * n..i * n + step],
+                &lvl.chol[p * n..p * n + step],
+            );
+            for (u, v) in li.iter().zip(lp) {
+                x -= u * v;
             }
             let l = x * inv_lpp;
-            lvl.chol[step * n + i] = l;
+            lvl.chol[i * n + step] = l;
             lvl.resid[i] -= l * l;
         }
-        lvl.chol[step * n + p] = 1.0 / inv_lpp;
+        lvl.chol[p * n + step] = 1.0 / inv_lpp;
         step += 1;
     }
     lvl.rank = step;
@@ -203,24 +209,26 @@ fn solve_free(lvl: &mut LevelState) {
     for s in 0..m {
         let p = lvl.order[s];
         let mut y = lvl.scale[p] * (lvl.xdd[p] - lvl.os.bias[p]);
-        for t in 0..s {
-            y -= lvl.chol[t * n + p] * lvl.y[t];
+        for (l, yt) in lvl.chol[p * n..p * n + s].iter().zip(&lvl.y[..s]) {
+            y -= l * yt;
         }
-        lvl.y[s] = y / lvl.chol[s * n + p];
+        lvl.y[s] = y / lvl.chol[p * n + s];
     }
     for s in (0..m).rev() {
         let p = lvl.order[s];
         let mut z = lvl.y[s];
         for t in s + 1..m {
-            z -= lvl.chol[s * n + lvl.order[t]] * lvl.y[t];
+            z -= lvl.chol[lvl.order[t] * n + s] * lvl.y[t];
         }
-        lvl.y[s] = z / lvl.chol[s * n + p];
+        lvl.y[s] = z / lvl.chol[p * n + s];
         lvl.fv[p] = lvl.scale[p] * lvl.y[s];
     }
+    // Row r of the symmetric Λ⁻¹ is its column r, contiguous.
+    let lam = lvl.os.lambda_inv.as_slice();
     for r in 0..n {
         let mut w = lvl.os.bias[r] - lvl.xdd[r];
-        for k in 0..n {
-            w += lvl.os.lambda_inv[(r, k)] * lvl.fv[k];
+        for (a, f) in lam[r * n..(r + 1) * n].iter().zip(lvl.fv.iter()) {
+            w += a * f;
         }
         lvl.w[r] = w;
     }

@@ -11,7 +11,8 @@
 use std::time::Instant;
 
 use gid_rbd::{
-    check_state, crba, factorize_mass_matrix, gravity, nonlinear_effects, Data, Force, Model,
+    check_state, crba_from_kinematics, factorize_mass_matrix, gravity, nonlinear_effects, Data,
+    Force, Model,
 };
 use nalgebra::{DVector, Matrix6xX};
 
@@ -154,7 +155,8 @@ impl Controller {
         self.output.report.timings.kinematics_ns = (t_kin - t_start).as_nanos() as u64;
 
         // 2. Dynamics: H (armature on the diagonal), its Lᵀ D L factors, b, τ₀.
-        crba(&self.model, &mut self.data, q);
+        // The placements and joint Jacobian columns are those the kinematics just computed.
+        crba_from_kinematics(&self.model, &mut self.data);
         if !factorize_mass_matrix(&self.model, &mut self.data) {
             self.safe_output(q, v, SafeReason::SingularMassMatrix);
             self.output.report.timings.total_ns = elapsed(t_start);
