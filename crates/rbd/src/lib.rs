@@ -47,7 +47,9 @@ pub use kinematics::{
 };
 pub use model::{check_inertia, Frame, FrameKind, Joint, Model, ModelBuilder, NO_DOF};
 pub use osim::OperationalSpace;
-pub use rnea::{gravity, nonlinear_effects, rnea, rnea_with_forces};
+pub use rnea::{
+    gravity, nonlinear_effects, nonlinear_effects_from_kinematics, rnea, rnea_with_forces,
+};
 pub use spatial::{Force, Inertia, Motion, Se3};
 pub use urdf::{parse_urdf, read_urdf_file, BaseKind, Collision, Shape, UrdfModel, UrdfOptions};
 

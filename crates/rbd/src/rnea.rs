@@ -24,7 +24,7 @@ pub fn rnea<'d>(
     v: &[f64],
     a: &[f64],
 ) -> &'d DVector<f64> {
-    pass(model, data, q, Some(v), Some(a), None, true, Out::Tau);
+    pass(model, data, Some(q), Some(v), Some(a), None, true, Out::Tau);
     &data.tau
 }
 
@@ -38,13 +38,22 @@ pub fn rnea_with_forces<'d>(
     a: &[f64],
     fext: &[Force],
 ) -> &'d DVector<f64> {
-    pass(model, data, q, Some(v), Some(a), Some(fext), true, Out::Tau);
+    pass(
+        model,
+        data,
+        Some(q),
+        Some(v),
+        Some(a),
+        Some(fext),
+        true,
+        Out::Tau,
+    );
     &data.tau
 }
 
 /// The generalized gravity `g(q)` (`data.g`).
 pub fn gravity<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DVector<f64> {
-    pass(model, data, q, None, None, None, true, Out::Gravity);
+    pass(model, data, Some(q), None, None, None, true, Out::Gravity);
     &data.g
 }
 
@@ -55,21 +64,33 @@ pub fn nonlinear_effects<'d>(
     q: &[f64],
     v: &[f64],
 ) -> &'d DVector<f64> {
-    pass(model, data, q, Some(v), None, None, true, Out::Nle);
+    pass(model, data, Some(q), Some(v), None, None, true, Out::Nle);
+    &data.nle
+}
+
+/// [`nonlinear_effects`] without its kinematics: the joint placements `data.li_m_i` (and
+/// `data.o_m_i`) must already be those of the configuration (e.g. from `forward_kinematics_with`
+/// earlier in the same cycle). Same result, bit for bit, as [`nonlinear_effects`] there.
+pub fn nonlinear_effects_from_kinematics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    v: &[f64],
+) -> &'d DVector<f64> {
+    pass(model, data, None, Some(v), None, None, true, Out::Nle);
     &data.nle
 }
 
 /// RNEA without gravity and with `a = 0`: leaves in `data.f[0]` the total rate of change of
 /// momentum about the world origin, world coordinates (used by the centroidal bias).
 pub(crate) fn velocity_forces(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
-    pass(model, data, q, Some(v), None, None, false, Out::Nle);
+    pass(model, data, Some(q), Some(v), None, None, false, Out::Nle);
 }
 
 #[allow(clippy::too_many_arguments)]
 fn pass(
     model: &Model,
     data: &mut Data,
-    q: &[f64],
+    q: Option<&[f64]>,
     v: Option<&[f64]>,
     a: Option<&[f64]>,
     fext: Option<&[Force]>,
@@ -87,10 +108,17 @@ fn pass(
     for i in 1..nb {
         let j = &model.joints[i];
         let (iq, iv, nv) = (j.q_index, j.v_index, j.nv());
-        let li = j.placement.compose(&j.kind.transform(&q[iq..iq + j.nq()]));
         let p = model.parents[i];
-        data.li_m_i[i] = li;
-        data.o_m_i[i] = data.o_m_i[p].compose(&li);
+        let li = match q {
+            Some(q) => {
+                let li = j.placement.compose(&j.kind.transform(&q[iq..iq + j.nq()]));
+                data.li_m_i[i] = li;
+                data.o_m_i[i] = data.o_m_i[p].compose(&li);
+                li
+            }
+            // The placements are current (computed from the same q earlier).
+            None => data.li_m_i[i],
+        };
         let mut ai = li.inv_act_motion(&data.a[p]);
         let vi = match v {
             Some(v) => {

@@ -11,8 +11,8 @@
 use std::time::Instant;
 
 use gid_rbd::{
-    check_state, crba_from_kinematics, factorize_mass_matrix, gravity, nonlinear_effects, Data,
-    Force, Model,
+    check_state, crba_from_kinematics, factorize_mass_matrix, gravity,
+    nonlinear_effects_from_kinematics, Data, Force, Model,
 };
 use nalgebra::{DVector, Matrix6xX};
 
@@ -165,8 +165,11 @@ impl Controller {
         for k in 0..self.model.nv {
             self.dinv_sqrt[k] = 1.0 / self.data.ltdl[(k, k)].sqrt();
         }
-        self.b
-            .copy_from(nonlinear_effects(&self.model, &mut self.data, q, v));
+        self.b.copy_from(nonlinear_effects_from_kinematics(
+            &self.model,
+            &mut self.data,
+            v,
+        ));
         match self.settings.compensation {
             Compensation::None => self.tau.fill(0.0),
             Compensation::Full => self.tau.copy_from(&self.b),
