@@ -30,8 +30,10 @@ use gid_rbd::{random_configuration, BaseKind, Rng, Se3};
 use nalgebra::Vector3;
 
 /// Tolerance of the comparison, relative to the largest entry of each recorded vector.
-/// `0.0` demands bit equality (the pure refactor of `controller.rs` into modules changed no
-/// arithmetic).
+/// `0.0` demands bit equality: the split of `controller.rs` into modules and the speed-ups after
+/// it (packed supports, contiguous factors, kinematics reused by CRBA and RNEA) keep every
+/// operation and its order. A speed-up that reorders arithmetic may relax this to `1e-12`,
+/// saying why here.
 const REL_TOL: f64 = 0.0;
 
 const FIXTURE: &str = concat!(
