@@ -1,5 +1,7 @@
 //! Once `Data` exists, no algorithm allocates: counted by a global allocator around one pass of
-//! every per-cycle algorithm on the robot of the paper. (One test function in this binary, so no
+//! every per-cycle algorithm on the robot of the paper with each base kind (the wheel-equivalent
+//! planar joint, a fixed base, a free floating base: each has its own joint code in every
+//! algorithm), and on the free-floating humanoid. (One test function in this binary, so no
 //! other test thread allocates while counting.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -35,51 +37,114 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn algorithms_do_not_allocate() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/mobile21.urdf");
-    let opts = UrdfOptions {
-        base: BaseKind::Planar,
-        locked_joints: vec!["l_wheel_joint".into(), "r_wheel_joint".into()],
-    };
-    let model = Model::from_urdf_file(path, &opts).unwrap();
-    let mut data = Data::new(&model);
+    // The counter sees allocations (so a zero below means something).
+    ON.store(true, Ordering::SeqCst);
+    drop(std::hint::black_box(vec![1u8; 16]));
+    ON.store(false, Ordering::SeqCst);
+    assert_eq!(COUNT.swap(0, Ordering::SeqCst), 1, "the counter must count");
+
+    let robots = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
+    let cases = [
+        (
+            "mobile21.urdf",
+            BaseKind::Planar,
+            true,
+            ["head", "l_hand", "r_hand"],
+        ),
+        (
+            "mobile21.urdf",
+            BaseKind::Fixed,
+            false,
+            ["head", "l_hand", "r_hand"],
+        ),
+        (
+            "mobile21.urdf",
+            BaseKind::Free,
+            false,
+            ["head", "l_hand", "r_hand"],
+        ),
+        (
+            "humanoid38.urdf",
+            BaseKind::Free,
+            false,
+            ["left_sole", "right_sole", "left_hand_tool"],
+        ),
+    ];
+    for (file, base, lock_wheels, frame_names) in cases {
+        let opts = UrdfOptions {
+            base,
+            locked_joints: if lock_wheels {
+                vec!["l_wheel_joint".into(), "r_wheel_joint".into()]
+            } else {
+                vec![]
+            },
+        };
+        let model = Model::from_urdf_file(robots.join(file), &opts).unwrap();
+        let n = count_one_pass(&model, &frame_names);
+        assert_eq!(
+            n, 0,
+            "{file} ({base:?} base): {n} allocations inside the algorithms"
+        );
+    }
+}
+
+/// Allocations during one pass of every per-cycle algorithm (setup excluded).
+fn count_one_pass(model: &Model, frame_names: &[&str]) -> usize {
+    let mut data = Data::new(model);
     let mut rng = Rng::new(1);
-    let q = random_configuration(&model, &mut rng);
+    let q = random_configuration(model, &mut rng);
     let v = rng.vector(model.nv, -1.0, 1.0);
     let a = rng.vector(model.nv, -1.0, 1.0);
     let fext = vec![Force::zero(); model.nbodies()];
     let zero = vec![0.0; model.nv];
-    let frames: Vec<usize> = ["head", "l_hand", "r_hand"]
+    let frames: Vec<usize> = frame_names
         .iter()
         .map(|n| model.frame_id(n).unwrap())
         .collect();
     let mut jac = DMatrix::zeros(18, model.nv);
     let mut j6 = Matrix6xX::zeros(model.nv);
-    let mut os = OperationalSpace::new(&model, 18);
+    let mut os = OperationalSpace::new(model, 18);
     let mut x = vec![0.0; model.nv];
     let jdqd = vec![0.0; 18];
+    let mut q_out = vec![0.0; model.nq];
+    let mut dq = vec![0.0; model.nv];
 
+    COUNT.store(0, Ordering::SeqCst);
     ON.store(true, Ordering::SeqCst);
-    rnea(&model, &mut data, &q, &v, &a);
-    rnea_with_forces(&model, &mut data, &q, &v, &a, &fext);
-    gravity(&model, &mut data, &q);
-    nonlinear_effects(&model, &mut data, &q, &v);
-    aba(&model, &mut data, &q, &v, &a, Some(&fext));
-    crba(&model, &mut data, &q);
-    factorize_mass_matrix(&model, &mut data);
-    solve_mass_matrix(&model, &data, &mut x);
-    forward_kinematics_with(&model, &mut data, &q, &v, &zero);
-    update_frame_placements(&model, &mut data);
-    compute_joint_jacobians(&model, &mut data, &q);
+    rnea(model, &mut data, &q, &v, &a);
+    rnea_with_forces(model, &mut data, &q, &v, &a, &fext);
+    gravity(model, &mut data, &q);
+    nonlinear_effects(model, &mut data, &q, &v);
+    aba(model, &mut data, &q, &v, &a, Some(&fext));
+    aba(model, &mut data, &q, &v, &a, None);
+    crba(model, &mut data, &q);
+    factorize_mass_matrix(model, &mut data);
+    solve_mass_matrix(model, &data, &mut x);
+    forward_kinematics(model, &mut data, &q);
+    forward_kinematics_velocity(model, &mut data, &q, &v);
+    forward_kinematics_with(model, &mut data, &q, &v, &zero);
+    update_frame_placements(model, &mut data);
+    compute_joint_jacobians(model, &mut data, &q);
+    fill_joint_jacobians(model, &mut data);
     for (n, &f) in frames.iter().enumerate() {
         frame_jacobian(
-            &model,
+            model,
             &data,
             f,
             ReferenceFrame::LocalWorldAligned,
             &mut jac.fixed_rows_mut::<6>(6 * n),
         );
-        frame_jacobian(&model, &data, f, ReferenceFrame::Local, &mut j6);
+        frame_jacobian(model, &data, f, ReferenceFrame::Local, &mut j6);
         let fr = &model.frames[f];
+        body_point_jacobian(
+            model,
+            &data,
+            fr.body,
+            &fr.placement,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j6,
+        );
+        body_point_velocity(&data, fr.body, &fr.placement, ReferenceFrame::Local);
         body_point_bias_acceleration(
             &data,
             fr.body,
@@ -87,17 +152,17 @@ fn algorithms_do_not_allocate() {
             ReferenceFrame::LocalWorldAligned,
         );
     }
-    os.compute_inverse_inertia(&model, &data, &jac);
-    os.compute_bias(&model, &data, &jac, &a, &jdqd);
-    center_of_mass(&model, &mut data, &q);
-    jacobian_center_of_mass(&model, &mut data, &q);
-    centroidal_momentum_matrix(&model, &mut data, &q);
-    centroidal_momentum_bias(&model, &mut data, &q, &v);
-    centroidal_momentum(&model, &mut data, &q, &v);
+    os.compute_inverse_inertia(model, &data, &jac);
+    os.compute_bias(model, &data, &jac, &a, &jdqd);
+    center_of_mass(model, &mut data, &q);
+    jacobian_center_of_mass(model, &mut data, &q);
+    centroidal_momentum_matrix(model, &mut data, &q);
+    centroidal_momentum_bias(model, &mut data, &q, &v);
+    centroidal_momentum(model, &mut data, &q, &v);
+    kinetic_energy(model, &data);
+    potential_energy(model, &data);
+    integrate(model, &q, &v, &mut q_out);
+    difference(model, &q, &q_out, &mut dq);
     ON.store(false, Ordering::SeqCst);
-    assert_eq!(
-        COUNT.load(Ordering::SeqCst),
-        0,
-        "allocations inside the algorithms"
-    );
+    COUNT.load(Ordering::SeqCst)
 }
