@@ -4,7 +4,6 @@
 mod common;
 
 use common::*;
-use gid_control::contact::contact_violation;
 use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
 use gid_control::robot::Robot;
 use gid_control::{
@@ -13,6 +12,29 @@ use gid_control::{
 };
 use gid_rbd::{BaseKind, Force, Motion, ReferenceFrame, Se3};
 use nalgebra::{Matrix3, Vector3};
+
+/// The largest violation of eq. 10, written out here (not through the rows the QP is built
+/// from): `|F_x|, |F_y| ≤ μ_t F_z`, `F_z ≥ 0`, `|M_x| ≤ d_y F_z`, `|M_y| ≤ d_x F_z`,
+/// `|M_z| ≤ μ_r F_z`, and `F_z ≤ max` when given; `w = [M; F]` in the contact frame.
+/// The checks below allow 1e-9 N: the QP holds each row to 1e-10 of its norm (`QpSettings`'
+/// tolerance; rows of norm ≤ 1.2, d = 0 here), so 1e-9 is that with a margin for round-off.
+fn contact_violation(model: &ContactModel, min: f64, max: Option<f64>, w: &[f64]) -> f64 {
+    let ContactModel::Surface { mu_t, mu_r, dx, dy } = *model else {
+        panic!("surface contacts only")
+    };
+    let (mx, my, mz, fx, fy, fz) = (w[0], w[1], w[2], w[3], w[4], w[5]);
+    [
+        fx.abs() - mu_t * fz,
+        fy.abs() - mu_t * fz,
+        min - fz,
+        mx.abs() - dy * fz,
+        my.abs() - dx * fz,
+        mz.abs() - mu_r * fz,
+        max.map_or(f64::NEG_INFINITY, |m| fz - m),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
+}
 
 const FOOT: ContactModel = ContactModel::Surface {
     mu_t: 0.7,
@@ -68,9 +90,6 @@ fn humanoid_on_two_feet() {
         );
         assert!(w.lin.z > 100.0, "each foot carries weight: {}", w.lin.z);
     }
-    // Total normal force ≈ weight + M c̈_z (the CoM target asks for a small drop).
-    let fz: f64 = out.contact_wrenches_world.iter().map(|w| w.lin.z).sum();
-    assert!((fz - 90.7 * 9.81).abs() < 0.1 * 90.7 * 9.81, "Σ F_z = {fz}");
     // Forward dynamics with the real forces = forward dynamics with the virtual ones.
     let mut fext = vec![Force::zero(); model.nbodies()];
     for (c, name) in ["left_sole", "right_sole"].iter().enumerate() {
@@ -78,6 +97,33 @@ fn humanoid_on_two_feet() {
         fext[body] += pl.act_force(&out.contact_wrenches[c]);
     }
     let qdd_real = forward_dynamics(&model, &q, &v, out.tau.as_slice(), Some(&fext));
+    // Newton for the whole robot: the contact forces are the only external forces besides
+    // gravity, so Σ F = M (c̈ − g), with c̈ from second differences of the centre of mass along
+    // the motion q ⊕ (±h q̇ + h²/2 q̈) (exact to second order through the free joint's
+    // exponential), independent of the controller's CoM Jacobian and bias.
+    let mass = model.moving_mass();
+    let h = 1e-4;
+    let com_at = |s: f64| {
+        let dq: Vec<f64> = (0..model.nv)
+            .map(|k| s * h * v[k] + 0.5 * s * s * h * h * qdd_real[k])
+            .collect();
+        let mut qs = vec![0.0; model.nq];
+        gid_rbd::integrate(&model, &q, &dq, &mut qs);
+        let mut d = gid_rbd::Data::new(&model);
+        gid_rbd::center_of_mass(&model, &mut d, &qs)
+    };
+    let c_dd = (com_at(1.0) - 2.0 * com_at(0.0) + com_at(-1.0)) / (h * h);
+    let total: Vector3<f64> = out.contact_wrenches_world.iter().map(|w| w.lin).sum();
+    let want = mass * (c_dd - model.gravity);
+    // Second differences: truncation h² |c⁗| ~ 1e-8 m/s², round-off 1e-16 · 1 m / h² ~ 1e-8
+    // m/s², times M ≈ 91 kg: ~1e-6 N on a weight of 890 N, so 1e-8 of the weight.
+    let weight = mass * 9.81;
+    assert!(
+        (total - want).amax() < 1e-8 * weight,
+        "Σ F = {total} vs M (c̈ − g) = {want}"
+    );
+    // The CoM target 1 cm below asks for a drop: the feet carry less than the weight.
+    assert!(c_dd.z < 0.0 && total.z < weight, "Σ F_z = {}", total.z);
     let qdd_virtual = forward_dynamics(&model, &q, &v, out.virtual_tau.as_slice(), None);
     assert!(
         (&qdd_real - &qdd_virtual).amax() < 1e-7,
@@ -145,7 +191,17 @@ fn humanoid_adjusts_virtual_forces_when_contacts_cannot_realize_them() {
         assert!(contact_violation(&slippery, 0.0, None, w.to_vector().as_slice()) < 1e-9);
     }
     let fy: f64 = out.contact_wrenches_world.iter().map(|w| w.lin.y).sum();
-    assert!(fy.abs() <= 0.05 * 90.7 * 9.81 * 1.05, "Σ F_y = {fy}");
+    let fz: f64 = out.contact_wrenches_world.iter().map(|w| w.lin.z).sum();
+    // The soles are level at this posture, so each foot's pyramid |F_y| ≤ μ F_z (eq. 10) holds
+    // in world axes and sums; the sideways push asked for (M · 3 m/s² ≈ 270 N) is far beyond it,
+    // so the adjusted solution uses friction to its limit: |Σ F_y| = μ Σ F_z, to the QP's
+    // feasibility tolerance (1e-10 relative, here 1e-9 of the ~900 N normal force).
+    assert!(fz > 0.0);
+    assert!(
+        (fy - 0.05 * fz).abs() <= 1e-9 * fz,
+        "Σ F_y = {fy}, μ Σ F_z = {}",
+        0.05 * fz
+    );
 }
 
 fn palm(side: f64) -> Se3 {

@@ -81,10 +81,15 @@ fn base_acceleration_statics() {
     let q = gid_rbd::neutral(m);
     let v = vec![0.0; m.nv];
     let out = ctrl.compute(&q, &v).unwrap();
-    let mass = 19.217; // robots/README.md: total mass, wheels and casters included
+    // Every moving body of the model (wheels and casters merged into the base): robots/README.md
+    // gives 19.2 kg, its mass table 19.217 kg.
+    let mass = m.moving_mass();
+    assert!((mass - 19.217).abs() < 5e-4, "model mass {mass}");
     let f_x = out.tau[1];
+    // The model is exact and the robot moves as one rigid body: f_x = (M + I_a,x) · 1 m/s² to
+    // round-off (1e-12 of ~20 N).
     assert!(
-        (f_x - (mass + m.armature[1]) * 1.0).abs() < 0.01,
+        (f_x - (mass + m.armature[1]) * 1.0).abs() < 1e-12 * mass,
         "f_x = {f_x}"
     );
     let [tl, tr] = out.wheel_torques.unwrap();
