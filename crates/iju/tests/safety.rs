@@ -239,7 +239,14 @@ fn stuck_encoder_on_a_moving_joint_faults_with_zero_torque() {
         }
     }
     let t = tripped_after.expect("stuck encoder not detected");
-    assert!(t <= p.stuck_time + 0.01, "detected after {t} s");
+    // The counts stop changing from the first frozen period on (k = 0 still sees the last
+    // motion, or not), and the detector needs round(stuck_time / dt) periods in a row: it may
+    // trip neither before stuck_time − dt (an instant trip fails) nor later than stuck_time + dt.
+    assert!(
+        t >= p.stuck_time - p.dt - 1e-12 && t <= p.stuck_time + p.dt + 1e-12,
+        "detected after {t} s, stuck_time {} s",
+        p.stuck_time
+    );
 }
 
 #[test]
@@ -281,19 +288,39 @@ fn overspeed_trips_with_damping() {
 #[test]
 fn modes_send_what_they_say() {
     let p = params();
-    for mode in [Mode::ObserverOff, Mode::FeedForward] {
-        let mut iju = Iju::new(p).unwrap();
-        iju.set_mode(mode);
-        let mut joint = RigidJoint::new(1.3 * p.nominal_inertia, p.encoder_counts_per_rev);
-        joint.coulomb = 0.1;
-        for _ in 0..200 {
-            let out = iju.step(&joint.input(0.4, 0.0));
-            let expected = match mode {
-                Mode::ObserverOff => p.nominal_inertia * out.qdd_ref,
-                _ => 0.4,
-            };
-            assert!((out.torque - expected).abs() < 1e-12);
-            joint.advance(out.torque, p.dt);
-        }
+    // Feed-forward: the command itself, whatever the joint does.
+    let mut iju = Iju::new(p).unwrap();
+    iju.set_mode(Mode::FeedForward);
+    let mut joint = RigidJoint::new(1.3 * p.nominal_inertia, p.encoder_counts_per_rev);
+    joint.coulomb = 0.1;
+    for _ in 0..200 {
+        let out = iju.step(&joint.input(0.4, 0.0));
+        assert_eq!(out.torque, 0.4);
+        joint.advance(out.torque, p.dt);
     }
+    // Observer off: J_n times eq. 11's acceleration, written out here from the inputs. The
+    // encoder turns at exactly `per_period` counts a period, so once the velocity filter has
+    // settled (pole e^{−ω_f dt} ≈ 0.61 per period: 0.61^200 ≈ 1e-43) the unit's velocity is the
+    // count rate ω; the torque sensor reads τ_s, so τ_e = −τ_s.
+    let mut iju = Iju::new(p).unwrap();
+    iju.set_mode(Mode::ObserverOff);
+    let res = std::f64::consts::TAU / p.encoder_counts_per_rev as f64;
+    let per_period = 85_000i32;
+    let omega = per_period as f64 * res / p.dt;
+    assert!(omega > 1.0 && omega < 0.5 * p.velocity_limit, "ω = {omega}");
+    let (tau_a, tau_s) = (0.4, 0.15);
+    let mut counts = 0i32;
+    let mut torque = 0.0;
+    for _ in 0..200 {
+        counts = counts.wrapping_add(per_period);
+        torque = iju.step(&input(tau_a, counts, tau_s)).torque;
+    }
+    let want = p.nominal_inertia * (tau_a - tau_s - p.viscosity * omega) / p.inertia;
+    // Round-off of a few operations on O(1) values.
+    assert!(
+        (torque - want).abs() < 1e-12,
+        "torque {torque}, eq. 11 gives {want}"
+    );
+    // The viscosity term matters (else ω could be anything).
+    assert!(p.viscosity * omega > 0.1 * (tau_a - tau_s));
 }
