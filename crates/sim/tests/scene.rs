@@ -187,3 +187,123 @@ fn bad_scenes_are_named() {
     let e = try_plant(bad).err().unwrap().to_string();
     assert!(e.contains("no_such_link"), "{e}");
 }
+
+/// A box between the palms of the hanging arms, touching both, each palm a square pad. Every
+/// drive is commanded its gravity torque at the start, the shoulder rolls `squeeze` N·m more
+/// towards the body. Returns the plant after `seconds`.
+fn squeezed_box(squeeze: f64, seconds: f64) -> RobotPlant {
+    let pads = || {
+        ["l_palm", "r_palm"]
+            .iter()
+            .map(|link| Pad {
+                link: link.to_string(),
+                centre: Vector3::zeros(),
+                // The palm frame's z is its outward normal (robots/README.md).
+                normal: Vector3::z(),
+                axis: Vector3::x(),
+                half_side: 0.02,
+            })
+            .collect::<Vec<_>>()
+    };
+    // Where the palms are at the zero posture: from a plant whose box is out of reach.
+    let mut probe = plant(Scene {
+        pads: pads(),
+        ..scene(Vector3::new(3.0, 0.0, 1.0), ContactParams::default())
+    });
+    let mut centres = [Vector3::zeros(); 2];
+    assert_eq!(probe.pad_centres(&mut centres), 2);
+    let gap = (centres[0] - centres[1]).norm();
+    let mid = 0.5 * (centres[0] + centres[1]);
+    assert!(
+        (centres[0].y - centres[1].y - gap).abs() < 1e-9,
+        "palms face along y"
+    );
+    let sc = Scene {
+        object: BoxObject {
+            name: "box".into(),
+            // Exactly as wide as the gap: touching, no squeeze before the arms push.
+            size: Vector3::new(0.10, gap, 0.10),
+            mass: MASS,
+            pose: Se3::from_translation(mid),
+        },
+        supports: vec![Support::floor()],
+        pads: pads(),
+        contact: ContactParams::default(),
+    };
+    let mut p = plant(sc);
+    let names: Vec<String> = p.drive_names().iter().map(|s| s.to_string()).collect();
+    let mut data = gid_rbd::Data::new(p.model());
+    let g = gid_rbd::gravity(p.model(), &mut data, p.q()).clone();
+    let commands: Vec<f64> = names
+        .iter()
+        .map(|n| {
+            let j = p.model().joint_id(n).unwrap();
+            let hold = g[p.model().joints[j].v_index];
+            // Positive roll abducts the left arm; the right arm is its mirror image.
+            hold + match n.as_str() {
+                "l_shoulder_roll" => -squeeze,
+                "r_shoulder_roll" => squeeze,
+                _ => 0.0,
+            }
+        })
+        .collect();
+    for _ in 0..(seconds / p.dt()).round() as usize {
+        p.set_commands(&commands);
+        p.step();
+    }
+    p
+}
+
+#[test]
+fn the_pads_hold_the_box_only_while_the_squeeze_can_carry_it() {
+    let mu = ContactParams::default().pad_friction;
+    let weight = MASS * 9.81;
+    // A squeeze of 3 N·m at ~0.32 m of arm (robots/README.md: 0.14 + 0.13 + 0.05 m) presses each
+    // palm with ~9 N, less what the shoulder's 0.6 N·m of gear friction takes (6.7 N seen):
+    // 2 μ N ≈ 8 N of friction for a 2.9 N box.
+    let p = squeezed_box(3.0, 1.0);
+    let pose = p.object_pose().unwrap();
+    let v = p.object_velocity().unwrap();
+    let start = squeezed_box(3.0, 0.0).object_pose().unwrap().trans;
+    // Held: it may slip while the squeeze builds up (the drives answer in ~10 ms, in which a
+    // free box falls 0.5 mm), then stops (the arms settle within the second; at 0.5 s it still
+    // creeps at 9 mm/s): within 5 mm of where it started, at rest.
+    assert!(
+        (pose.trans.z - start.z).abs() < 5e-3,
+        "box moved from z = {} to {}",
+        start.z,
+        pose.trans.z
+    );
+    assert!(v.lin.norm() < 1e-3, "box still moves: {v:?}");
+    let pf = p.pad_forces();
+    assert_eq!(pf.len(), 2);
+    let lift: f64 = pf.iter().map(|f| f.force.z).sum();
+    // At rest (|v| < 1e-3 m/s, asserted above; 3e-7 seen) the pads carry the weight:
+    // Σ F_z = m g, up to the box's residual acceleration, m |Δv| / dt ≤ 1e-3 m g at the ~1e-7 m/s
+    // changes per step of a box at rest.
+    assert!(
+        (lift - weight).abs() < 1e-3 * weight,
+        "pads lift {lift} N of {weight} N"
+    );
+    for f in pf {
+        assert!(
+            f.normal > weight / (2.0 * mu),
+            "squeeze {} N too weak to be the cause",
+            f.normal
+        );
+        // Coulomb: the friction never exceeds μ N (the octagon lies inside the circle).
+        assert!(f.tangential.norm() <= mu * f.normal * (1.0 + 1e-9));
+    }
+
+    // No squeeze: the palms only touch, friction has no normal force to work with, and the box
+    // falls to the floor.
+    let p = squeezed_box(0.0, 1.0);
+    let pose = p.object_pose().unwrap();
+    // On the floor its centre is half its height up, less the floor springs' sag (m g / 4k,
+    // 0.07 mm): 1e-3 as in the free-fall test.
+    assert!(
+        (pose.trans.z - 0.05).abs() < 1e-3,
+        "box at z = {}, on the floor at 0.05",
+        pose.trans.z
+    );
+}
