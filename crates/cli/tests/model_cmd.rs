@@ -97,35 +97,39 @@ fn eval_through_the_command_line_agrees_with_pinocchio() {
         let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
         assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{what}: {a} vs {b}");
     };
-    for (r, w) in results.iter().zip(fx["results"].as_array().unwrap()) {
+    // Arrays are compared entry by entry only after their lengths agree (and are non-zero),
+    // so a short or empty output fails instead of zipping to nothing.
+    fn pairs<'a>(
+        a: &'a Value,
+        b: &'a Value,
+        what: &str,
+    ) -> impl Iterator<Item = (&'a Value, &'a Value)> {
+        let (a, b) = (a.as_array().unwrap(), b.as_array().unwrap());
+        assert!(
+            !b.is_empty() && a.len() == b.len(),
+            "{what}: {} entries, the fixture has {}",
+            a.len(),
+            b.len()
+        );
+        a.iter().zip(b)
+    }
+    for (r, w) in pairs(&got["results"], &fx["results"], "results") {
         for key in ["rnea", "gravity", "aba", "com"] {
-            for (a, b) in r[key].as_array().unwrap().iter().zip(
-                w[if key == "com" { "com_moving" } else { key }]
-                    .as_array()
-                    .unwrap(),
-            ) {
+            let want = &w[if key == "com" { "com_moving" } else { key }];
+            for (a, b) in pairs(&r[key], want, key) {
                 close(a, b, key);
             }
         }
         close(&r["mass"], &w["mass_moving"], "mass");
-        for (ra, wa) in r["mass_matrix"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .zip(w["mass_matrix"].as_array().unwrap())
-        {
-            for (a, b) in ra.as_array().unwrap().iter().zip(wa.as_array().unwrap()) {
+        for (ra, wa) in pairs(&r["mass_matrix"], &w["mass_matrix"], "mass_matrix") {
+            for (a, b) in pairs(ra, wa, "mass_matrix row") {
                 close(a, b, "mass_matrix");
             }
         }
         let jac = &r["frames"]["panda_hand"]["jacobian"];
-        for (ra, wa) in jac
-            .as_array()
-            .unwrap()
-            .iter()
-            .zip(w["frames"]["panda_hand"]["jacobian"].as_array().unwrap())
-        {
-            for (a, b) in ra.as_array().unwrap().iter().zip(wa.as_array().unwrap()) {
+        let want = &w["frames"]["panda_hand"]["jacobian"];
+        for (ra, wa) in pairs(jac, want, "jacobian") {
+            for (a, b) in pairs(ra, wa, "jacobian row") {
                 close(a, b, "jacobian");
             }
         }
