@@ -42,9 +42,55 @@ fn standing_robot_rests_on_its_wheels_and_casters() {
     let _ = hold_commands(&p);
 }
 
+/// The travel at time `t_end` of the robot rolled as one rigid body by a forward push
+/// `force · profile(t)`: its mass `M` plus the spin inertia of both wheels and their rotors
+/// reflected to the axle, `2 (I_w + N² J_m) / R²`, against both wheel drives' Coulomb and
+/// viscous friction, `2 τ_c / R` and `2 ν / R² · ẋ` (robots/mobile21.toml), integrated here.
+fn predicted_travel(p: &RobotPlant, profile: &Profile, force: f64, t_end: f64) -> f64 {
+    let rf = gid_sim::robot::RobotFile::read(&robot_file()).unwrap();
+    let m = p.model();
+    let mass: f64 = m.inertias.iter().map(|i| i.mass).sum();
+    let wheel = &rf.actuators[&rf.joints[&rf.wheels.left_joint].actuator];
+    let r = rf.wheels.radius;
+    let spin: f64 = [&rf.wheels.left_joint, &rf.wheels.right_joint]
+        .iter()
+        .map(|n| {
+            let j = m.joint_id(n).unwrap();
+            // Inertia about the axle (y, through the wheel's centre of mass).
+            m.inertias[j].rot[(1, 1)] + wheel.gear_ratio.powi(2) * wheel.rotor_inertia
+        })
+        .sum();
+    let m_eff = mass + spin / (r * r);
+    let coulomb = 2.0 * wheel.coulomb_friction / r;
+    let viscous = 2.0 * wheel.viscous_friction / (r * r);
+    let (mut x, mut v) = (0.0f64, 0.0f64);
+    let h = 1e-5;
+    for k in 0..(t_end / h).round() as usize {
+        let f = force * profile.at(k as f64 * h);
+        let a = if v == 0.0 && f.abs() <= coulomb {
+            0.0
+        } else {
+            let s = if v != 0.0 { v.signum() } else { f.signum() };
+            (f - s * coulomb - viscous * v) / m_eff
+        };
+        let v1 = v + h * a;
+        // Coulomb friction stops the robot rather than reversing it.
+        let v1 = if v != 0.0 && v1 * v < 0.0 { 0.0 } else { v1 };
+        x += 0.5 * (v + v1) * h;
+        v = v1;
+    }
+    x
+}
+
 #[test]
 fn a_push_rolls_the_base_forward_without_sideslip() {
     let mut p = RobotPlant::new(&robot_file(), PlantSettings::default(), &[]).unwrap();
+    // The base rolls as predicted from its mass, its wheels' inertia and friction.
+    let profile = Profile {
+        start: 0.05,
+        duration: 0.5,
+        ramp: 0.05,
+    };
     p.add_interaction(&Interaction {
         link: "base_link".into(),
         point: Vector3::new(0.15, 0.0, 0.05),
@@ -52,19 +98,53 @@ fn a_push_rolls_the_base_forward_without_sideslip() {
             force: Vector3::new(30.0, 0.0, 0.0),
             torque: Vector3::zeros(),
         },
-        profile: Profile {
-            start: 0.05,
-            duration: 0.5,
-            ramp: 0.05,
-        },
+        profile,
     })
     .unwrap();
+    // The body's joints held at their start by a stiff joint-space PD on the true state (left
+    // alone, the upper body is an inverted pendulum on a free waist and falls backward under
+    // the push), the wheels free: the robot rolls as one body.
+    let m = p.model().clone();
+    let mut data = gid_rbd::Data::new(&m);
+    let hold = gid_rbd::gravity(&m, &mut data, p.q()).clone();
+    let drives: Vec<(usize, usize, bool)> = p
+        .drive_names()
+        .iter()
+        .map(|n| {
+            let j = &m.joints[m.joint_id(n).unwrap()];
+            (j.q_index, j.v_index, n.contains("wheel"))
+        })
+        .collect();
+    let q0 = p.q().to_vec();
     let steps = (0.8 / p.dt()) as usize;
+    let mut commands = vec![0.0; drives.len()];
     for _ in 0..steps {
+        for (c, &(iq, iv, wheel)) in commands.iter_mut().zip(&drives) {
+            *c = if wheel {
+                0.0
+            } else {
+                hold[iv] + 300.0 * (q0[iq] - p.q()[iq]) - 10.0 * p.v()[iv]
+            };
+        }
+        p.set_commands(&commands);
         p.step();
     }
     let q = p.q();
-    assert!(q[0] > 0.05, "the push moves the base forward: x = {}", q[0]);
+    let x_pred = predicted_travel(&p, &profile, 30.0, 0.8);
+    let lean = drives
+        .iter()
+        .filter(|d| !d.2)
+        .map(|&(iq, _, _)| (q[iq] - q0[iq]).abs())
+        .fold(0.0, f64::max);
+    // The rigid model leaves out the casters' sprung contacts, the drives' spring twist and the
+    // body's lean under the PD (1.4 mrad): 1.2 % seen, 3 % allowed. Without the wheel drives'
+    // friction the prediction would be 20 % longer, so the friction the plant has is seen.
+    assert!(lean < 5e-3, "the body leaned by {lean} rad");
+    assert!(
+        (q[0] - x_pred).abs() < 0.03 * x_pred,
+        "the push moved the base to x = {}, the rigid robot on its wheels goes {x_pred}",
+        q[0]
+    );
     assert!(q[1].abs() < 2e-3, "no sideslip: y = {}", q[1]);
     assert_eq!(p.contact_failures(), 0);
 }
