@@ -67,7 +67,8 @@ fn gravity_coriolis_compensation_while_moving_is_rnea_at_zero_acceleration() {
             let zero = vec![0.0; model.nv];
             let b_rigid = rnea(&rigid, &mut data, &q, &v, &zero).clone();
             let g = gravity(&rigid, &mut data, &q).clone();
-            // The motion matters: Coriolis and centrifugal torques are not negligible.
+            // The motion matters: Coriolis and centrifugal torques (≥ 0.1 N m, against the
+            // 1e-10 tolerances below) are not negligible.
             assert!((&b_rigid - &g).amax() > 0.1, "{}", model.name);
             let visc = DVector::from_fn(model.nv, |k, _| model.damping[k] * v[k]);
             // Round-off of torques ~1e2 N m through the same recursions: 1e-10.
@@ -90,6 +91,7 @@ fn gravity_coriolis_compensation_while_moving_is_rnea_at_zero_acceleration() {
             let t = tau0(&model, Compensation::Full, &q, &v);
             assert!((&t - &b_rigid - &visc).amax() < tol, "{}: Full", model.name);
             let qdd = forward_dynamics(&model, &q, &v, t.as_slice(), None);
+            // ABA's round-off on q̈ ≈ 0 (ε · cond(H) · torque / inertia): 1e-9.
             assert!(
                 qdd.amax() < 1e-9,
                 "{}: Full leaves q̈ = {}",

@@ -519,6 +519,15 @@ fn rel(a: &DVector<f64>, b: &DVector<f64>, scale: f64) -> f64 {
 /// are ~1e-12 to 1e-11 relative, so 1e-9 leaves two orders of margin.
 const REL: f64 = 1e-9;
 
+/// "Rows independent": the smallest eigenvalue of the unit-diagonal `Λ⁻¹` above 1e-4, far from
+/// the controller's own dependent-row threshold (pivots ≤ 1e-8), so that no row of the level
+/// is set aside and its condition number (≤ 1e4) keeps the round-off above within budget.
+const INDEPENDENT: f64 = 1e-4;
+
+/// A change of `q̈` this large (rad/s², m/s²) is far above the round-off (~1e-10) and proves
+/// that the lower levels' new targets did act.
+const VISIBLE: f64 = 1e-3;
+
 fn status_ok(out: &Output) -> bool {
     out.report.status == Status::Ok
         && out.report.saturations.is_empty()
@@ -531,7 +540,7 @@ fn check_priority(kind: Kind, n_levels: usize, seed: u64) -> Result<(), TestCase
     let (mut ctrl, ids, posture) = build(&case, None);
     let j_top = level_jacobian(&case, &case.levels[0]);
     // The higher level is feasible: rows independent (no bound: build(.., None)).
-    prop_assume!(independence(&case, &j_top) > 1e-4);
+    prop_assume!(independence(&case, &j_top) > INDEPENDENT);
 
     let mut targets: Vec<Vec<Targets>> = Vec::new();
     for (k, lvl) in ids.iter().enumerate() {
@@ -591,7 +600,7 @@ fn check_priority(kind: Kind, n_levels: usize, seed: u64) -> Result<(), TestCase
     let qdd_b = qdd_of(&case, &out_b);
     // The change is visible below (so "does not move" means something) ...
     prop_assert!(
-        (&qdd_a - &qdd_b).amax() > 1e-3,
+        (&qdd_a - &qdd_b).amax() > VISIBLE,
         "the lower levels' change did not change q̈"
     );
     // ... and invisible at the top.
@@ -619,7 +628,7 @@ fn check_priority(kind: Kind, n_levels: usize, seed: u64) -> Result<(), TestCase
     // The next level is now the top: it is met and does not move with the posture.
     let lvl1 = &case.levels[1];
     let j1 = level_jacobian(&case, lvl1);
-    if independence(&case, &j1) > 1e-4 {
+    if independence(&case, &j1) > INDEPENDENT {
         // Without its force objective (added after its LCP, paper III-A) it is met exactly.
         for (i, &id) in ids[1].iter().enumerate() {
             let zero = vec![0.0; targets[1][i].force.len()];
@@ -652,7 +661,7 @@ fn check_priority(kind: Kind, n_levels: usize, seed: u64) -> Result<(), TestCase
         let out_d = ctrl.compute(&case.q, &case.v).unwrap().clone();
         prop_assume!(status_ok(&out_d));
         let qdd_d = qdd_of(&case, &out_d);
-        prop_assert!((&qdd_c - &qdd_d).amax() > 1e-3);
+        prop_assert!((&qdd_c - &qdd_d).amax() > VISIBLE);
         let acc_d = level_acc(&case, lvl1, &qdd_d);
         prop_assert!(
             rel(&acc_c, &acc_d, s1) < REL,
@@ -683,7 +692,7 @@ fn check_bounds(kind: Kind, seed: u64) -> Result<(), TestCaseError> {
     let mut rng = Rng::new(seed);
     let case = random_case(kind, 3, &mut rng);
     let j_top = level_jacobian(&case, &case.levels[0]);
-    prop_assume!(independence(&case, &j_top) > 1e-4);
+    prop_assume!(independence(&case, &j_top) > INDEPENDENT);
 
     // The unbounded force first.
     let (mut free, ids, posture) = build(&case, None);

@@ -291,7 +291,8 @@ fn the_pads_hold_the_box_only_while_the_squeeze_can_carry_it() {
             "squeeze {} N too weak to be the cause",
             f.normal
         );
-        // Coulomb: the friction never exceeds μ N (the octagon lies inside the circle).
+        // Coulomb: the friction never exceeds μ N (the octagon lies inside the circle; 1e-9
+        // relative for round-off).
         assert!(f.tangential.norm() <= mu * f.normal * (1.0 + 1e-9));
     }
 
