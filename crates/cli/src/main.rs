@@ -1,7 +1,8 @@
 //! `gid`: the command line of the whole-body force-control stack.
 //!
 //! A thin layer over the library crates: `model` inspects and cross-checks any URDF with the
-//! dynamics library, `scenarios` and `run` drive closed-loop experiments in the simulator.
+//! dynamics library, `scenarios` and `run` drive closed-loop experiments in the simulator, and
+//! `replay` rebuilds a run's 3D replay page.
 //! The command-line contract (names, JSON shapes, exit statuses) is DESIGN.md section 5.
 
 use std::process::ExitCode;
@@ -9,6 +10,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod model_cmd;
+mod replay_cmd;
 mod run;
 
 /// Whole-body force control by Generalized Inverse Dynamics and Idealized Joint Units.
@@ -30,6 +32,8 @@ enum Command {
     Scenarios,
     /// Run a scenario (a built-in name or a TOML file) in closed loop.
     Run(run::RunArgs),
+    /// Rebuild a run's 3D replay page (OUT_DIR/replay.html) from its OUT_DIR/replay.json.
+    Replay(replay_cmd::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,5 +42,6 @@ fn main() -> ExitCode {
         Command::Model { command } => model_cmd::main(command),
         Command::Scenarios => run::list_scenarios(),
         Command::Run(args) => run::main(args),
+        Command::Replay(args) => replay_cmd::main(args),
     }
 }
