@@ -1182,6 +1182,12 @@ impl RobotPlant {
         self.data.o_m_i[f.body].compose(&f.placement)
     }
 
+    /// The world pose of body `body` (truth, for evaluation).
+    pub fn body_pose(&mut self, body: usize) -> Se3 {
+        gid_rbd::forward_kinematics(&self.model, &mut self.data, &self.q);
+        self.data.o_m_i[body]
+    }
+
     /// Kinetic energy of the links (drives' rotors excluded) [J].
     pub fn kinetic_energy(&mut self) -> f64 {
         forward_kinematics_velocity(&self.model, &mut self.data, &self.q, &self.v);

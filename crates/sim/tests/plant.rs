@@ -50,12 +50,13 @@ fn standing_robot_rests_on_its_wheels_and_casters() {
 /// reflected to the axle, `2 (I_w + N² J_m) / R²`, against both wheel drives' Coulomb and
 /// viscous friction, `2 τ_c / R` and `2 ν / R² · ẋ` (robots/mobile21.toml), integrated here.
 fn predicted_travel(p: &RobotPlant, profile: &Profile, force: f64, t_end: f64) -> f64 {
-    let rf = gid_sim::robot::RobotFile::read(&robot_file()).unwrap();
+    let rf = robot_file();
+    let w = rf.wheels().unwrap();
     let m = p.model();
     let mass: f64 = m.inertias.iter().map(|i| i.mass).sum();
-    let wheel = &rf.actuators[&rf.joints[&rf.wheels.left_joint].actuator];
-    let r = rf.wheels.radius;
-    let spin: f64 = [&rf.wheels.left_joint, &rf.wheels.right_joint]
+    let wheel = rf.actuator_of(&w.left_joint).unwrap();
+    let r = w.radius;
+    let spin: f64 = [&w.left_joint, &w.right_joint]
         .iter()
         .map(|n| {
             let j = m.joint_id(n).unwrap();

@@ -83,6 +83,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             check
         })
         .collect();
+    write_replay(&result, ctx)?;
     let mut plots = Vec::new();
     for p in &sc.plots {
         let mut series = Vec::new();
@@ -116,4 +117,59 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         simulated_s: result.simulated_s,
         interrupted: result.interrupted,
     })
+}
+
+/// Writes `replay.json` and `replay.html`: the plant's true motion at the log rate, the events
+/// as arrows at their points, the checked frames' targets as ghost frames, their position
+/// errors as the strip chart, and the checks with their windows.
+fn write_replay(r: &scenario::RunResult, ctx: &Context) -> Result<(), RunError> {
+    let bad = |e: gid_viewer::ViewerError| RunError::invalid("replay", e);
+    let model = gid_rbd::Model::from_urdf_file(
+        &r.urdf,
+        &gid_rbd::UrdfOptions {
+            base: r.plant_base,
+            locked_joints: vec![],
+        },
+    )
+    .map_err(|e| RunError::invalid("replay", e))?;
+    let mut replay = gid_viewer::Replay::new(&ctx.name, &r.urdf, r.plant_base, &[], &model);
+    let error_cols: Vec<(String, usize)> = r
+        .targets
+        .iter()
+        .filter_map(|(f, _, _)| {
+            let h = format!("{f} position_error [m]");
+            r.log
+                .headers
+                .iter()
+                .position(|x| *x == h)
+                .map(|c| (f.clone(), c))
+        })
+        .collect();
+    for (k, (row, q)) in r.log.rows().zip(&r.plant_q).enumerate() {
+        let mut frame = replay.frame(row[0], q);
+        for ((name, link), [p, f, m]) in r.events.iter().zip(&r.event_samples[k]) {
+            let kind = gid_viewer::ArrowKind::Force;
+            frame.arrow(name, link, kind, *p, *f);
+            if m.iter().any(|x| *x != 0.0) {
+                let torque = gid_viewer::ArrowKind::Torque;
+                frame.arrow(&format!("{name} moment"), link, torque, *p, *m);
+            }
+        }
+        for (f, p, quat) in &r.targets {
+            frame.target(f, *p, *quat);
+        }
+        for (f, c) in &error_cols {
+            frame.series(&format!("{f} position error"), "m", row[*c]);
+        }
+    }
+    for c in &r.checks {
+        replay.add_check(
+            &c.name,
+            c.value.unwrap_or(f64::NAN),
+            c.threshold,
+            c.pass,
+            Some(c.window),
+        );
+    }
+    gid_viewer::write_replay(&ctx.out, &replay).map_err(bad)
 }

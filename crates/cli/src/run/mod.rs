@@ -67,6 +67,8 @@ pub struct Context {
     /// The directory its relative paths are read from (the file's, or the repository's
     /// `scenarios/` for a built-in).
     pub dir: PathBuf,
+    /// The output directory (made before the run).
+    pub out: PathBuf,
 }
 
 impl Context {
@@ -241,6 +243,7 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
     let ctx = Context {
         name: name.clone(),
         dir: scenario_dir,
+        out: dir.clone(),
     };
     let start = Instant::now();
     let outcome = (kind.run)(&table, &ctx)?;
@@ -287,6 +290,9 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
         }
     }
     let mut files = vec!["summary.json", "log.csv", "scenario.toml"];
+    if dir.join("replay.html").exists() && kind.name == closed_loop::KIND {
+        files.extend(["replay.json", "replay.html"]);
+    }
     files.extend(outcome.plots.iter().map(|p| p.file.as_str()));
     println!("  wrote {} in {}", files.join(", "), dir.display());
     Ok(all_pass)

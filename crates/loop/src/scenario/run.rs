@@ -48,8 +48,21 @@ pub struct RunResult {
     pub wall_s: f64,
     /// Whether the watcher stopped the run before its end.
     pub interrupted: bool,
-    /// The plant's true configuration at each log row (the plant model's layout).
+    /// The plant's true configuration at each log row (the plant model's layout: the URDF on
+    /// [`RunResult::plant_base`], no joint locked).
     pub plant_q: Vec<Vec<f64>>,
+    /// The URDF the plant was read from (absolute where it could be made so).
+    pub urdf: std::path::PathBuf,
+    /// The plant model's base: free for a wheeled robot, fixed for a fixed one.
+    pub plant_base: gid_rbd::BaseKind,
+    /// Each event's name and link.
+    pub events: Vec<(String, String)>,
+    /// At each log row, for each event: its point of application (world), force and moment
+    /// (world axes), as the plant applied them.
+    pub event_samples: Vec<Vec<[[f64; 3]; 3]>>,
+    /// The frames the checks read, and where each was at the start (position, quaternion
+    /// `[x, y, z, w]`): their targets.
+    pub targets: Vec<(String, [f64; 3], [f64; 4])>,
 }
 
 /// Called about every 0.1 s of simulated time with the time reached; returning `false` stops
@@ -176,6 +189,17 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         frame_ids.push(id);
     }
     let event_names: Vec<String> = sc.events.keys().cloned().collect();
+    // Each event's point, in the body of its link, for the record.
+    let mut event_points = Vec::new();
+    for e in sc.events.values() {
+        let m = lp.plant().model();
+        let f = m.frame_id(&e.link).ok_or_else(|| {
+            LoopError::invalid(&e.link, format!("no such link in {}", robot.urdf.display()))
+        })?;
+        let fr = &m.frames[f];
+        event_points.push((fr.body, fr.placement.act_point(&Vector3::from(e.point))));
+    }
+    let mut event_samples = Vec::new();
 
     let mut headers: Vec<String> = vec!["t [s]".into()];
     if wheeled {
@@ -277,12 +301,16 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             }
             let ke = lp.plant().kinetic_energy();
             row.push(ke);
-            for e in &event_names {
+            let mut applied = Vec::with_capacity(event_names.len());
+            for (e, (body, p)) in event_names.iter().zip(&event_points) {
                 let (f, m) = lp
                     .interaction_wrench(e)
                     .unwrap_or((Vector3::zeros(), Vector3::zeros()));
                 row.extend(f.iter().chain(m.iter()));
+                let at = lp.plant().body_pose(*body).act_point(p);
+                applied.push([at.into(), f.into(), m.into()]);
             }
+            event_samples.push(applied);
             for (p, p0) in poses.iter().zip(&start) {
                 row.extend(p.trans.iter());
                 row.push((p.trans - p0.trans).norm());
@@ -386,6 +414,14 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         .map(|(n, f)| (n, Value::from(format!("{f:?}"))))
         .collect();
     metrics.push(("iju_faults_by_joint".into(), Value::Object(fj)));
+    let targets = frames
+        .iter()
+        .zip(&start)
+        .map(|(f, p)| {
+            let q = nalgebra::UnitQuaternion::from_matrix(&p.rot);
+            (f.clone(), p.trans.into(), [q.i, q.j, q.k, q.w])
+        })
+        .collect();
     Ok(RunResult {
         metrics,
         checks,
@@ -394,5 +430,18 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         wall_s,
         interrupted,
         plant_q,
+        urdf: robot.urdf.canonicalize().unwrap_or(robot.urdf.clone()),
+        plant_base: if wheeled {
+            gid_rbd::BaseKind::Free
+        } else {
+            gid_rbd::BaseKind::Fixed
+        },
+        events: sc
+            .events
+            .iter()
+            .map(|(n, e)| (n.clone(), e.link.clone()))
+            .collect(),
+        event_samples,
+        targets,
     })
 }
