@@ -14,8 +14,11 @@
 //! three are timed in the same seconds).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use gid_control::robot::{InteractionGains, Robot};
+#[allow(dead_code)]
+#[path = "../tests/common/mobile21.rs"]
+mod mobile21;
 use gid_control::{Controller, Settings};
+use mobile21::{InteractionGains, Robot};
 use std::time::Instant;
 
 use gid_rbd::{crba, rnea, Data, Rng};

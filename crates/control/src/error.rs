@@ -73,7 +73,8 @@ pub enum ConfigError {
 }
 
 impl ConfigError {
-    pub(crate) fn invalid(owner: &str, what: impl Into<String>) -> Self {
+    /// A [`ConfigError::Invalid`] of `owner` (a task, contact, file or key).
+    pub fn invalid(owner: &str, what: impl Into<String>) -> Self {
         ConfigError::Invalid {
             owner: owner.into(),
             what: what.into(),

@@ -11,21 +11,30 @@
 //! eq. 9, contact wrenches and a [`Report`], without allocating.
 //!
 //! ```no_run
-//! use gid_control::{robot::Robot, Controller};
+//! use gid_control::{ControllerBuilder, Objective, Space, Task};
+//! use gid_robot::RobotFile;
 //!
-//! let robot = Robot::load("robots/mobile21.urdf", "robots/mobile21.toml")?;
-//! let q0 = robot.reaching_posture();
-//! let (mut ctrl, tasks) = robot.interaction_controller(&q0)?; // section VI-B task set
+//! // Any robot: a URDF and its robot file (here the paper's two-wheeled robot).
+//! let robot = RobotFile::load("robots/mobile21.toml")?.controller_model()?;
+//! let mut b = ControllerBuilder::for_robot(&robot); // its model and the wheel map of eq. 9
+//! b.add_task(Task::new("head", Space::pose("head")).level(2)
+//!     .objective(Objective::impedance(50.0, 14.0)));
+//! b.add_task(Task::new("posture", Space::joints(&["waist_pitch"])).level(1)
+//!     .objective(Objective::impedance(4.0, 4.0)));
+//! let mut ctrl = b.build()?;
+//! let q0 = gid_rbd::neutral(ctrl.model());
+//! ctrl.set_targets_from_state(&q0)?;               // hold where it starts
 //! let v0 = vec![0.0; ctrl.model().nv];
 //! let out = ctrl.compute(&q0, &v0)?; // every cycle, with the sensed state
 //! let [tau_l, tau_r] = out.wheel_torques.unwrap();
-//! # let _ = (tau_l, tau_r, tasks);
+//! # let _ = (tau_l, tau_r);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! Modules: [`task`] (spaces, objectives), [`contact`] (eq. 10 and the other inequality
-//! builders), [`wheels`] (eq. 9), [`robot`] (the mobile21 loader and its task sets),
-//! [`spec`] (controllers from TOML), [`grasp`] (section III-C).
+//! builders), [`wheels`] (eq. 9), [`spec`] (controllers from TOML), [`grasp`] (section III-C).
+//! The robot itself comes from its robot file (`gid_robot`); the scenarios that drive a
+//! closed loop are data (`gid_loop`).
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
@@ -37,7 +46,6 @@ pub mod grasp;
 mod opspace;
 mod realforce;
 mod report;
-pub mod robot;
 mod settings;
 pub mod spec;
 mod state;

@@ -3,8 +3,8 @@
 
 mod common;
 
+use common::mobile21::Robot;
 use common::*;
-use gid_control::robot::Robot;
 use gid_control::spec::ControllerSpec;
 use gid_control::{
     ConfigError, Controller, CycleError, Objective, SafeReason, Space, Status, Task,

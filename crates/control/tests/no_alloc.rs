@@ -8,9 +8,9 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use common::mobile21::Robot;
 use common::*;
 use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
-use gid_control::robot::Robot;
 use gid_control::{Contact, ContactModel, ControllerBuilder, JointSet, Objective, Space, Task};
 use gid_rbd::{BaseKind, Motion, Rng, Se3};
 use nalgebra::{Matrix3, Vector3};

@@ -3,9 +3,9 @@
 
 mod common;
 
+use common::mobile21::Robot;
 use common::*;
 use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
-use gid_control::robot::Robot;
 use gid_control::{
     Contact, ContactModel, ControllerBuilder, JointSet, Objective, RealForceMethod, SafeReason,
     Space, Status, Task,

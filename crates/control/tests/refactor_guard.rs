@@ -20,8 +20,8 @@ mod common;
 
 use std::fmt::Write as _;
 
+use common::mobile21::Robot;
 use common::*;
-use gid_control::robot::Robot;
 use gid_control::{
     Contact, ContactModel, Controller, ControllerBuilder, JointSet, Objective, Settings, Space,
     Task,

@@ -3,8 +3,8 @@
 
 mod common;
 
+use common::mobile21::Robot;
 use common::*;
-use gid_control::robot::Robot;
 use gid_control::{Objective, Saturation, Space, Status, Task, WheelGeometry};
 use gid_rbd::{ReferenceFrame, Rng};
 use nalgebra::Vector6;
@@ -244,11 +244,11 @@ fn state_map_from_a_free_base_plant() {
     )
     .unwrap();
     assert_eq!(plant.nv, 27);
-    let map = gid_control::robot::StateMap::new(&plant, &r.model).unwrap();
+    let map = common::mobile21::StateMap::new(&plant, &r.model).unwrap();
     let mut rng = Rng::new(3);
     let pq = rng.vector(plant.nq, -1.0, 1.0);
     let pv = rng.vector(plant.nv, -1.0, 1.0);
-    let odo = gid_control::robot::Odometry {
+    let odo = common::mobile21::Odometry {
         pose: [1.0, 2.0, 0.3],
         velocity: [0.1, 0.4],
     };
@@ -271,7 +271,7 @@ fn direct_solve_equals_the_lcp() {
     let r = robot();
     let q0 = r.reaching_posture();
     let build = |always_lcp| {
-        let (mut b, _) = r.interaction_builder(&gid_control::robot::InteractionGains::default());
+        let (mut b, _) = r.interaction_builder(&common::mobile21::InteractionGains::default());
         b.settings(gid_control::Settings {
             always_lcp,
             ..Default::default()

@@ -2,7 +2,7 @@
 
 mod common;
 
-use gid_control::robot::Robot;
+use common::mobile21::Robot;
 use gid_control::{Controller, Objective, Space, Task, WheelGeometry};
 
 const G: WheelGeometry = WheelGeometry {

@@ -2,6 +2,8 @@
 //! operational acceleration `ẍ = J q̈ + J̇ q̇` from gid-rbd alone.
 #![allow(dead_code)]
 
+pub mod mobile21;
+
 use gid_rbd::{
     aba, body_point_bias_acceleration, body_point_jacobian, compute_joint_jacobians,
     forward_kinematics_with, BaseKind, Data, Force, Model, ReferenceFrame, Se3, UrdfOptions,

@@ -1,5 +1,7 @@
-//! The two-armed two-wheeled robot of the paper (`robots/mobile21.urdf` + `robots/mobile21.toml`):
-//! its controller model and the task set of section VI-B.
+//! Test support, not the library: the two-armed two-wheeled robot of the paper
+//! (`robots/mobile21.urdf` + `robots/mobile21.toml`), its controller model through the one
+//! robot-file parser (`gid_robot`), a reaching posture, and the plain section VI-B task set the
+//! controller's tests and benches use. (Scenarios hold their own task sets as data.)
 //!
 //! The controller model has the wheel-equivalent joint of eq. 8 as its root (`root_joint`,
 //! `q = [x, y, θ]`, `v = [ω_z, v_x]`) with both wheels locked into the base: nv = 21. Joint
@@ -22,10 +24,10 @@ use std::path::{Path, PathBuf};
 use gid_rbd::{JointKind, Model};
 use gid_robot::RobotFile;
 
-use crate::controller::{Controller, ControllerBuilder};
-use crate::error::ConfigError;
-use crate::task::{JointSet, Objective, Space, Task, TaskId};
-use crate::wheels::{WheelConfig, WheelGeometry};
+use gid_control::ConfigError;
+use gid_control::{Controller, ControllerBuilder};
+use gid_control::{JointSet, Objective, Space, Task, TaskId};
+use gid_control::{WheelConfig, WheelGeometry};
 
 /// What the controller's model gave one joint.
 pub use gid_robot::JointDynamics;
@@ -123,7 +125,7 @@ impl Robot {
     ///   every joint of the body, and `base`: a weak velocity objective (`v̄ = 0`, gain
     ///   `d_posture`) on the wheel-equivalent joint, so that the redundancy converges to the
     ///   neutral posture and the base rests when nothing pushes it;
-    /// - below them, gravity compensation (the controller's [`crate::Compensation`]).
+    /// - below them, gravity compensation (the controller's [`gid_control::Compensation`]).
     ///
     /// This is the plain form, one stiffness for every axis. The `interaction` scenario of the
     /// `gid` runner builds its own, tuned for the closed loop with the plant: gains per row, the
@@ -251,7 +253,7 @@ pub struct InteractionTasks {
 
 /// The base state from odometry: the wheel-equivalent joint's `q = [x, y, θ]` and
 /// `v = [ω_z, v_x]` (eq. 8; integrate the wheel speeds through
-/// [`WheelGeometry::base_velocity`](crate::WheelGeometry::base_velocity)).
+/// [`WheelGeometry::base_velocity`](gid_control::WheelGeometry::base_velocity)).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Odometry {
     /// Position and heading in the world plane `[x, y, θ]` [m, m, rad].
