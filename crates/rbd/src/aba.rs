@@ -3,11 +3,46 @@
 use nalgebra::{DVector, Matrix2, Matrix6, Vector6};
 
 use crate::data::Data;
+use crate::error::SingularInertia;
 use crate::model::Model;
 use crate::spatial::{Force, Motion};
 
+/// Relative tolerance of the singularity test of `D = Sᵀ Iᴬ S` (plus armature): `D` is singular
+/// when a pivot of it is at most this fraction of its scale (for a 1-DOF joint, the trace of the
+/// articulated inertia's rotational block for a revolute joint, of its mass block for a prismatic
+/// one; for a multi-DOF joint, the pivot's own diagonal entry), plus [`ABA_ABS_TOL`].
+pub const ABA_REL_TOL: f64 = 1e-12;
+
+/// Absolute tolerance of the singularity test of `D` [kg·m² or kg]: as the inertia round-off
+/// of [`crate::INERTIA_ABS_TOL`].
+pub const ABA_ABS_TOL: f64 = crate::model::INERTIA_ABS_TOL;
+
+/// [`aba`], and an error naming the joint when an articulated inertia `D` is singular (a massless
+/// leaf, a link without `<inertial>` on a joint without armature), where `q̈` is undefined.
+pub fn aba_checked<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    fext: Option<&[Force]>,
+) -> Result<&'d DVector<f64>, SingularInertia> {
+    aba(model, data, q, v, tau, fext);
+    match data.aba_singular {
+        Some(body) => Err(SingularInertia {
+            joint: model.joints[body].name.clone(),
+            body,
+        }),
+        None => Ok(&data.ddq),
+    }
+}
+
 /// The joint accelerations `q̈ = H⁻¹ (τ − b + Σ Jᵢᵀ fᵢ)` (`data.ddq`), armature and viscosity
 /// included. `fext[i]` acts on body `i`, in body `i`'s frame; `None` for no external force.
+///
+/// Where a joint's articulated inertia `D` is singular (see [`ABA_REL_TOL`]), `q̈` is undefined:
+/// `data.aba_singular` names the joint and `ddq` is not finite there (and on the joints it hangs
+/// from). [`aba_checked`] turns that into an error.
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -18,6 +53,7 @@ pub fn aba<'d>(
 ) -> &'d DVector<f64> {
     let nb = model.nbodies();
     data.v[0] = Motion::zero();
+    data.aba_singular = None;
     // Pass 1: kinematics, the velocity-product accelerations c_i (kept in data.a), and the
     // rigid-body inertias and bias forces to start the articulated ones from.
     for i in 1..nb {
@@ -45,25 +81,42 @@ pub fn aba<'d>(
         let (iv, nv) = (j.v_index, j.nv());
         let ia = data.ia[i];
         let pa = data.pa[i].to_vector();
-        let mut d = Matrix6::<f64>::zeros();
         for k in 0..nv {
             let s = j.kind.subspace_column(k).to_vector();
             let u = ia * s;
             data.u.set_column(iv + k, &u);
             data.uu[iv + k] = tau[iv + k] - model.damping[iv + k] * v[iv + k] - s.dot(&pa);
         }
-        for r in 0..nv {
-            for c in 0..nv {
-                d[(r, c)] = j
-                    .kind
-                    .subspace_column(r)
-                    .to_vector()
-                    .dot(&data.u.column(iv + c));
+        let singular = if nv == 1 {
+            // The common case, kept cheap: one dot product and a trace.
+            let s = j.kind.subspace_column(0);
+            let dd = s.to_vector().dot(&data.u.column(iv)) + model.armature[iv];
+            let tr_ang = ia[(0, 0)] + ia[(1, 1)] + ia[(2, 2)];
+            let tr_lin = ia[(3, 3)] + ia[(4, 4)] + ia[(5, 5)];
+            let scale =
+                s.ang.norm_squared() * tr_ang + s.lin.norm_squared() * tr_lin + model.armature[iv];
+            data.dinv[i][(0, 0)] = 1.0 / dd;
+            !(dd > ABA_REL_TOL * scale + ABA_ABS_TOL)
+        } else {
+            let mut d = Matrix6::<f64>::zeros();
+            for r in 0..nv {
+                for c in 0..nv {
+                    d[(r, c)] = j
+                        .kind
+                        .subspace_column(r)
+                        .to_vector()
+                        .dot(&data.u.column(iv + c));
+                }
+                d[(r, r)] += model.armature[iv + r];
             }
-            d[(r, r)] += model.armature[iv + r];
+            let (dinv, ok) = invert_spd(&d, nv);
+            data.dinv[i] = dinv;
+            !ok
+        };
+        if singular && data.aba_singular.is_none() {
+            data.aba_singular = Some(i);
         }
-        let dinv = invert_small(&d, nv);
-        data.dinv[i] = dinv;
+        let dinv = data.dinv[i];
         let p = model.parents[i];
         if p == 0 {
             continue;
@@ -111,30 +164,56 @@ pub fn aba<'d>(
     &data.ddq
 }
 
-/// Inverse of the top-left `n × n` block of `d` (n ∈ {1, 2, 6}, or any n ≤ 6), the rest zero.
-fn invert_small(d: &Matrix6<f64>, n: usize) -> Matrix6<f64> {
+/// Inverse of the top-left `n × n` block of the symmetric positive semidefinite `d` (n ∈ {2, 6},
+/// or any n ≤ 6), the rest zero, and whether it is regular: every Cholesky pivot above
+/// [`ABA_REL_TOL`] of its own diagonal entry plus [`ABA_ABS_TOL`] (a scale-free test, so the
+/// angular and linear rows of a free joint need no common unit). A singular block's inverse is
+/// whatever the factorization gives, NaN where it fails.
+fn invert_spd(d: &Matrix6<f64>, n: usize) -> (Matrix6<f64>, bool) {
     let mut out = Matrix6::zeros();
+    let pivots_ok = |l_diag: &mut dyn Iterator<Item = f64>| {
+        l_diag
+            .zip(0..n)
+            .all(|(l, k)| l * l > ABA_REL_TOL * d[(k, k)] + ABA_ABS_TOL)
+    };
     match n {
-        1 => out[(0, 0)] = 1.0 / d[(0, 0)],
         2 => {
             let m = Matrix2::new(d[(0, 0)], d[(0, 1)], d[(1, 0)], d[(1, 1)]);
-            let inv = m
-                .try_inverse()
-                .unwrap_or_else(|| Matrix2::from_element(f64::NAN));
-            out.fixed_view_mut::<2, 2>(0, 0).copy_from(&inv);
+            match m.cholesky() {
+                Some(ch) => {
+                    let ok = pivots_ok(&mut ch.l_dirty().diagonal().iter().copied());
+                    out.fixed_view_mut::<2, 2>(0, 0).copy_from(&ch.inverse());
+                    (out, ok)
+                }
+                None => {
+                    out.fixed_view_mut::<2, 2>(0, 0)
+                        .copy_from(&Matrix2::from_element(f64::NAN));
+                    (out, false)
+                }
+            }
         }
-        6 => {
-            out = d
-                .try_inverse()
-                .unwrap_or_else(|| Matrix6::from_element(f64::NAN))
-        }
+        6 => match d.cholesky() {
+            Some(ch) => {
+                let ok = pivots_ok(&mut ch.l_dirty().diagonal().iter().copied());
+                (ch.inverse(), ok)
+            }
+            None => (Matrix6::from_element(f64::NAN), false),
+        },
         _ => {
+            // No joint kind has 3 to 5 DOF today; kept general (this path allocates).
             let block = d.view((0, 0), (n, n)).clone_owned();
-            let inv = block
-                .try_inverse()
-                .unwrap_or_else(|| nalgebra::DMatrix::from_element(n, n, f64::NAN));
-            out.view_mut((0, 0), (n, n)).copy_from(&inv);
+            match block.cholesky() {
+                Some(ch) => {
+                    let ok = pivots_ok(&mut ch.l_dirty().diagonal().iter().copied());
+                    out.view_mut((0, 0), (n, n)).copy_from(&ch.inverse());
+                    (out, ok)
+                }
+                None => {
+                    out.view_mut((0, 0), (n, n))
+                        .copy_from(&nalgebra::DMatrix::from_element(n, n, f64::NAN));
+                    (out, false)
+                }
+            }
         }
     }
-    out
 }

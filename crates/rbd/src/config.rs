@@ -48,7 +48,8 @@ pub fn normalize(model: &Model, q: &mut [f64]) {
 
 /// A random configuration: uniform within the limits of bounded joints, in `[-π, π]` for
 /// unbounded revolute joints, in `[-1, 1]` m for unbounded prismatic joints and base positions,
-/// a uniformly random unit quaternion for free joints.
+/// a uniformly random unit quaternion for free joints. Limits whose span overflows (`±1e308`)
+/// count as no limits.
 pub fn random_configuration(model: &Model, rng: &mut Rng) -> Vec<f64> {
     let mut q = vec![0.0; model.nq];
     for j in model.joints.iter().skip(1) {
@@ -60,8 +61,12 @@ pub fn random_configuration(model: &Model, rng: &mut Rng) -> Vec<f64> {
                 } else {
                     1.0
                 };
-                let lo = j.lower.unwrap_or(-default);
-                let hi = j.upper.unwrap_or(default);
+                let mut lo = j.lower.unwrap_or(-default);
+                let mut hi = j.upper.unwrap_or(default);
+                if !(hi - lo).is_finite() {
+                    // Limits such as ±1e308 stand for "unbounded".
+                    (lo, hi) = (-default, default);
+                }
                 s[0] = rng.uniform(lo, hi);
             }
             JointKind::Free => {

@@ -54,6 +54,11 @@ pub struct Data {
     /// Centroidal momentum matrix `A_G`, `[angular; linear]` about the centre of mass,
     /// world-aligned (`centroidal_momentum_matrix`).
     pub centroidal_matrix: Matrix6xX<f64>,
+    /// The joint (body index) whose articulated inertia `D = Sᵀ Iᴬ S` was singular in the last
+    /// [`crate::aba`] call, the one nearest the leaves; `None` when every `D` was invertible.
+    /// When set, `ddq` holds non-finite values on that joint and the joints it hangs from, and
+    /// [`crate::aba_checked`] returns an error naming the joint.
+    pub aba_singular: Option<usize>,
     /// Articulated inertias (`aba`).
     pub(crate) ia: Vec<Matrix6<f64>>,
     /// Articulated bias forces (`aba`).
@@ -94,6 +99,7 @@ impl Data {
             mass: model.moving_mass(),
             com_jacobian: Matrix3xX::zeros(nv),
             centroidal_matrix: Matrix6xX::zeros(nv),
+            aba_singular: None,
             ia: vec![Matrix6::zeros(); nb],
             pa: vec![Force::zero(); nb],
             u: Matrix6xX::zeros(nv),

@@ -123,6 +123,41 @@ pub enum StateError {
         /// The value.
         value: f64,
     },
+    /// A free joint's quaternion is zero, not finite, or far from unit norm.
+    #[error(
+        "q[{index}..{end}] (the quaternion [x, y, z, w] of free joint '{joint}') has norm {norm:e}; \
+         expected a unit quaternion (norm within {tol:e} of 1)",
+        end = index + 4,
+        tol = QUATERNION_NORM_TOL
+    )]
+    Quaternion {
+        /// The joint.
+        joint: String,
+        /// Index of the quaternion's first entry in `q`.
+        index: usize,
+        /// Its norm (0, NaN, inf or far from 1).
+        norm: f64,
+    },
+}
+
+/// How far from 1 the norm of a free joint's quaternion may be in [`crate::check_configuration`]:
+/// enough for quaternions written with a few digits, not for a zero or a scaled one.
+pub const QUATERNION_NORM_TOL: f64 = 1e-3;
+
+/// The articulated-body algorithm met a joint whose articulated inertia `D = Sᵀ Iᴬ S` (plus the
+/// joint's armature) is singular: the subtree it drives has no inertia along the joint's motion
+/// (a massless leaf, a link without `<inertial>`), so `q̈` is undefined there.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "joint '{joint}': the articulated inertia D = SᵀIᴬS of the bodies it drives is singular \
+     (the subtree has no mass or inertia along the joint's motion), so forward dynamics is undefined; \
+     give its child links an <inertial>, give the joint an armature, or lock it"
+)]
+pub struct SingularInertia {
+    /// The joint's name.
+    pub joint: String,
+    /// The index of the joint (equivalently of the body it drives).
+    pub body: usize,
 }
 
 /// Checks that `x` has `expected` finite entries.

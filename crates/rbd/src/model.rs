@@ -4,7 +4,7 @@
 //! attached to its parent by exactly one moving joint (fixed joints are merged away, their child
 //! links kept as [`Frame`]s). The body frame of body `i` is its joint's child frame.
 
-use nalgebra::{DVector, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
 
 use crate::error::ModelError;
 use crate::joint::JointKind;
@@ -417,8 +417,38 @@ impl ModelBuilder {
     }
 }
 
+/// Relative round-off tolerance of the inertia checks: a principal moment may be negative, or
+/// exceed the sum of the other two, by this fraction of the link's largest principal moment.
+pub const INERTIA_REL_TOL: f64 = 1e-9;
+
+/// Absolute round-off tolerance of the inertia checks [kg·m²]: the rotational inertia of 1 mg at
+/// 1 µm. A principal moment this small is zero written with round-off (an exporter's
+/// `2.4e-35, -2.4e-35, 0` of a massless link), whatever the link's largest moment.
+pub const INERTIA_ABS_TOL: f64 = 1e-18;
+
+/// The tolerance of the inertia checks for a rotational inertia whose principal moments are
+/// `moments`: [`INERTIA_REL_TOL`] of the largest in magnitude plus [`INERTIA_ABS_TOL`].
+pub fn inertia_tolerance(moments: &[f64; 3]) -> f64 {
+    let largest = moments.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    INERTIA_REL_TOL * largest + INERTIA_ABS_TOL
+}
+
+/// The principal moments (eigenvalues, ascending) and principal axes (columns, same order) of a
+/// symmetric rotational inertia. Its entries must be finite.
+pub fn principal_moments(rot: &Matrix3<f64>) -> ([f64; 3], Matrix3<f64>) {
+    let sym = (rot + rot.transpose()) * 0.5;
+    let eig = sym.symmetric_eigen();
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let moments = order.map(|k| eig.eigenvalues[k]);
+    let axes = Matrix3::from_columns(&order.map(|k| eig.eigenvectors.column(k).into_owned()));
+    (moments, axes)
+}
+
 /// Checks that an inertia is physical: finite, mass ≥ 0, rotational inertia symmetric positive
-/// semidefinite (a point mass, with zero rotational inertia, is allowed).
+/// semidefinite (a point mass, with zero rotational inertia, is allowed). Negative principal
+/// moments within round-off ([`inertia_tolerance`]) pass; the triangle inequality is not checked
+/// here (see [`is_physically_consistent`]).
 pub fn check_inertia(i: &Inertia) -> Result<(), String> {
     let finite = i.mass.is_finite()
         && i.com.iter().all(|x| x.is_finite())
@@ -433,16 +463,77 @@ pub fn check_inertia(i: &Inertia) -> Result<(), String> {
     if asym > 1e-12 * (1.0 + i.rot.abs().max()) {
         return Err("rotational inertia is not symmetric".into());
     }
-    let eig = i.rot.symmetric_eigen().eigenvalues;
-    let scale = eig.abs().max().max(1e-300);
-    let tol = 1e-9 * scale;
-    if eig.iter().any(|&e| e < -tol) {
+    let (eig, _) = principal_moments(&i.rot);
+    let tol = inertia_tolerance(&eig);
+    if eig[0] < -tol {
         return Err(format!(
-            "rotational inertia is not positive semidefinite (principal moments {:.3e}, {:.3e}, {:.3e})",
+            "rotational inertia is not positive semidefinite (principal moments {:.4e}, {:.4e}, {:.4e} kg·m²; \
+             the negative one is beyond round-off, {tol:.1e})",
             eig[0], eig[1], eig[2]
         ));
     }
     Ok(())
+}
+
+/// Whether principal moments (in any order) are those of a real mass distribution within
+/// round-off: each ≥ 0 and none larger than the sum of the other two (the triangle inequality).
+pub fn is_physically_consistent(moments: &[f64; 3]) -> bool {
+    let tol = inertia_tolerance(moments);
+    let [a, b, c] = *moments;
+    a >= -tol && b >= -tol && c >= -tol && a + b >= c - tol && a + c >= b - tol && b + c >= a - tol
+}
+
+/// The nearest physically consistent principal moments to `moments` (Euclidean distance): the
+/// projection onto the cone where every moment is at most the sum of the other two (which makes
+/// each ≥ 0). Kept with the same principal axes, this is the nearest physically consistent
+/// rotational inertia in the Frobenius norm. Consistent moments come back unchanged.
+pub fn nearest_consistent_moments(moments: &[f64; 3]) -> [f64; 3] {
+    if is_physically_consistent(moments) {
+        return *moments;
+    }
+    // Moments are λ = A σ with A = 1·1ᵀ − I and σ ≥ 0 (σᵢ are the mass distribution's second
+    // moments along the principal axes): a 3-variable non-negative least squares, solved by
+    // trying every set of free σ and keeping the best feasible one.
+    let lambda = Vector3::from(*moments);
+    let a = Matrix3::from_element(1.0) - Matrix3::identity();
+    let mut best = (f64::INFINITY, Vector3::zeros());
+    for mask in 0u8..8 {
+        let free: Vec<usize> = (0..3).filter(|k| mask & (1 << k) != 0).collect();
+        let mut sigma = Vector3::zeros();
+        if !free.is_empty() {
+            let n = free.len();
+            let cols = nalgebra::DMatrix::from_fn(3, n, |r, c| a[(r, free[c])]);
+            let normal = cols.transpose() * &cols;
+            let rhs = cols.transpose() * lambda;
+            let Some(sol) = normal.lu().solve(&rhs) else {
+                continue;
+            };
+            if sol.iter().any(|&x| x < 0.0) {
+                continue;
+            }
+            for (c, &k) in free.iter().enumerate() {
+                sigma[k] = sol[c];
+            }
+        }
+        let fit = a * sigma;
+        let r = (fit - lambda).norm_squared();
+        if r < best.0 {
+            best = (r, fit);
+        }
+    }
+    [best.1[0], best.1[1], best.1[2]]
+}
+
+/// The nearest physically consistent rotational inertia to `rot` (same principal axes, moments
+/// by [`nearest_consistent_moments`]), with the principal moments before and after and the axes
+/// (columns). `rot` must be finite.
+pub fn repair_rotational_inertia(
+    rot: &Matrix3<f64>,
+) -> (Matrix3<f64>, [f64; 3], [f64; 3], Matrix3<f64>) {
+    let (before, axes) = principal_moments(rot);
+    let after = nearest_consistent_moments(&before);
+    let fixed = axes * Matrix3::from_diagonal(&Vector3::from(after)) * axes.transpose();
+    (fixed, before, after, axes)
 }
 
 fn unit_axis(joint: &str, axis: Vector3<f64>) -> Result<Vector3<f64>, ModelError> {

@@ -49,6 +49,143 @@ pub struct UrdfOptions {
     pub locked_joints: Vec<String>,
 }
 
+/// What loading does with a link whose rotational inertia is not that of a real body beyond
+/// round-off ([`crate::inertia_tolerance`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum InertiaPolicy {
+    /// Refuse a rotational inertia that is not positive semidefinite (a triangle-inequality
+    /// violation alone loads, as in Pinocchio); round-off loads as written.
+    #[default]
+    Refuse,
+    /// Replace every rotational inertia that is not physically consistent (a negative principal
+    /// moment, or one larger than the sum of the other two) by the nearest one that is, about
+    /// the same principal axes ([`crate::nearest_consistent_moments`]), and report each change
+    /// in [`UrdfModel::inertia_repairs`].
+    Repair,
+}
+
+impl std::str::FromStr for InertiaPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "refuse" | "strict" => Ok(InertiaPolicy::Refuse),
+            "repair" => Ok(InertiaPolicy::Repair),
+            _ => Err(format!(
+                "unknown inertia policy '{s}': expected refuse or repair"
+            )),
+        }
+    }
+}
+
+/// What loading does with `<mimic>` joints (a joint whose position follows another's,
+/// `q = multiplier · q_leader + offset`), which the model cannot impose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MimicPolicy {
+    /// Load each follower as an independent joint with its own `q` and `v` (Pinocchio's
+    /// default), and list it in [`UrdfModel::mimic_joints`] so a caller can warn or impose the
+    /// relation on its states.
+    #[default]
+    Independent,
+    /// Refuse a URDF with a `<mimic>` on a moving joint, naming the joints.
+    Refuse,
+}
+
+impl std::str::FromStr for MimicPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "independent" => Ok(MimicPolicy::Independent),
+            "refuse" => Ok(MimicPolicy::Refuse),
+            _ => Err(format!(
+                "unknown mimic policy '{s}': expected independent or refuse"
+            )),
+        }
+    }
+}
+
+/// How strictly a URDF is read, beyond [`UrdfOptions`] (a separate struct so that code building
+/// `UrdfOptions` with its two fields keeps compiling). Used by [`parse_urdf_with`] and
+/// [`read_urdf_file_with`]; the plain functions use the default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UrdfChecks {
+    /// Inertias that are not physically consistent.
+    pub inertia: InertiaPolicy,
+    /// `<mimic>` joints.
+    pub mimic: MimicPolicy,
+}
+
+/// One link inertia changed by [`InertiaPolicy::Repair`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct InertiaRepair {
+    /// The URDF link.
+    pub link: String,
+    /// Principal moments before, ascending [kg·m²].
+    pub before: [f64; 3],
+    /// Principal moments after, about the same axes [kg·m²].
+    pub after: [f64; 3],
+    /// The principal axes in the link frame (one per column, in the order of the moments).
+    pub axes: Matrix3<f64>,
+}
+
+impl std::fmt::Display for InertiaRepair {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [a, b, c] = self.before;
+        let [x, y, z] = self.after;
+        write!(
+            f,
+            "link '{}': principal moments ({a:.6e}, {b:.6e}, {c:.6e}) kg·m² replaced by \
+             ({x:.6e}, {y:.6e}, {z:.6e}), the nearest physically consistent ones, about the same axes",
+            self.link
+        )?;
+        for k in 0..3 {
+            let ax = self.axes.column(k);
+            write!(
+                f,
+                "{} ({:.4}, {:.4}, {:.4})",
+                if k == 0 { "; axes" } else { "," },
+                ax[0],
+                ax[1],
+                ax[2]
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// A `<mimic>` joint that was loaded as an independent joint ([`MimicPolicy::Independent`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MimicJoint {
+    /// The following joint.
+    pub joint: String,
+    /// The joint it follows.
+    pub leader: String,
+    /// `q = multiplier · q_leader + offset`.
+    pub multiplier: f64,
+    /// `q = multiplier · q_leader + offset` [rad or m].
+    pub offset: f64,
+}
+
+impl std::fmt::Display for MimicJoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "joint '{}' mimics '{}' (q = {} · q_{} + {})",
+            self.joint, self.leader, self.multiplier, self.leader, self.offset
+        )
+    }
+}
+
+/// The largest magnitude of a length in a URDF (origins, collision sizes) [m].
+pub const URDF_MAX_LENGTH: f64 = 1e6;
+/// The largest magnitude of an angle in a URDF (`rpy`) [rad].
+pub const URDF_MAX_ANGLE: f64 = 1e6;
+/// The largest link mass in a URDF [kg].
+pub const URDF_MAX_MASS: f64 = 1e9;
+/// The largest magnitude of an `<inertia>` entry in a URDF [kg·m²].
+pub const URDF_MAX_INERTIA: f64 = 1e12;
+/// The largest magnitude of a `<mimic>` multiplier or offset.
+pub const URDF_MAX_MIMIC: f64 = 1e6;
+
 /// A collision primitive of a link, kept for simulators (wheel radius, caster spheres).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
@@ -93,6 +230,10 @@ pub struct UrdfModel {
     pub collisions: Vec<Collision>,
     /// Each URDF link's own mass, in file order.
     pub link_masses: Vec<(String, f64)>,
+    /// The inertias [`InertiaPolicy::Repair`] changed, in file order (empty otherwise).
+    pub inertia_repairs: Vec<InertiaRepair>,
+    /// The `<mimic>` joints loaded as independent joints, in file order.
+    pub mimic_joints: Vec<MimicJoint>,
 }
 
 struct UrdfLink {
@@ -113,6 +254,7 @@ struct UrdfJoint {
     upper: Option<f64>,
     effort: Option<f64>,
     velocity: Option<f64>,
+    mimic: Option<MimicJoint>,
 }
 
 impl Model {
@@ -138,16 +280,39 @@ pub fn read_urdf_file(
     path: impl AsRef<Path>,
     options: &UrdfOptions,
 ) -> Result<UrdfModel, ModelError> {
+    read_urdf_file_with(path, options, &UrdfChecks::default())
+}
+
+/// Reads a URDF file with its collision primitives, with the given inertia and mimic policies.
+pub fn read_urdf_file_with(
+    path: impl AsRef<Path>,
+    options: &UrdfOptions,
+    checks: &UrdfChecks,
+) -> Result<UrdfModel, ModelError> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|cause| ModelError::Io {
         file: path.into(),
         cause,
     })?;
-    parse_urdf(&text, path, options)
+    parse_urdf_with(&text, path, options, checks)
 }
 
 /// Parses URDF text (`file` names it in errors).
 pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<UrdfModel, ModelError> {
+    parse_urdf_with(text, file, options, &UrdfChecks::default())
+}
+
+/// Parses URDF text (`file` names it in errors), with the given inertia and mimic policies.
+///
+/// Every number is checked finite and in range ([`URDF_MAX_LENGTH`], [`URDF_MAX_MASS`], ...);
+/// the links must form one tree reachable from a single root, with no joint from a link to
+/// itself.
+pub fn parse_urdf_with(
+    text: &str,
+    file: &Path,
+    options: &UrdfOptions,
+    checks: &UrdfChecks,
+) -> Result<UrdfModel, ModelError> {
     let file: PathBuf = file.into();
     let doc = Document::parse(text).map_err(|e| {
         let p = e.pos();
@@ -162,6 +327,7 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
     let ctx = Ctx {
         file: &file,
         doc: &doc,
+        checks,
     };
     let robot = doc.root_element();
     if robot.tag_name().name() != "robot" {
@@ -178,10 +344,12 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
     let mut links = Vec::new();
     let mut joints = Vec::new();
     let mut collisions = Vec::new();
+    let mut inertia_repairs = Vec::new();
     for node in robot.children().filter(|n| n.is_element()) {
         match node.tag_name().name() {
             "link" => {
-                let link = ctx.parse_link(node)?;
+                let (link, repair) = ctx.parse_link(node)?;
+                inertia_repairs.extend(repair);
                 for c in node.children().filter(|n| n.has_tag_name("collision")) {
                     if let Some(col) = ctx.parse_collision(c, &link.name)? {
                         collisions.push(col);
@@ -227,6 +395,15 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
                 what: format!("joint '{}' is defined twice", j.name),
             });
         }
+        if j.parent == j.child {
+            return Err(ModelError::Topology {
+                at: at(j.line),
+                what: format!(
+                    "joint '{}' connects link '{}' to itself (its parent and child are the same link)",
+                    j.name, j.parent
+                ),
+            });
+        }
         let p = *link_index
             .get(j.parent.as_str())
             .ok_or_else(|| ModelError::MissingLink {
@@ -259,12 +436,34 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
         .filter(|&i| parent_joint[i].is_none())
         .collect();
     if roots.is_empty() {
+        // Walk up from the first link until a link repeats: that walk ends in a loop.
+        let mut on_walk = vec![false; links.len()];
+        let mut l = 0;
+        while !on_walk[l] {
+            on_walk[l] = true;
+            match parent_joint[l] {
+                Some(j) => l = link_index[joints[j].parent.as_str()],
+                None => break,
+            }
+        }
+        let mut cycle = vec![links[l].name.as_str()];
+        let mut k = l;
+        while let Some(j) = parent_joint[k] {
+            k = link_index[joints[j].parent.as_str()];
+            if k == l || cycle.len() > links.len() {
+                break;
+            }
+            cycle.push(links[k].name.as_str());
+        }
         return Err(ModelError::Topology {
             at: Location {
                 file: file.clone(),
                 line: None,
             },
-            what: "every link has a parent joint: the joints form a loop".into(),
+            what: format!(
+                "every link has a parent joint: the joints form a loop (links {}), so there is no root link",
+                cycle.join(" <- ")
+            ),
         });
     }
     if roots.len() > 1 {
@@ -288,6 +487,44 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
             });
         }
     }
+
+    // Mimic joints: the leader must exist and not be the follower itself.
+    let mut mimic_joints = Vec::new();
+    for j in &joints {
+        let Some(m) = &j.mimic else { continue };
+        if m.leader == j.name {
+            return Err(ModelError::Urdf {
+                at: at(j.line),
+                what: format!("joint '{}': <mimic> names the joint itself", j.name),
+            });
+        }
+        if !joints.iter().any(|o| o.name == m.leader) {
+            return Err(ModelError::Urdf {
+                at: at(j.line),
+                what: format!(
+                    "joint '{}': <mimic joint=\"{}\"> names a joint that does not exist",
+                    j.name, m.leader
+                ),
+            });
+        }
+        let moving = j.kind != "fixed" && !options.locked_joints.iter().any(|n| n == &j.name);
+        if moving {
+            mimic_joints.push((j.line, m.clone()));
+        }
+    }
+    if checks.mimic == MimicPolicy::Refuse && !mimic_joints.is_empty() {
+        let list: Vec<String> = mimic_joints.iter().map(|(_, m)| m.to_string()).collect();
+        return Err(ModelError::Urdf {
+            at: at(mimic_joints[0].0),
+            what: format!(
+                "<mimic> joints are not supported: {}; the model cannot make a joint follow another. \
+                 Load them as independent joints (MimicPolicy::Independent, `--mimic independent`) \
+                 and keep their q, v, a consistent yourself, or lock them",
+                list.join("; ")
+            ),
+        });
+    }
+    let mimic_joints: Vec<MimicJoint> = mimic_joints.into_iter().map(|(_, m)| m).collect();
 
     // Build depth-first, children in file order.
     let root = roots[0];
@@ -383,6 +620,29 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
             stack.push((cj, child_body, child_in_body));
         }
     }
+    let unreached: Vec<usize> = (0..links.len()).filter(|&i| !reached[i]).collect();
+    if let Some(&first) = unreached.first() {
+        let names: Vec<String> = unreached
+            .iter()
+            .map(|&i| format!("'{}'", links[i].name))
+            .collect();
+        let via: Vec<String> = unreached
+            .iter()
+            .filter_map(|&i| parent_joint[i].map(|j| format!("'{}'", joints[j].name)))
+            .collect();
+        return Err(ModelError::Topology {
+            at: at(links[first].line),
+            what: format!(
+                "link{} {} cannot be reached from the root link '{}': joint{} {} connect{} them in a loop detached from the tree",
+                if names.len() > 1 { "s" } else { "" },
+                names.join(", "),
+                links[root].name,
+                if via.len() > 1 { "s" } else { "" },
+                via.join(", "),
+                if via.len() > 1 { "" } else { "s" },
+            ),
+        });
+    }
     let link_masses = links
         .iter()
         .map(|l| (l.name.clone(), l.inertia.mass))
@@ -391,7 +651,18 @@ pub fn parse_urdf(text: &str, file: &Path, options: &UrdfOptions) -> Result<Urdf
         model: b.build()?,
         collisions,
         link_masses,
+        inertia_repairs,
+        mimic_joints,
     })
+}
+
+/// A range bound as a person writes it: `0`, `1e9`, `-1e6`.
+fn bound(x: f64) -> String {
+    if x == 0.0 || (x.abs() >= 1e-3 && x.abs() < 1e4) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 fn rewrap(e: ModelError, at: Location) -> ModelError {
@@ -404,6 +675,7 @@ fn rewrap(e: ModelError, at: Location) -> ModelError {
 struct Ctx<'a, 'input> {
     file: &'a Path,
     doc: &'a Document<'input>,
+    checks: &'a UrdfChecks,
 }
 
 impl Ctx<'_, '_> {
@@ -433,31 +705,52 @@ impl Ctx<'_, '_> {
             )
         })
     }
-    fn number(&self, node: Node, name: &str, owner: &str) -> Result<Option<f64>, ModelError> {
-        match node.attribute(name) {
-            None => Ok(None),
-            Some(s) => {
-                let v: f64 = s.trim().parse().map_err(|_| {
-                    self.err(
-                        node,
-                        format!(
-                            "{owner}: <{}> {name}=\"{s}\" is not a number",
-                            node.tag_name().name()
-                        ),
-                    )
-                })?;
-                if !v.is_finite() {
-                    return Err(self.err(
-                        node,
-                        format!(
-                            "{owner}: <{}> {name}=\"{s}\" is not finite",
-                            node.tag_name().name()
-                        ),
-                    ));
-                }
-                Ok(Some(v))
-            }
+    /// The number in attribute `name` of `node`, if present: finite and within `[lo, hi]`.
+    fn number_in(
+        &self,
+        node: Node,
+        name: &str,
+        owner: &str,
+        (lo, hi): (f64, f64),
+        unit: &str,
+    ) -> Result<Option<f64>, ModelError> {
+        let Some(s) = node.attribute(name) else {
+            return Ok(None);
+        };
+        let tag = node.tag_name().name();
+        let v: f64 = s.trim().parse().map_err(|_| {
+            self.err(
+                node,
+                format!("{owner}: <{tag}> {name}=\"{s}\" is not a number"),
+            )
+        })?;
+        if !v.is_finite() {
+            return Err(self.err(
+                node,
+                format!("{owner}: <{tag}> {name}=\"{s}\" is not finite"),
+            ));
         }
+        if !(lo..=hi).contains(&v) {
+            let why = if v < 0.0 && lo == 0.0 {
+                "is negative"
+            } else {
+                "is out of range"
+            };
+            let range = if hi == f64::MAX {
+                format!("{name} ≥ {}{unit}", bound(lo))
+            } else {
+                format!("{} ≤ {name} ≤ {}{unit}", bound(lo), bound(hi))
+            };
+            return Err(self.err(
+                node,
+                format!("{owner}: <{tag}> {name}=\"{s}\" {why}: expected {range}"),
+            ));
+        }
+        Ok(Some(v))
+    }
+    /// The number in attribute `name` of `node`, if present: any finite value.
+    fn number(&self, node: Node, name: &str, owner: &str) -> Result<Option<f64>, ModelError> {
+        self.number_in(node, name, owner, (f64::MIN, f64::MAX), "")
     }
     fn triple(
         &self,
@@ -465,15 +758,17 @@ impl Ctx<'_, '_> {
         name: &str,
         owner: &str,
         default: [f64; 3],
+        (max_abs, unit): (f64, &str),
     ) -> Result<[f64; 3], ModelError> {
         let Some(s) = node.attribute(name) else {
             return Ok(default);
         };
+        let tag = node.tag_name().name();
         let parts: Vec<&str> = s.split_whitespace().collect();
         if parts.len() != 3 {
             return Err(self.err(
                 node,
-                format!("{owner}: {name}=\"{s}\" must have three numbers"),
+                format!("{owner}: <{tag}> {name}=\"{s}\" must have three numbers"),
             ));
         }
         let mut out = [0.0; 3];
@@ -481,11 +776,22 @@ impl Ctx<'_, '_> {
             let v: f64 = p.parse().map_err(|_| {
                 self.err(
                     node,
-                    format!("{owner}: {name}=\"{s}\": '{p}' is not a number"),
+                    format!("{owner}: <{tag}> {name}=\"{s}\": '{p}' is not a number"),
                 )
             })?;
             if !v.is_finite() {
-                return Err(self.err(node, format!("{owner}: {name}=\"{s}\" is not finite")));
+                return Err(self.err(
+                    node,
+                    format!("{owner}: <{tag}> {name}=\"{s}\" is not finite"),
+                ));
+            }
+            if v.abs() > max_abs {
+                return Err(self.err(
+                    node,
+                    format!(
+                        "{owner}: <{tag}> {name}=\"{s}\": {p} is out of range: expected |{name}| ≤ {max_abs:e}{unit}"
+                    ),
+                ));
             }
             out[k] = v;
         }
@@ -495,27 +801,37 @@ impl Ctx<'_, '_> {
         match parent.children().find(|n| n.has_tag_name("origin")) {
             None => Ok(Se3::identity()),
             Some(o) => {
-                let xyz = self.triple(o, "xyz", owner, [0.0; 3])?;
-                let rpy = self.triple(o, "rpy", owner, [0.0; 3])?;
+                let xyz = self.triple(o, "xyz", owner, [0.0; 3], (URDF_MAX_LENGTH, " m"))?;
+                let rpy = self.triple(o, "rpy", owner, [0.0; 3], (URDF_MAX_ANGLE, " rad"))?;
                 Ok(Se3::from_xyz_rpy(xyz, rpy))
             }
         }
     }
-    fn parse_link(&self, node: Node) -> Result<UrdfLink, ModelError> {
+    fn parse_link(&self, node: Node) -> Result<(UrdfLink, Option<InertiaRepair>), ModelError> {
         let name = self.attr(node, "name", "link")?.to_string();
         let owner = format!("link '{name}'");
         let mut inertia = Inertia::zero();
+        let mut repair = None;
         if let Some(inl) = node.children().find(|n| n.has_tag_name("inertial")) {
             let origin = self.origin(inl, &owner)?;
             let mass = match inl.children().find(|n| n.has_tag_name("mass")) {
                 Some(m) => self
-                    .number(m, "value", &owner)?
+                    .number_in(m, "value", &owner, (0.0, URDF_MAX_MASS), " kg")?
                     .ok_or_else(|| self.err(m, format!("{owner}: <mass> has no value")))?,
                 None => 0.0,
             };
             let rot = match inl.children().find(|n| n.has_tag_name("inertia")) {
                 Some(i) => {
-                    let g = |k: &str| self.number(i, k, &owner).map(|v| v.unwrap_or(0.0));
+                    let g = |k: &str| {
+                        self.number_in(
+                            i,
+                            k,
+                            &owner,
+                            (-URDF_MAX_INERTIA, URDF_MAX_INERTIA),
+                            " kg·m²",
+                        )
+                        .map(|v| v.unwrap_or(0.0))
+                    };
                     let (ixx, ixy, ixz, iyy, iyz, izz) = (
                         g("ixx")?,
                         g("ixy")?,
@@ -528,22 +844,40 @@ impl Ctx<'_, '_> {
                 }
                 None => Matrix3::zeros(),
             };
-            inertia = Inertia::new(
-                mass,
-                origin.trans,
-                origin.rot * rot * origin.rot.transpose(),
-            );
+            let mut rot = origin.rot * rot * origin.rot.transpose();
+            if self.checks.inertia == InertiaPolicy::Repair {
+                let (moments, _) = crate::model::principal_moments(&rot);
+                if !crate::model::is_physically_consistent(&moments) {
+                    let (fixed, before, after, axes) =
+                        crate::model::repair_rotational_inertia(&rot);
+                    rot = fixed;
+                    repair = Some(InertiaRepair {
+                        link: name.clone(),
+                        before,
+                        after,
+                        axes,
+                    });
+                }
+            }
+            inertia = Inertia::new(mass, origin.trans, rot);
             crate::model::check_inertia(&inertia).map_err(|what| ModelError::Inertia {
                 at: self.loc(inl),
                 link: name.clone(),
-                what,
+                what: format!(
+                    "{what}; correct its <inertia>, or load with inertia repair (`--inertia repair`, \
+                     UrdfChecks {{ inertia: InertiaPolicy::Repair, .. }}), which replaces it with the \
+                     nearest physically consistent inertia and reports the change"
+                ),
             })?;
         }
-        Ok(UrdfLink {
-            name,
-            line: self.line(node),
-            inertia,
-        })
+        Ok((
+            UrdfLink {
+                name,
+                line: self.line(node),
+                inertia,
+            },
+            repair,
+        ))
     }
     fn parse_collision(&self, node: Node, link: &str) -> Result<Option<Collision>, ModelError> {
         let owner = format!("link '{link}' collision");
@@ -555,12 +889,13 @@ impl Ctx<'_, '_> {
             return Ok(None);
         };
         let req = |k: &str| -> Result<f64, ModelError> {
-            self.number(shape, k, &owner)?.ok_or_else(|| {
-                self.err(
-                    shape,
-                    format!("{owner}: <{}> has no '{k}'", shape.tag_name().name()),
-                )
-            })
+            self.number_in(shape, k, &owner, (0.0, URDF_MAX_LENGTH), " m")?
+                .ok_or_else(|| {
+                    self.err(
+                        shape,
+                        format!("{owner}: <{}> has no '{k}'", shape.tag_name().name()),
+                    )
+                })
         };
         let s = match shape.tag_name().name() {
             "sphere" => Shape::Sphere {
@@ -570,9 +905,16 @@ impl Ctx<'_, '_> {
                 radius: req("radius")?,
                 length: req("length")?,
             },
-            "box" => Shape::Box {
-                size: self.triple(shape, "size", &owner, [0.0; 3])?,
-            },
+            "box" => {
+                let size = self.triple(shape, "size", &owner, [0.0; 3], (URDF_MAX_LENGTH, " m"))?;
+                if let Some(x) = size.iter().find(|x| **x < 0.0) {
+                    return Err(self.err(
+                        shape,
+                        format!("{owner}: <box> size has a negative edge {x}: expected 0 ≤ size ≤ {URDF_MAX_LENGTH:e} m"),
+                    ));
+                }
+                Shape::Box { size }
+            }
             _ => Shape::Mesh,
         };
         Ok(Some(Collision {
@@ -608,15 +950,23 @@ impl Ctx<'_, '_> {
         let child = link_of("child")?;
         let origin = self.origin(node, &owner)?;
         let axis = match node.children().find(|n| n.has_tag_name("axis")) {
-            Some(a) => Vector3::from(self.triple(a, "xyz", &owner, [1.0, 0.0, 0.0])?),
+            Some(a) => {
+                Vector3::from(self.triple(a, "xyz", &owner, [1.0, 0.0, 0.0], (f64::MAX, ""))?)
+            }
             None => Vector3::x(),
         };
         let (mut lower, mut upper, mut effort, mut velocity) = (None, None, None, None);
         if let Some(l) = node.children().find(|n| n.has_tag_name("limit")) {
             lower = self.number(l, "lower", &owner)?;
             upper = self.number(l, "upper", &owner)?;
-            effort = self.number(l, "effort", &owner)?;
-            velocity = self.number(l, "velocity", &owner)?;
+            let unit = if kind == "prismatic" { " N" } else { " N·m" };
+            effort = self.number_in(l, "effort", &owner, (0.0, f64::MAX), unit)?;
+            let unit = if kind == "prismatic" {
+                " m/s"
+            } else {
+                " rad/s"
+            };
+            velocity = self.number_in(l, "velocity", &owner, (0.0, f64::MAX), unit)?;
             if kind == "revolute" || kind == "prismatic" {
                 lower = lower.or(Some(0.0));
                 upper = upper.or(Some(0.0));
@@ -635,6 +985,23 @@ impl Ctx<'_, '_> {
                 format!("{owner}: a {kind} joint needs a <limit> element"),
             ));
         }
+        let mimic = match node.children().find(|n| n.has_tag_name("mimic")) {
+            None => None,
+            Some(m) => {
+                let leader = self.attr(m, "joint", &owner)?.to_string();
+                let range = (-URDF_MAX_MIMIC, URDF_MAX_MIMIC);
+                Some(MimicJoint {
+                    joint: name.clone(),
+                    leader,
+                    multiplier: self
+                        .number_in(m, "multiplier", &owner, range, "")?
+                        .unwrap_or(1.0),
+                    offset: self
+                        .number_in(m, "offset", &owner, range, "")?
+                        .unwrap_or(0.0),
+                })
+            }
+        };
         Ok(UrdfJoint {
             name,
             line: self.line(node),
@@ -647,6 +1014,7 @@ impl Ctx<'_, '_> {
             upper,
             effort,
             velocity,
+            mimic,
         })
     }
 }
