@@ -4,6 +4,8 @@
 //! attached to its parent by exactly one moving joint (fixed joints are merged away, their child
 //! links kept as [`Frame`]s). The body frame of body `i` is its joint's child frame.
 
+use std::collections::HashSet;
+
 use nalgebra::{DVector, Matrix3, Vector3};
 
 use crate::error::ModelError;
@@ -189,6 +191,10 @@ impl Model {
 #[derive(Clone, Debug)]
 pub struct ModelBuilder {
     model: Model,
+    /// The joint and frame names so far, for the duplicate checks (linear in the model size
+    /// where a scan of the names would be quadratic).
+    joint_names: HashSet<String>,
+    frame_names: HashSet<String>,
 }
 
 impl ModelBuilder {
@@ -206,36 +212,38 @@ impl ModelBuilder {
             effort: None,
             velocity: None,
         };
-        ModelBuilder {
-            model: Model {
-                name: name.into(),
-                parents: vec![0],
-                joints: vec![world_joint],
-                body_names: vec![world_name.into()],
-                inertias: vec![Inertia::zero()],
-                frames: vec![Frame {
-                    name: world_name.into(),
-                    body: 0,
-                    placement: Se3::identity(),
-                    kind: FrameKind::Body,
-                    link_mass: 0.0,
-                }],
-                nq: 0,
-                nv: 0,
-                gravity: Vector3::new(0.0, 0.0, -9.81),
-                armature: DVector::zeros(0),
-                damping: DVector::zeros(0),
-                dof_parent: vec![],
-                dof_body: vec![],
-            },
-        }
+        ModelBuilder::from_model(Model {
+            name: name.into(),
+            parents: vec![0],
+            joints: vec![world_joint],
+            body_names: vec![world_name.into()],
+            inertias: vec![Inertia::zero()],
+            frames: vec![Frame {
+                name: world_name.into(),
+                body: 0,
+                placement: Se3::identity(),
+                kind: FrameKind::Body,
+                link_mass: 0.0,
+            }],
+            nq: 0,
+            nv: 0,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            armature: DVector::zeros(0),
+            damping: DVector::zeros(0),
+            dof_parent: vec![],
+            dof_body: vec![],
+        })
     }
 
     /// Continues building from an existing model: add more bodies (a grasped object on its own
     /// free joint, a tool) to a model read from a URDF. Armature and viscosity already set are
     /// kept.
     pub fn from_model(model: Model) -> Self {
-        ModelBuilder { model }
+        ModelBuilder {
+            joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
+            frame_names: model.frames.iter().map(|f| f.name.clone()).collect(),
+            model,
+        }
     }
 
     /// Adds a body driven by a joint of `kind` placed at `placement` in the parent body's frame.
@@ -256,12 +264,12 @@ impl ModelBuilder {
                 m.parents.len()
             )));
         }
-        if m.joints.iter().any(|j| j.name == joint_name) {
+        if self.joint_names.contains(joint_name) {
             return Err(ModelError::Builder(format!(
                 "joint '{joint_name}' is defined twice"
             )));
         }
-        if m.frames.iter().any(|f| f.name == body_name) {
+        if self.frame_names.contains(body_name) {
             return Err(ModelError::Builder(format!(
                 "link '{body_name}' is defined twice"
             )));
@@ -280,6 +288,8 @@ impl ModelBuilder {
         let id = m.parents.len();
         let (iq, iv) = (m.nq, m.nv);
         m.parents.push(parent);
+        self.joint_names.insert(joint_name.into());
+        self.frame_names.insert(body_name.into());
         m.joints.push(Joint {
             name: joint_name.into(),
             kind,
@@ -315,8 +325,14 @@ impl ModelBuilder {
         m.nq += kind.nq();
         m.nv += kind.nv();
         // New DOFs start with no armature or viscosity; those already set are kept.
-        m.armature = m.armature.clone().resize_vertically(m.nv, 0.0);
-        m.damping = m.damping.clone().resize_vertically(m.nv, 0.0);
+        // (Grown in place, amortized: a copy per body would be quadratic in a long chain.)
+        let grow = |x: &mut DVector<f64>, n: usize| {
+            let mut v: Vec<f64> = std::mem::replace(x, DVector::zeros(0)).data.into();
+            v.resize(n, 0.0);
+            *x = DVector::from_vec(v);
+        };
+        grow(&mut m.armature, m.nv);
+        grow(&mut m.damping, m.nv);
         Ok(id)
     }
 
@@ -380,11 +396,12 @@ impl ModelBuilder {
                 "frame '{name}': body {body} does not exist"
             )));
         }
-        if m.frames.iter().any(|f| f.name == name) {
+        if self.frame_names.contains(name) {
             return Err(ModelError::Builder(format!(
                 "link '{name}' is defined twice"
             )));
         }
+        self.frame_names.insert(name.into());
         m.frames.push(Frame {
             name: name.into(),
             body,
@@ -397,6 +414,8 @@ impl ModelBuilder {
 
     /// Renames the world body (the fixed root link of a fixed-base model).
     pub fn set_world_name(&mut self, name: &str) {
+        self.frame_names.remove(&self.model.frames[0].name);
+        self.frame_names.insert(name.into());
         self.model.body_names[0] = name.into();
         self.model.frames[0].name = name.into();
     }

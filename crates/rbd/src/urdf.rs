@@ -326,8 +326,10 @@ pub fn parse_urdf_with(
     })?;
     let ctx = Ctx {
         file: &file,
-        doc: &doc,
         checks,
+        line_starts: std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect(),
     };
     let robot = doc.root_element();
     if robot.tag_name().name() != "robot" {
@@ -672,15 +674,19 @@ fn rewrap(e: ModelError, at: Location) -> ModelError {
     }
 }
 
-struct Ctx<'a, 'input> {
+struct Ctx<'a> {
     file: &'a Path,
-    doc: &'a Document<'input>,
     checks: &'a UrdfChecks,
+    /// Byte offset of the start of every line.
+    line_starts: Vec<usize>,
 }
 
-impl Ctx<'_, '_> {
+impl Ctx<'_> {
+    /// The 1-based line of `node`, by binary search in the line starts (the document's own
+    /// `text_pos_at` scans from the start, quadratic over a 5000-link file).
     fn line(&self, node: Node) -> u32 {
-        self.doc.text_pos_at(node.range().start).row
+        let at = node.range().start;
+        self.line_starts.partition_point(|&s| s <= at) as u32
     }
     fn loc(&self, node: Node) -> Location {
         Location {
