@@ -96,7 +96,8 @@ pub fn aba<'d>(
             let scale =
                 s.ang.norm_squared() * tr_ang + s.lin.norm_squared() * tr_lin + model.armature[iv];
             data.dinv[i][(0, 0)] = 1.0 / dd;
-            !(dd > ABA_REL_TOL * scale + ABA_ABS_TOL)
+            // NaN (from non-finite inputs or an upstream singularity) counts as singular.
+            dd.is_nan() || dd <= ABA_REL_TOL * scale + ABA_ABS_TOL
         } else {
             let mut d = Matrix6::<f64>::zeros();
             for r in 0..nv {

@@ -77,7 +77,7 @@ pub fn check_configuration(model: &Model, q: &[f64]) -> Result<(), StateError> {
             } else {
                 m
             };
-            if !((norm - 1.0).abs() <= QUATERNION_NORM_TOL) {
+            if norm.is_nan() || (norm - 1.0).abs() > QUATERNION_NORM_TOL {
                 return Err(StateError::Quaternion {
                     joint: j.name.clone(),
                     index: i,

@@ -204,7 +204,7 @@ fn a_free_joint_quaternion_must_be_unit() {
     let mut q = neutral(&m);
     check_configuration(&m, &q).unwrap();
     // A hand-written 4-digit quaternion passes.
-    q[3..7].copy_from_slice(&[0.0, 0.0, 0.7071, 0.7071]);
+    q[3..7].copy_from_slice(&[0.0, 0.0, 0.6, 0.8001]);
     check_configuration(&m, &q).unwrap();
     for (quat, norm_is) in [
         ([0.0; 4], Some(0.0)),
