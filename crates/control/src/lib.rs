@@ -32,12 +32,15 @@
 pub mod contact;
 mod controller;
 mod error;
+mod from_robot;
 pub mod grasp;
 mod opspace;
 mod realforce;
 mod report;
 pub mod robot;
+mod settings;
 pub mod spec;
+mod state;
 pub mod task;
 pub mod wheels;
 

@@ -33,7 +33,7 @@ pub use com::{
     jacobian_center_of_mass, kinetic_energy, potential_energy,
 };
 pub use config::{difference, integrate, neutral, normalize, random_configuration, Rng};
-pub use crba::{crba, factorize_mass_matrix, solve_mass_matrix};
+pub use crba::{crba, crba_from_kinematics, factorize_mass_matrix, solve_mass_matrix};
 pub use data::Data;
 pub use error::{
     check_vector, Location, ModelError, SingularInertia, StateError, QUATERNION_NORM_TOL,
@@ -53,7 +53,9 @@ pub use model::{
     INERTIA_ABS_TOL, INERTIA_REL_TOL, NO_DOF,
 };
 pub use osim::OperationalSpace;
-pub use rnea::{gravity, nonlinear_effects, rnea, rnea_with_forces};
+pub use rnea::{
+    gravity, nonlinear_effects, nonlinear_effects_from_kinematics, rnea, rnea_with_forces,
+};
 pub use spatial::{Force, Inertia, Motion, Se3};
 pub use urdf::{
     parse_urdf, parse_urdf_with, read_urdf_file, read_urdf_file_with, BaseKind, Collision,
