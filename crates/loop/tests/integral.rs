@@ -1,0 +1,82 @@
+//! The integral supervisor (`PoseIntegral`): it moves a pose task's target by `rate · ∫e dt`
+//! against the controller's own estimate of the error, and its anti-windup clamp bounds every
+//! row's shift.
+
+use std::path::Path;
+
+use gid_control::spec::ControllerSpec;
+use gid_loop::PoseIntegral;
+use gid_robot::RobotFile;
+
+fn panda_controller() -> (gid_control::Controller, Vec<f64>) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let robot = RobotFile::load(root.join("robots/panda.toml")).unwrap();
+    let spec = ControllerSpec::from_toml_str(
+        r#"
+        [[task]]
+        name = "hand"
+        level = 1
+        space = "pose"
+        frame = "panda_hand"
+        objective = "impedance"
+        stiffness = 100.0
+        damping = 20.0
+        "#,
+        "<test>",
+    )
+    .unwrap();
+    let mut ctrl = spec.build_for_robot(&robot.controller_model().unwrap()).unwrap();
+    let mut q0 = gid_rbd::neutral(ctrl.model());
+    q0[1] = -0.785;
+    q0[3] = -2.356;
+    q0[5] = 1.571;
+    ctrl.set_targets_from_state(&q0).unwrap();
+    (ctrl, q0)
+}
+
+#[test]
+fn the_shift_integrates_the_error_then_stops_at_its_limit() {
+    let (mut ctrl, q0) = panda_controller();
+    let id = ctrl.task("hand").unwrap();
+    let (rate, limit) = ([0.0, 0.0, 0.0, 2.0, 2.0, 2.0], [0.05, 0.004]);
+    let mut integral = PoseIntegral::new(&mut ctrl, id, &q0, rate, limit).unwrap();
+    // The hand displaced by turning joint 1: a steady error e = target − pose.
+    let mut q = q0.clone();
+    q[0] += 0.02;
+    let target = ctrl.task_pose(id, &q0).unwrap();
+    let e = target.trans - ctrl.task_pose(id, &q).unwrap().trans;
+    let dt = 1e-3;
+    integral.update(&mut ctrl, &q, dt);
+    // One step: rate · e · dt on each position row, nothing on the orientation rows (rate 0).
+    let s = integral.shift();
+    for i in 0..3 {
+        assert!((s[3 + i] - 2.0 * e[i] * dt).abs() < 1e-15, "{s:?} {e:?}");
+        assert_eq!(s[i], 0.0);
+    }
+    // Long enough for rate · |e| · t to pass the limit on the largest row: every row ends at
+    // most at the limit, the largest exactly there, and the target moved by the shift.
+    for _ in 0..20_000 {
+        integral.update(&mut ctrl, &q, dt);
+    }
+    let s = integral.shift();
+    let big = (0..3).max_by(|a, b| e[*a].abs().total_cmp(&e[*b].abs())).unwrap();
+    assert!(2.0 * e[big].abs() * 20.0 > limit[1], "the test must reach the clamp");
+    assert_eq!(s[3 + big].abs(), limit[1]);
+    assert_eq!(s[3 + big].signum(), e[big].signum());
+    for i in 0..3 {
+        assert!(s[3 + i].abs() <= limit[1]);
+    }
+}
+
+#[test]
+fn negative_or_non_finite_rates_and_limits_are_refused() {
+    let (mut ctrl, q0) = panda_controller();
+    let id = ctrl.task("hand").unwrap();
+    for (rate, limit) in [
+        ([-1.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.1, 0.1]),
+        ([0.0; 6], [f64::NAN, 0.1]),
+    ] {
+        let e = PoseIntegral::new(&mut ctrl, id, &q0, rate, limit).unwrap_err();
+        assert!(e.to_string().contains("integral"), "{e}");
+    }
+}
