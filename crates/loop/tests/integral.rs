@@ -25,7 +25,9 @@ fn panda_controller() -> (gid_control::Controller, Vec<f64>) {
         "<test>",
     )
     .unwrap();
-    let mut ctrl = spec.build_for_robot(&robot.controller_model().unwrap()).unwrap();
+    let mut ctrl = spec
+        .build_for_robot(&robot.controller_model().unwrap())
+        .unwrap();
     let mut q0 = gid_rbd::neutral(ctrl.model());
     q0[1] = -0.785;
     q0[3] = -2.356;
@@ -59,8 +61,13 @@ fn the_shift_integrates_the_error_then_stops_at_its_limit() {
         integral.update(&mut ctrl, &q, dt);
     }
     let s = integral.shift();
-    let big = (0..3).max_by(|a, b| e[*a].abs().total_cmp(&e[*b].abs())).unwrap();
-    assert!(2.0 * e[big].abs() * 20.0 > limit[1], "the test must reach the clamp");
+    let big = (0..3)
+        .max_by(|a, b| e[*a].abs().total_cmp(&e[*b].abs()))
+        .unwrap();
+    assert!(
+        2.0 * e[big].abs() * 20.0 > limit[1],
+        "the test must reach the clamp"
+    );
     assert_eq!(s[3 + big].abs(), limit[1]);
     assert_eq!(s[3 + big].signum(), e[big].signum());
     for i in 0..3 {
