@@ -150,3 +150,49 @@ fn the_real_time_factor_is_a_check_only_when_asked_for() {
     assert!(names(&s).contains(&"real_time_factor".to_string()));
     std::fs::remove_dir_all(f.parent().unwrap()).ok();
 }
+
+#[test]
+fn sigint_stops_a_long_run_which_writes_what_it_ran_and_exits_130() {
+    let out = tmp("sigint");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args([
+            "run",
+            "panda-impedance",
+            "--duration",
+            "3600",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the run is under way (it writes scenario.toml before the loop starts).
+    let t0 = std::time::Instant::now();
+    while !out.join("scenario.toml").exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SAFETY: a plain kill(2) of our own child.
+    let pid = child.id() as libc::pid_t;
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["interrupted"], true);
+    let reached = s["time_reached_s"].as_f64().unwrap();
+    assert!(reached > 0.0 && reached < 3600.0, "{reached}");
+    // The log holds the rows up to where it stopped, and its last row is at that time.
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let last: f64 = log
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((last - reached).abs() < 0.011, "{last} vs {reached}");
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -20,6 +20,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use toml::{Table, Value};
@@ -72,9 +73,27 @@ pub struct Context {
 }
 
 impl Context {
-    /// Whether the user asked the run to stop (SIGINT/SIGTERM).
+    /// Whether the user asked the run to stop (SIGINT/SIGTERM since the run began).
     pub fn interrupted(&self) -> bool {
-        false
+        STOP.load(Ordering::Relaxed)
+    }
+}
+
+/// Set by SIGINT/SIGTERM: the run stops at its next watch point and writes what it ran.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_stop_signal(_: libc::c_int) {
+    // Only an atomic store: async-signal-safe.
+    STOP.store(true, Ordering::Relaxed);
+}
+
+/// Routes SIGINT and SIGTERM to [`STOP`] for the rest of the process.
+fn catch_stop_signals() {
+    let handler = on_stop_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, handler);
+        libc::signal(libc::SIGTERM, handler);
     }
 }
 
@@ -142,6 +161,8 @@ pub fn list_scenarios() -> ExitCode {
 /// `gid run`.
 pub fn main(args: RunArgs) -> ExitCode {
     match run(&args) {
+        // Stopped by SIGINT/SIGTERM: summary.json says `"interrupted": true`.
+        Ok(_) if STOP.load(Ordering::Relaxed) => ExitCode::from(130),
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
@@ -240,6 +261,10 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
     })?;
     output::write_file(&dir.join("scenario.toml"), table.to_string().as_bytes())?;
 
+    // The closed-loop runner watches for a stop; the other kinds keep the default (terminate).
+    if kind.name == closed_loop::KIND {
+        catch_stop_signals();
+    }
     let ctx = Context {
         name: name.clone(),
         dir: scenario_dir,
@@ -279,6 +304,9 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
         "{name}: {:.3} s simulated in {:.3} s ({:.0}x real time)",
         outcome.simulated_s, wall, summary.real_time_factor
     );
+    if summary.interrupted == Some(true) {
+        println!("  interrupted (SIGINT/SIGTERM): the files hold what ran");
+    }
     for c in &summary.checks {
         let verdict = if c.pass { "PASS" } else { "FAIL" };
         match &c.note {
