@@ -1,55 +1,19 @@
 //! The closed-loop library on its own: each interaction kind acts on the plant, the controller
 //! gets sensors only, and two runs of the same loop are bit-identical.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use common::{panda_controller, panda_robot, root};
 use gid_control::spec::ControllerSpec;
 use gid_loop::{ClosedLoop, LoopSettings};
 use gid_robot::RobotFile;
 use gid_sim::plant::{Interaction, Profile, Push};
 use nalgebra::Vector3;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// The Panda of `robots/panda.toml` with its hand held by impedance over a weak posture, at the
-/// "ready" posture.
+/// The shared Panda in closed loop.
 fn panda_loop() -> ClosedLoop {
-    let robot = RobotFile::load(root().join("robots/panda.toml")).unwrap();
-    let spec = ControllerSpec::from_toml_str(
-        r#"
-        [settings]
-        compensation = "gravity_coriolis"
-        [[task]]
-        name = "hand"
-        level = 2
-        space = "pose"
-        frame = "panda_hand"
-        objective = "impedance"
-        stiffness = 150.0
-        damping = 24.5
-        [[task]]
-        name = "posture"
-        level = 1
-        space = "joints"
-        joints = "all"
-        objective = "impedance"
-        stiffness = 10.0
-        damping = 6.3
-        "#,
-        "<test>",
-    )
-    .unwrap();
-    let mut ctrl = spec
-        .build_for_robot(&robot.controller_model().unwrap())
-        .unwrap();
-    let mut q0 = gid_rbd::neutral(ctrl.model());
-    q0[1] = -0.785;
-    q0[3] = -2.356;
-    q0[5] = 1.571;
-    q0[6] = 0.785;
-    ctrl.set_targets_from_state(&q0).unwrap();
+    let robot = panda_robot();
+    let (ctrl, q0) = panda_controller(&robot);
     ClosedLoop::new(&robot, ctrl, &q0, LoopSettings::default()).unwrap()
 }
 
@@ -165,7 +129,7 @@ fn the_controller_sees_the_encoders_not_the_plant() {
     let truth = lp.plant().q().to_vec();
     // The estimate is the encoder counts times the angle per count: it differs from the
     // true link angle (behind the gear's spring) and is a whole number of counts.
-    let robot = RobotFile::load(root().join("robots/panda.toml")).unwrap();
+    let robot = panda_robot();
     let class = robot.actuator_of("panda_joint2").unwrap();
     let per_count = std::f64::consts::TAU / (class.encoder_counts as f64 * class.gear_ratio);
     let counts = est[1] / per_count;

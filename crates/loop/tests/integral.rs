@@ -2,43 +2,17 @@
 //! against the controller's own estimate of the error, and its anti-windup clamp bounds every
 //! row's shift.
 
-use std::path::Path;
+mod common;
 
-use gid_control::spec::ControllerSpec;
 use gid_loop::PoseIntegral;
-use gid_robot::RobotFile;
 
-fn panda_controller() -> (gid_control::Controller, Vec<f64>) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let robot = RobotFile::load(root.join("robots/panda.toml")).unwrap();
-    let spec = ControllerSpec::from_toml_str(
-        r#"
-        [[task]]
-        name = "hand"
-        level = 1
-        space = "pose"
-        frame = "panda_hand"
-        objective = "impedance"
-        stiffness = 100.0
-        damping = 20.0
-        "#,
-        "<test>",
-    )
-    .unwrap();
-    let mut ctrl = spec
-        .build_for_robot(&robot.controller_model().unwrap())
-        .unwrap();
-    let mut q0 = gid_rbd::neutral(ctrl.model());
-    q0[1] = -0.785;
-    q0[3] = -2.356;
-    q0[5] = 1.571;
-    ctrl.set_targets_from_state(&q0).unwrap();
-    (ctrl, q0)
+fn controller() -> (gid_control::Controller, Vec<f64>) {
+    common::panda_controller(&common::panda_robot())
 }
 
 #[test]
 fn the_shift_integrates_the_error_then_stops_at_its_limit() {
-    let (mut ctrl, q0) = panda_controller();
+    let (mut ctrl, q0) = controller();
     let id = ctrl.task("hand").unwrap();
     let (rate, limit) = ([0.0, 0.0, 0.0, 2.0, 2.0, 2.0], [0.05, 0.004]);
     let mut integral = PoseIntegral::new(&mut ctrl, id, &q0, rate, limit).unwrap();
@@ -77,7 +51,7 @@ fn the_shift_integrates_the_error_then_stops_at_its_limit() {
 
 #[test]
 fn negative_or_non_finite_rates_and_limits_are_refused() {
-    let (mut ctrl, q0) = panda_controller();
+    let (mut ctrl, q0) = controller();
     let id = ctrl.task("hand").unwrap();
     for (rate, limit) in [
         ([-1.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.1, 0.1]),
