@@ -218,7 +218,8 @@ pub(crate) struct Samples {
     pub kinetic: Vec<f64>,
 }
 
-fn angle_deg(a: &Se3, b: &Se3) -> f64 {
+/// The angle of the rotation from `b` to `a` [deg].
+pub(crate) fn angle_deg(a: &Se3, b: &Se3) -> f64 {
     let r = b.rot.transpose() * a.rot;
     ((r.trace() - 1.0) * 0.5)
         .clamp(-1.0, 1.0)

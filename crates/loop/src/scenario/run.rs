@@ -8,7 +8,7 @@ use gid_robot::RobotFile;
 use nalgebra::Vector3;
 use serde_json::Value;
 
-use super::checks::{evaluate, CheckOutcome, Samples};
+use super::checks::{angle_deg, evaluate, CheckOutcome, Samples};
 use super::Scenario;
 use crate::{ClosedLoop, LoopError, LoopSettings, PoseIntegral};
 
@@ -314,13 +314,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             for (p, p0) in poses.iter().zip(&start) {
                 row.extend(p.trans.iter());
                 row.push((p.trans - p0.trans).norm());
-                let r = p0.rot.transpose() * p.rot;
-                row.push(
-                    ((r.trace() - 1.0) * 0.5)
-                        .clamp(-1.0, 1.0)
-                        .acos()
-                        .to_degrees(),
-                );
+                row.push(angle_deg(p, p0));
             }
             for (_, i, torque) in &joint_cols {
                 row.push(if *torque {
