@@ -59,6 +59,10 @@ pub struct RunArgs {
     /// machine).
     #[arg(long = "min-rtf", value_name = "X")]
     pub min_rtf: Option<f64>,
+    /// Run only this event of a closed-loop scenario: the other events go, with the checks and
+    /// metrics that name them; the timing is unchanged.
+    #[arg(long, value_name = "EVENT")]
+    pub only: Option<String>,
 }
 
 /// What a kind's run gets besides its table.
@@ -213,6 +217,19 @@ pub fn resolve(args: &RunArgs) -> Result<Resolved, RunError> {
     };
     for s in &args.set {
         scenario::apply_set(&mut table, s)?;
+    }
+    if let Some(event) = &args.only {
+        if kind.name != closed_loop::KIND {
+            return Err(RunError::invalid(
+                "--only",
+                format!(
+                    "`{}` is a `{}` scenario: only closed-loop scenarios have events",
+                    source.name, kind.name
+                ),
+            ));
+        }
+        gid_loop::scenario::keep_only_event(&mut table, event)
+            .map_err(|e| RunError::invalid("--only", e))?;
     }
     if let Some(d) = args.duration {
         table.insert("duration".into(), Value::Float(d));

@@ -70,7 +70,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
-pub use run::{run, run_with, Log, RunResult, Watch};
+pub use run::{build, run, run_with, Built, Log, RunResult, Watch};
 
 use crate::LoopError;
 
@@ -241,6 +241,52 @@ impl EventSpec {
     pub fn axis(&self) -> Option<Vector3<f64>> {
         Vector3::from(self.torque).try_normalize(1e-12)
     }
+}
+
+/// Keeps one event of a scenario table (as `gid run --only EVENT` does): every other event
+/// goes, with the checks and metrics that name one of them; checks of the whole run stay. The
+/// timing is unchanged, so the event's numbers compare with the full run's.
+pub fn keep_only_event(table: &mut toml::Table, event: &str) -> Result<(), LoopError> {
+    let names: Vec<String> = match table.get("events") {
+        Some(toml::Value::Table(events)) => events.keys().cloned().collect(),
+        _ => Vec::new(),
+    };
+    if !names.iter().any(|n| n == event) {
+        return Err(LoopError::invalid(
+            "--only",
+            format!("the scenario has no event '{event}' (its events: {names:?})"),
+        ));
+    }
+    if let Some(toml::Value::Table(events)) = table.get_mut("events") {
+        events.retain(|name, _| name == event);
+    }
+    // Plots lose the columns of the events that went (`<event> force_x [N]`, ...), and a plot
+    // left with none goes.
+    let gone: Vec<String> = names.into_iter().filter(|n| n != event).collect();
+    if let Some(toml::Value::Array(plots)) = table.get_mut("plot") {
+        for p in plots.iter_mut() {
+            if let Some(toml::Value::Array(cols)) = p.get_mut("columns") {
+                cols.retain(|c| {
+                    let c = c.as_str().unwrap_or("");
+                    !gone.iter().any(|g| c.starts_with(&format!("{g} ")))
+                });
+            }
+        }
+        plots.retain(|p| {
+            p.get("columns")
+                .and_then(toml::Value::as_array)
+                .is_none_or(|c| !c.is_empty())
+        });
+    }
+    for key in ["checks", "metrics"] {
+        if let Some(toml::Value::Table(checks)) = table.get_mut(key) {
+            checks.retain(|_, c| match c.get("event").and_then(toml::Value::as_str) {
+                Some(e) => e == event,
+                None => true,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// `[[plot]]`: a PNG of some log columns against time.

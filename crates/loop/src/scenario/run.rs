@@ -78,8 +78,20 @@ fn yaw(r: &nalgebra::Matrix3<f64>) -> f64 {
     r[(1, 0)].atan2(r[(0, 0)])
 }
 
-/// Runs a scenario, with a watcher (progress, interruption).
-pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+/// A scenario's robot file, its controller with the targets set from the initial posture, and
+/// that posture (the controller's `q`).
+pub struct Built {
+    /// The robot file.
+    pub robot: RobotFile,
+    /// The controller of `[controller]` on the robot file's model, its targets where the
+    /// initial posture puts the frames.
+    pub ctrl: gid_control::Controller,
+    /// The initial posture `[initial]` (others at the neutral configuration).
+    pub q0: Vec<f64>,
+}
+
+/// Reads the robot file and builds the controller at the initial posture, as a run starts.
+pub fn build(sc: &Scenario) -> Result<Built, LoopError> {
     let robot_path = sc.robot_path();
     let robot = RobotFile::load(&robot_path).map_err(|e| LoopError::invalid("robot", e))?;
     let cm = robot
@@ -89,8 +101,8 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         .controller
         .build_for_robot(&cm)
         .map_err(|e| LoopError::invalid("controller", e))?;
-    let model = ctrl.model().clone();
-    let mut q0 = gid_rbd::neutral(&model);
+    let model = ctrl.model();
+    let mut q0 = gid_rbd::neutral(model);
     for (name, v) in &sc.initial {
         let j = model.joint_id(name).filter(|&j| model.joints[j].nq() == 1);
         let Some(j) = j else {
@@ -106,6 +118,17 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     }
     ctrl.set_targets_from_state(&q0)
         .map_err(|e| LoopError::invalid("initial", e))?;
+    Ok(Built { robot, ctrl, q0 })
+}
+
+/// Runs a scenario, with a watcher (progress, interruption).
+pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+    let Built {
+        robot,
+        mut ctrl,
+        q0,
+    } = build(sc)?;
+    let model = ctrl.model().clone();
     let mut integrals = Vec::new();
     for (task, spec) in &sc.integrals {
         let id = ctrl
