@@ -1,0 +1,218 @@
+//! The static compliance a scenario's task set gives the robot, predicted from the controller
+//! alone: where the body comes to rest under each of the scenario's events held constant.
+//!
+//! ```text
+//! cargo run --release -p gid-loop --example compliance -- scenarios/interaction.toml
+//! ```
+//!
+//! At rest (`q̇ = 0`) the plant is in equilibrium where the controller's torques, gravity and the
+//! event balance: `τ(q) − g(q) + Jᵀ w = 0`. Linearised about the initial posture `q₀` (where
+//! `τ(q₀) = g(q₀)`), the displacement is `δq = K⁻¹ Jᵀ w` with the closed loop's static
+//! stiffness `K = −∂(τ − g)/∂q`, here by central differences of [`Controller::compute`] on the
+//! controller's own model (friction, integrals and the plant's compliances left out; each is
+//! a separate question). For every event the tool prints the displacement of the base and of
+//! every frame the scenario's checks read, along the event's direction and in all, and the
+//! band that the stiction of the non-IJU drives leaves (the displacement their breakaway torque
+//! alone would hold).
+//!
+//! [`Controller::compute`]: gid_control::Controller::compute
+
+use std::process::ExitCode;
+
+use gid_loop::scenario::{self, Scenario};
+use gid_rbd::{frame_jacobian, integrate, Data, ReferenceFrame};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
+
+fn main() -> ExitCode {
+    let Some(path) = std::env::args().nth(1) else {
+        eprintln!("usage: compliance SCENARIO.toml");
+        return ExitCode::from(2);
+    };
+    match run(&path) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("compliance: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(path: &str) -> Result<(), Box<dyn std::error::Error>> {
+    let sc = Scenario::from_file(path)?;
+    let scenario::Built {
+        robot,
+        mut ctrl,
+        q0,
+        ..
+    } = scenario::build(&sc)?;
+    let model = ctrl.model().clone();
+    let nv = model.nv;
+    let zero = vec![0.0; nv];
+    let mut data = Data::new(&model);
+
+    // f(q) = τ(q, 0) − g(q): the torque the controller adds to gravity compensation.
+    let mut gdata = Data::new(&model);
+    let mut f = |q: &[f64]| -> Result<DVector<f64>, Box<dyn std::error::Error>> {
+        let tau = ctrl.compute(q, &zero)?.tau.clone();
+        let g = gid_rbd::gravity(&model, &mut gdata, q).clone();
+        Ok(tau - g)
+    };
+    let f0 = f(&q0)?;
+    let h = 1e-6;
+    let mut k = DMatrix::zeros(nv, nv);
+    let mut qp = q0.clone();
+    let mut qm = q0.clone();
+    for j in 0..nv {
+        let mut dv = vec![0.0; nv];
+        dv[j] = h;
+        integrate(&model, &q0, &dv, &mut qp);
+        dv[j] = -h;
+        integrate(&model, &q0, &dv, &mut qm);
+        let col = (f(&qp)? - f(&qm)?) / (2.0 * h);
+        k.set_column(j, &(-col));
+    }
+    let sym = (&k - k.transpose()).norm() / k.norm();
+    println!(
+        "{}: nv {nv}, |τ(q₀) − g(q₀)| = {:.2e}, static stiffness asymmetry {:.2}",
+        sc.dir.join(&sc.robot).display(),
+        f0.norm(),
+        sym
+    );
+    let kinv = k
+        .clone()
+        .try_inverse()
+        .ok_or("the static stiffness is singular: some motion is held by nothing")?;
+
+    // Frames read by the checks, and the base.
+    let mut frames: Vec<String> = vec![model.body_names[1.min(model.body_names.len() - 1)].clone()];
+    for c in sc.checks.values().chain(sc.metrics.values()) {
+        if let Some(l) = c.link(&sc.events) {
+            if !frames.iter().any(|f| f == l) {
+                frames.push(l.to_string());
+            }
+        }
+    }
+    gid_rbd::compute_joint_jacobians(&model, &mut data, &q0);
+    gid_rbd::update_frame_placements(&model, &mut data);
+    let jac = |data: &Data, name: &str| -> Result<Matrix6xX<f64>, String> {
+        let id = model
+            .frame_id(name)
+            .ok_or_else(|| format!("no frame '{name}' in the controller's model"))?;
+        let mut j = Matrix6xX::zeros(nv);
+        frame_jacobian(&model, data, id, ReferenceFrame::LocalWorldAligned, &mut j);
+        Ok(j)
+    };
+
+    // Each frame's mobility: the diagonal of J H⁻¹ Jᵀ (world-aligned rows [rx ry rz x y z]), the
+    // inverse of the apparent inertia a task row alone sees. A row of gain k (per unit
+    // inertia, eq. 4) under a force on it alone holds with the stiffness k / mobility.
+    gid_rbd::crba(&model, &mut data, &q0);
+    let mut hfull = data.mass_matrix.clone();
+    for r in 0..nv {
+        for c in 0..r {
+            hfull[(c, r)] = hfull[(r, c)];
+        }
+    }
+    let hinv = hfull
+        .try_inverse()
+        .ok_or("the controller's mass matrix is singular")?;
+    gid_rbd::compute_joint_jacobians(&model, &mut data, &q0);
+    gid_rbd::update_frame_placements(&model, &mut data);
+    println!("mobility diag(J H⁻¹ Jᵀ), rows [rx ry rz] 1/(kg m²), [x y z] 1/kg:");
+    for fname in &frames {
+        let jf = jac(&data, fname)?;
+        let m = &jf * &hinv * jf.transpose();
+        let d: Vec<String> = (0..6).map(|i| format!("{:8.3}", m[(i, i)])).collect();
+        println!("  {fname:<14} {}", d.join(" "));
+    }
+    for (name, e) in &sc.events {
+        // The event's generalized force at q₀: Jᵀ [m + p × f; f] for a wrench at a point.
+        let id = model
+            .frame_id(&e.link)
+            .ok_or_else(|| format!("events.{name}: no frame '{}'", e.link))?;
+        let fr = &model.frames[id];
+        let at = fr
+            .placement
+            .compose(&gid_rbd::Se3::from_translation(Vector3::from(e.point)));
+        let mut j = Matrix6xX::zeros(nv);
+        gid_rbd::body_point_jacobian(
+            &model,
+            &data,
+            fr.body,
+            &at,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j,
+        );
+        let (force, torque) = if e.stiffness != 0.0 {
+            // A spring: its force at the offset it starts with.
+            (Vector3::from(e.offset) * e.stiffness, Vector3::zeros())
+        } else {
+            (Vector3::from(e.force), Vector3::from(e.torque))
+        };
+        let mut w = DVector::zeros(6);
+        w.fixed_rows_mut::<3>(0).copy_from(&torque);
+        w.fixed_rows_mut::<3>(3).copy_from(&force);
+        let tau_ext = j.transpose() * &w;
+        let dq = &kinv * &tau_ext;
+        let dir = e.direction();
+        let axis = e.axis();
+        println!(
+            "\nevent '{name}' on {}: force {:?} N, torque {:?} N m",
+            e.link, e.force, e.torque
+        );
+        for fname in &frames {
+            let jf = jac(&data, fname)?;
+            let d = &jf * &dq;
+            let ang = Vector3::new(d[0], d[1], d[2]);
+            let lin = Vector3::new(d[3], d[4], d[5]);
+            let along = dir.map(|u| lin.dot(&u));
+            let about = axis.map(|a| ang.dot(&a).to_degrees());
+            println!(
+                "  {fname:<14} moves {:7.2} mm{}, turns {:6.2} deg{}",
+                lin.norm() * 1e3,
+                along.map_or(String::new(), |a| format!(
+                    " ({:+.2} mm along the event)",
+                    a * 1e3
+                )),
+                ang.norm().to_degrees(),
+                about.map_or(String::new(), |a| format!(" ({a:+.2} deg about its axis)")),
+            );
+        }
+    }
+
+    // The stiction band: what the breakaway torque of each drive without an IJU holds alone.
+    println!(
+        "\nstiction band (breakaway torque of each non-IJU drive held against the controller):"
+    );
+    for (jname, entry) in &robot.joints {
+        if entry.iju {
+            continue;
+        }
+        let Some(class) = robot.actuators.get(&entry.actuator) else {
+            continue;
+        };
+        let breakaway = 1.5 * class.coulomb_friction; // gid-sim: static = 1.5 × Coulomb
+        let mut tau = DVector::zeros(nv);
+        if let Some(w) = robot.wheels() {
+            // A wheel's torque acts on the base joint through eq. 9's transpose.
+            if *jname == w.left_joint || *jname == w.right_joint {
+                let side = if *jname == w.left_joint { -1.0 } else { 1.0 };
+                tau[0] = side * breakaway * w.half_track / w.radius; // m_z
+                tau[1] = breakaway / w.radius; // f_x
+            } else if let Some(j) = model.joint_id(jname) {
+                tau[model.joints[j].v_index] = breakaway;
+            }
+        } else if let Some(j) = model.joint_id(jname) {
+            tau[model.joints[j].v_index] = breakaway;
+        }
+        let dq = &kinv * &tau;
+        let base = jac(&data, &frames[0])?;
+        let d = &base * &dq;
+        println!(
+            "  {jname:<16} {breakaway:5.2} N m: base {:6.2} mm, {:5.2} deg",
+            Vector3::new(d[3], d[4], d[5]).norm() * 1e3,
+            Vector3::new(d[0], d[1], d[2]).norm().to_degrees()
+        );
+    }
+    Ok(())
+}
