@@ -39,12 +39,12 @@ fn main() -> ExitCode {
 
 fn run(path: &str) -> Result<(), Box<dyn std::error::Error>> {
     let sc = Scenario::from_file(path)?;
-    let scenario::Built {
+    let scenario::Start {
         robot,
         mut ctrl,
         q0,
         ..
-    } = scenario::build(&sc)?;
+    } = scenario::build_controller(&sc)?;
     let model = ctrl.model().clone();
     let nv = model.nv;
     let zero = vec![0.0; nv];

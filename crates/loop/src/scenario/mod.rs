@@ -70,7 +70,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
-pub use run::{build, run, run_with, Built, Log, RunResult, Watch};
+pub use run::{build_controller, run, run_with, Log, RunResult, Start, Watch};
 
 use crate::LoopError;
 

@@ -79,8 +79,8 @@ fn yaw(r: &nalgebra::Matrix3<f64>) -> f64 {
 }
 
 /// A scenario's robot file, its controller with the targets set from the initial posture, and
-/// that posture (the controller's `q`).
-pub struct Built {
+/// that posture (the controller's `q`): what [`build_controller`] gives.
+pub struct Start {
     /// The robot file.
     pub robot: RobotFile,
     /// The controller of `[controller]` on the robot file's model, its targets where the
@@ -91,7 +91,7 @@ pub struct Built {
 }
 
 /// Reads the robot file and builds the controller at the initial posture, as a run starts.
-pub fn build(sc: &Scenario) -> Result<Built, LoopError> {
+pub fn build_controller(sc: &Scenario) -> Result<Start, LoopError> {
     let robot_path = sc.robot_path();
     let robot = RobotFile::load(&robot_path).map_err(|e| LoopError::invalid("robot", e))?;
     let cm = robot
@@ -118,16 +118,16 @@ pub fn build(sc: &Scenario) -> Result<Built, LoopError> {
     }
     ctrl.set_targets_from_state(&q0)
         .map_err(|e| LoopError::invalid("initial", e))?;
-    Ok(Built { robot, ctrl, q0 })
+    Ok(Start { robot, ctrl, q0 })
 }
 
 /// Runs a scenario, with a watcher (progress, interruption).
 pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
-    let Built {
+    let Start {
         robot,
         mut ctrl,
         q0,
-    } = build(sc)?;
+    } = build_controller(sc)?;
     let model = ctrl.model().clone();
     let mut integrals = Vec::new();
     for (task, spec) in &sc.integrals {
