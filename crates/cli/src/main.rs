@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 
 #[cfg(test)]
 mod alloc_meter;
+mod control_cmd;
 mod model_cmd;
 mod replay_cmd;
 mod run;
@@ -30,6 +31,11 @@ enum Command {
         #[command(subcommand)]
         command: model_cmd::ModelCommand,
     },
+    /// Time the GID controller of a controller file or scenario.
+    Control {
+        #[command(subcommand)]
+        command: control_cmd::ControlCommand,
+    },
     /// List the built-in scenarios, one a line.
     Scenarios,
     /// Run a scenario (a built-in name or a TOML file) in closed loop.
@@ -42,6 +48,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Model { command } => model_cmd::main(command),
+        Command::Control { command } => control_cmd::main(command),
         Command::Scenarios => run::list_scenarios(),
         Command::Run(args) => run::main(args),
         Command::Replay(args) => replay_cmd::main(args),

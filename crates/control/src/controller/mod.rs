@@ -16,6 +16,7 @@ use gid_rbd::{
 };
 use nalgebra::{DVector, Matrix6xX};
 
+use crate::contact::Contact;
 use crate::error::CycleError;
 use crate::realforce::RealForce;
 use crate::report::{Output, RealForceMethod, RealForceReport, SafeReason, Saturation, Status};
@@ -103,6 +104,10 @@ impl Controller {
     /// The handle of the contact called `name`.
     pub fn contact(&self, name: &str) -> Option<usize> {
         self.contacts.iter().position(|c| c.spec.name == name)
+    }
+    /// The contacts, in handle order.
+    pub fn contacts(&self) -> impl Iterator<Item = &Contact> {
+        self.contacts.iter().map(|c| &c.spec)
     }
     /// The task names, in handle order.
     pub fn task_names(&self) -> impl Iterator<Item = &str> {

@@ -1,0 +1,362 @@
+//! `gid control bench`: times one GID cycle (`Controller::compute`) of a controller file or a
+//! scenario's task set on seeded states near its initial posture, with the controller's own
+//! stage split.
+//!
+//! The file is either a scenario (it has a `[controller]` table: the robot file's model, the
+//! scenario's `[initial]` joint values) or a controller file in `gid_control::spec` form, which
+//! may carry an `[initial]` table of its own:
+//!
+//! ```toml
+//! [initial]
+//! leg_left_4_joint = 0.6          # 1-DOF joints by name [rad or m]; others at neutral
+//! base = { position = [0.0, 0.0, 1.0], rpy = [0.0, 0.0, 0.0] }   # a free base's pose
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use gid_control::spec::ControllerSpec;
+use gid_control::{Controller, RealForceMethod, Status};
+use gid_rbd::{integrate, neutral, JointKind, Model, Rng, Se3};
+use gid_robot::RobotFile;
+use nalgebra::UnitQuaternion;
+use serde_json::{json, Map};
+
+/// Subcommands of `gid control`.
+#[derive(clap::Subcommand)]
+pub enum ControlCommand {
+    /// Median nanoseconds per GID cycle of a controller file or scenario on seeded states near
+    /// its initial posture, and the mean time of each stage.
+    Bench {
+        /// A controller file (`gid_control::spec` form, optional `[initial]`) or a scenario.
+        file: PathBuf,
+        /// Time the task set on this URDF instead of the file's (same frame and joint names).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Time budget of the timed cycles [s], above 0 and at most 3600.
+        #[arg(long, default_value_t = 2.0)]
+        budget: f64,
+    },
+}
+
+/// Entry point of `gid control`: 0 on success, 2 on bad input.
+pub fn main(command: ControlCommand) -> ExitCode {
+    let result = match command {
+        ControlCommand::Bench {
+            file,
+            urdf,
+            json,
+            budget,
+        } => bench(&file, urdf.as_deref(), json, budget),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("gid control: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The initial posture as the file gives it: 1-DOF joint values by name and a free base's pose.
+#[derive(Default)]
+struct Initial {
+    joints: Vec<(String, f64)>,
+    base: Option<Se3>,
+}
+
+/// Reads `[initial]` of a controller file: numbers are joint values, `base` a table with
+/// `position` and `rpy` (both optional, default zero).
+fn initial_from_toml(file: &str, v: toml::Value) -> Result<Initial> {
+    let toml::Value::Table(t) = v else {
+        bail!("{file}: `initial` must be a table of joint values");
+    };
+    let mut out = Initial::default();
+    for (k, v) in t {
+        match (k.as_str(), v) {
+            ("base", toml::Value::Table(b)) => {
+                let mut xyz = [0.0; 3];
+                let mut rpy = [0.0; 3];
+                for (bk, bv) in b {
+                    let dst = match bk.as_str() {
+                        "position" => &mut xyz,
+                        "rpy" => &mut rpy,
+                        _ => bail!("{file}: initial.base.{bk}: expected position or rpy"),
+                    };
+                    let arr: Vec<f64> = bv.clone().try_into().map_err(|_| {
+                        anyhow::anyhow!("{file}: initial.base.{bk}: expected 3 numbers")
+                    })?;
+                    if arr.len() != 3 || arr.iter().any(|x| !x.is_finite()) {
+                        bail!("{file}: initial.base.{bk}: expected 3 finite numbers, got {arr:?}");
+                    }
+                    dst.copy_from_slice(&arr);
+                }
+                out.base = Some(Se3::from_xyz_rpy(xyz, rpy));
+            }
+            (_, toml::Value::Float(x)) => out.joints.push((k, x)),
+            (_, toml::Value::Integer(i)) => out.joints.push((k, i as f64)),
+            (_, other) => bail!(
+                "{file}: initial.{k}: expected a joint value (a number), got {}",
+                other.type_str()
+            ),
+        }
+    }
+    Ok(out)
+}
+
+/// The controller and its initial configuration for a controller file or a scenario.
+fn load(file: &Path, urdf: Option<&Path>) -> Result<(Controller, Vec<f64>)> {
+    let name = file.display().to_string();
+    let text = std::fs::read_to_string(file).with_context(|| format!("{name}: cannot read"))?;
+    let mut table: toml::Table = text.parse().with_context(|| format!("{name}: not TOML"))?;
+    let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let urdf = match urdf {
+        Some(u) => {
+            let abs = std::path::absolute(u).with_context(|| format!("--urdf {}", u.display()))?;
+            if !abs.is_file() {
+                bail!("--urdf {}: no such file", u.display());
+            }
+            Some(abs)
+        }
+        None => None,
+    };
+    let (ctrl, initial) = if table.contains_key("controller") {
+        let sc = gid_loop::scenario::Scenario::from_table(table, &name, &dir)?;
+        let mut robot = RobotFile::load(sc.robot_path())
+            .with_context(|| format!("{name}: robot {}", sc.robot.display()))?;
+        if let Some(u) = &urdf {
+            swap_urdf(&mut robot, u)?;
+        }
+        let cm = robot.controller_model()?;
+        let ctrl = sc
+            .controller
+            .build_for_robot(&cm)
+            .with_context(|| format!("{name}: controller"))?;
+        let initial = Initial {
+            joints: sc.initial.into_iter().collect(),
+            base: None,
+        };
+        (ctrl, initial)
+    } else {
+        let initial = match table.remove("initial") {
+            Some(v) => initial_from_toml(&name, v)?,
+            None => Initial::default(),
+        };
+        let mut spec: ControllerSpec = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow::anyhow!("{name}: {}", e.message()))?;
+        spec.dir = dir;
+        let ctrl = match (&urdf, &spec.robot) {
+            (Some(u), Some(r)) => {
+                let mut robot = RobotFile::load(spec.dir.join(r))
+                    .with_context(|| format!("{name}: robot {}", r.display()))?;
+                swap_urdf(&mut robot, u)?;
+                spec.robot = None;
+                spec.build_for_robot(&robot.controller_model()?)
+            }
+            (Some(u), None) => {
+                spec.urdf = Some(u.clone());
+                spec.build_with_own_model()
+            }
+            (None, _) => spec.build_with_own_model(),
+        }
+        .with_context(|| format!("{name}: controller"))?;
+        (ctrl, initial)
+    };
+    let q0 = configuration(&name, ctrl.model(), &initial)?;
+    let mut ctrl = ctrl;
+    ctrl.set_targets_from_state(&q0)
+        .with_context(|| format!("{name}: initial"))?;
+    Ok((ctrl, q0))
+}
+
+/// A robot file read against another URDF (same joint names).
+fn swap_urdf(robot: &mut RobotFile, urdf: &Path) -> Result<()> {
+    robot.urdf_text =
+        std::fs::read_to_string(urdf).with_context(|| format!("--urdf {}", urdf.display()))?;
+    robot.urdf = urdf.to_path_buf();
+    Ok(())
+}
+
+/// `q` at neutral with the initial joint values and base pose; unknown names are errors.
+fn configuration(file: &str, model: &Model, init: &Initial) -> Result<Vec<f64>> {
+    let mut q = neutral(model);
+    for (name, v) in &init.joints {
+        if !v.is_finite() {
+            bail!("{file}: initial.{name} = {v} is not finite");
+        }
+        let Some(j) = model.joint_id(name).filter(|&j| model.joints[j].nq() == 1) else {
+            bail!(
+                "{file}: initial.{name}: not a 1-DOF joint of model '{}'",
+                model.name
+            );
+        };
+        q[model.joints[j].q_index] = *v;
+    }
+    if let Some(m) = &init.base {
+        let root = model.joints.get(1);
+        if !root.is_some_and(|j| matches!(j.kind, JointKind::Free) && j.q_index == 0) {
+            bail!("{file}: initial.base: the model's base is not free");
+        }
+        let quat = UnitQuaternion::from_matrix(&m.rot);
+        q[..3].copy_from_slice(m.trans.as_slice());
+        q[3..7].copy_from_slice(&[quat.i, quat.j, quat.k, quat.w]);
+    }
+    Ok(q)
+}
+
+/// 64 seeded states near `q0`: each DOF displaced uniformly within ±0.05 (rad or m) and moving
+/// at up to ±0.3 (rad/s or m/s), as in the controller crate's `gid_cycle` bench.
+fn states(model: &Model, q0: &[f64]) -> Vec<(Vec<f64>, Vec<f64>)> {
+    let mut rng = Rng::new(42);
+    (0..64)
+        .map(|_| {
+            let dq = rng.vector(model.nv, -0.05, 0.05);
+            let mut q = vec![0.0; model.nq];
+            integrate(model, q0, &dq, &mut q);
+            (q, rng.vector(model.nv, -0.3, 0.3))
+        })
+        .collect()
+}
+
+const STAGES: [&str; 4] = ["kinematics", "dynamics", "levels", "real_force"];
+
+fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result<()> {
+    if !(budget.is_finite() && budget > 0.0 && budget <= 3600.0) {
+        bail!("--budget {budget}: expected 0 < seconds ≤ 3600");
+    }
+    let (mut ctrl, q0) = load(file, urdf)?;
+    let states = states(ctrl.model(), &q0);
+    let nlev = ctrl.output().report.levels.len();
+    // Warm-up: caches, branch predictors, and any state carried from cycle to cycle.
+    for (q, v) in &states {
+        ctrl.compute(q, v)?;
+    }
+    let budget = Duration::from_secs_f64(budget);
+    let mut per_call: Vec<u64> = Vec::new();
+    // Per stage (the four, then each level): every cycle's time, for the mean and the median.
+    let mut stage_ns: Vec<Vec<u64>> = vec![Vec::new(); 4 + nlev];
+    let mut lcp_cycles = vec![0usize; nlev];
+    let (mut ok, mut degraded, mut safe) = (0usize, 0usize, 0usize);
+    // The real-force QP: active-set changes, and cycles that needed Δf_v (the second QP).
+    let (mut qp_iterations, mut adjusted) = (0usize, 0usize);
+    let start = Instant::now();
+    'outer: loop {
+        for (q, v) in &states {
+            let t0 = Instant::now();
+            let out = ctrl.compute(q, v)?;
+            per_call.push(t0.elapsed().as_nanos() as u64);
+            let t = &out.report.timings;
+            for (s, x) in stage_ns.iter_mut().zip([
+                t.kinematics_ns,
+                t.dynamics_ns,
+                t.levels_ns,
+                t.real_force_ns,
+            ]) {
+                s.push(x);
+            }
+            for (l, r) in out.report.levels.iter().enumerate() {
+                stage_ns[4 + l].push(r.time_ns);
+                lcp_cycles[l] += usize::from(r.iterations > 0);
+            }
+            qp_iterations += out.report.real_force.qp_iterations;
+            adjusted += usize::from(out.report.real_force.method == RealForceMethod::QpAdjusted);
+            match out.report.status {
+                Status::Ok => ok += 1,
+                Status::Degraded => degraded += 1,
+                Status::Safe(_) => safe += 1,
+            }
+            if per_call.len() >= 1_000_000 || start.elapsed() > budget {
+                break 'outer;
+            }
+        }
+    }
+    let n = per_call.len();
+    per_call.sort_unstable();
+    let median = per_call[n / 2];
+    // Mean and median of one stage's times.
+    let summary = |x: &mut Vec<u64>| {
+        let mean = x.iter().sum::<u64>() as f64 / n as f64;
+        x.sort_unstable();
+        (mean, x[n / 2])
+    };
+    let model = ctrl.model();
+    let rep = &ctrl.output().report;
+    let mut stages = Map::new();
+    for (name, x) in STAGES.iter().zip(stage_ns.iter_mut()) {
+        let (mean, median) = summary(x);
+        stages.insert(
+            name.to_string(),
+            json!({ "mean_ns": mean, "median_ns": median }),
+        );
+    }
+    stages["real_force"]["qp_iterations_mean"] = json!(qp_iterations as f64 / n as f64);
+    stages["real_force"]["adjusted_fraction"] = json!(adjusted as f64 / n as f64);
+    let mut rows = Map::new();
+    for (l, r) in rep.levels.iter().enumerate() {
+        let key = format!("level_{}", r.level);
+        let (mean, median) = summary(&mut stage_ns[4 + l]);
+        stages.insert(
+            key.clone(),
+            json!({
+                "mean_ns": mean,
+                "median_ns": median,
+                "lcp_fraction": lcp_cycles[l] as f64 / n as f64,
+            }),
+        );
+        rows.insert(key, json!(r.rows));
+    }
+    // Force variables of the real-force QP (eq. 5-6) and its inequality rows (eq. 10).
+    let forces: usize = ctrl.contacts().map(|c| c.model.dim()).sum();
+    let inequalities: usize = ctrl.contacts().map(|c| c.rows()).sum();
+    rows.insert("contact_forces".into(), json!(forces));
+    rows.insert("contact_inequalities".into(), json!(inequalities));
+    let out = json!({
+        "file": file.display().to_string(),
+        "model": model.name,
+        "cycle": { "median_ns": median, "cycles": n },
+        "stages": stages,
+        "nv": model.nv,
+        "rows": rows,
+        "status": { "ok": ok, "degraded": degraded, "safe": safe },
+    });
+    if as_json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{} on {} (nv = {}), {} cycles on 64 seeded states near the initial posture:",
+        file.display(),
+        model.name,
+        model.nv,
+        n
+    );
+    println!("  cycle        median {:>9} ns", median);
+    let line = |name: &str, indent: &str| {
+        let rows = rows
+            .get(name)
+            .map(|r| format!("  ({r} rows)"))
+            .unwrap_or_default();
+        let mean = stages[name]["mean_ns"].as_f64().unwrap_or(0.0);
+        let median = &stages[name]["median_ns"];
+        println!("  {indent}{name:<12} mean {mean:>9.0} ns, median {median:>9} ns{rows}");
+    };
+    for name in STAGES {
+        line(name, "");
+        if name == "levels" {
+            for r in rep.levels.iter().rev() {
+                line(&format!("level_{}", r.level), "  ");
+            }
+        }
+    }
+    println!(
+        "  contacts: {} force variables, {} inequality rows; status: {ok} ok, {degraded} degraded, {safe} safe",
+        rows["contact_forces"], rows["contact_inequalities"]
+    );
+    Ok(())
+}

@@ -1,0 +1,180 @@
+//! `gid control bench` as a user runs it: the JSON shape of DESIGN.md section 5, the rows it
+//! reports against the task sets' own sizes, and exit status 2 naming the fault on bad input.
+//! Nothing here depends on how fast the machine is: only shapes, counts and the invariant that
+//! the levels' own timers sit inside the levels stage.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn gid(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn bench_json(args: &[&str]) -> Value {
+    let mut all = vec!["control", "bench"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--json", "--budget", "0.05"]);
+    let (code, out, err) = gid(&all);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+/// The contract's keys, every stage timed, and each level's timer inside the levels stage.
+fn check_shape(v: &Value, levels: &[i32]) {
+    let median = v["cycle"]["median_ns"].as_u64().unwrap();
+    assert!(median > 0);
+    assert!(v["cycle"]["cycles"].as_u64().unwrap() >= 1);
+    let stage = |k: &str| {
+        let x = v["stages"][k]["mean_ns"].as_f64();
+        assert!(
+            x.is_some_and(|x| x.is_finite() && x > 0.0),
+            "stage {k}: {v}"
+        );
+        x.unwrap()
+    };
+    for k in ["kinematics", "dynamics", "levels", "real_force"] {
+        stage(k);
+    }
+    let per_level: f64 = levels.iter().map(|l| stage(&format!("level_{l}"))).sum();
+    assert!(per_level <= stage("levels"), "{v}");
+    let st = &v["status"];
+    let n = ["ok", "degraded", "safe"]
+        .iter()
+        .map(|k| st[*k].as_u64().unwrap())
+        .sum::<u64>();
+    assert_eq!(n, v["cycle"]["cycles"].as_u64().unwrap());
+    assert_eq!(
+        st["safe"], 0,
+        "no cycle may fall back to the safe output: {v}"
+    );
+}
+
+#[test]
+fn scenario_rows_are_its_task_set() {
+    let v = bench_json(&["scenarios/interaction.toml"]);
+    check_shape(&v, &[1, 2]);
+    // Planar base (2) + 19 body joints; level 2: head 5 rows, each hand 5, the pair 1 + 1;
+    // level 1: the body posture and the base, one row per DOF.
+    assert_eq!(v["nv"], 21);
+    assert_eq!(v["rows"]["level_2"], 17);
+    assert_eq!(v["rows"]["level_1"], 21);
+    assert_eq!(v["rows"]["contact_forces"], 0);
+}
+
+#[test]
+fn humanoid_spec_rows_and_urdf_override() {
+    let v = bench_json(&["specs/humanoid38-stand.toml"]);
+    check_shape(&v, &[1, 2, 3]);
+    // Free base (6) + 32 joints; feet 2 × 6; CoM 3 + hands 2 × 6; posture on the 32 actuated
+    // joints; two surface contacts of 6 force variables each.
+    assert_eq!(v["nv"], 38);
+    assert_eq!(v["rows"]["level_3"], 12);
+    assert_eq!(v["rows"]["level_2"], 15);
+    assert_eq!(v["rows"]["level_1"], 32);
+    assert_eq!(v["rows"]["contact_forces"], 12);
+    // The same URDF given explicitly times the same task set.
+    let w = bench_json(&[
+        "specs/humanoid38-stand.toml",
+        "--urdf",
+        "robots/humanoid38.urdf",
+    ]);
+    assert_eq!(w["rows"], v["rows"]);
+    // A robot without the frames is refused, naming the frame.
+    let (code, _, err) = gid(&[
+        "control",
+        "bench",
+        "specs/humanoid38-stand.toml",
+        "--urdf",
+        "robots/panda.urdf",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("left_sole"), "{err}");
+}
+
+fn temp_spec(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gid_control_cmd_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_fault() {
+    let panda = root().join("robots/panda.urdf");
+    let head = format!("urdf = {:?}\n", panda.display().to_string());
+    let task = "[[task]]\nname = \"hand\"\nlevel = 1\nspace = \"pose\"\nframe = \"panda_hand\"\n\
+                objective = \"impedance\"\nstiffness = 100.0\ndamping = 20.0\n";
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!("{head}[initial]\nno_such_joint = 0.1\n{task}"),
+            "initial.no_such_joint",
+        ),
+        (
+            format!("{head}[initial]\nbase = {{ position = [0.0, 0.0, 1.0] }}\n{task}"),
+            "initial.base",
+        ),
+        (
+            format!("{head}[initial]\npanda_joint1 = \"up\"\n{task}"),
+            "initial.panda_joint1",
+        ),
+        (format!("{head}speed = 3\n{task}"), "speed"),
+        (
+            format!("{head}{}", task.replace("panda_hand", "no_link")),
+            "no_link",
+        ),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let p = temp_spec(&format!("bad{i}.toml"), text);
+        let (code, out, err) = gid(&["control", "bench", p.to_str().unwrap(), "--json"]);
+        assert_eq!(code, 2, "case {i}: {out}");
+        assert!(
+            err.contains(needle),
+            "case {i}: expected '{needle}' in: {err}"
+        );
+        assert!(
+            err.contains(&format!("bad{i}.toml")),
+            "case {i} names the file: {err}"
+        );
+    }
+    // A good file of the same form runs.
+    let p = temp_spec(
+        "good.toml",
+        &format!("{head}[initial]\npanda_joint4 = -2.0\n{task}"),
+    );
+    let v = bench_json(&[p.to_str().unwrap()]);
+    check_shape(&v, &[1]);
+    assert_eq!(v["rows"]["level_1"], 6);
+    for (args, needle) in [
+        (vec!["no/such/file.toml"], "no/such/file.toml"),
+        (
+            vec!["specs/humanoid38-stand.toml", "--urdf", "no/such.urdf"],
+            "no/such.urdf",
+        ),
+        (
+            vec!["specs/humanoid38-stand.toml", "--budget", "0"],
+            "--budget",
+        ),
+    ] {
+        let mut all = vec!["control", "bench"];
+        all.extend(args);
+        let (code, _, err) = gid(&all);
+        assert_eq!(code, 2, "{all:?}");
+        assert!(err.contains(needle), "expected '{needle}' in: {err}");
+    }
+}
