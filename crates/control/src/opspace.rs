@@ -124,6 +124,20 @@ impl OpSpace {
     /// and of the sum over the shorter support (the terms left out are exact zeros).
     pub(crate) fn inverse_inertia(
         &mut self,
+        model: &Model,
+        data: &Data,
+        jac: &DMatrix<f64>,
+        dinv_sqrt: &[f64],
+    ) {
+        self.sweep(model, data, jac, dinv_sqrt);
+        self.products();
+    }
+
+    /// The packed columns of `Yᵀ` (the first half of [`inverse_inertia`](Self::inverse_inertia)):
+    /// after it, [`diagonal`](Self::diagonal) gives `Λ⁻¹_rr` and
+    /// [`products`](Self::products) the whole `Λ⁻¹`.
+    pub(crate) fn sweep(
+        &mut self,
         _model: &Model,
         data: &Data,
         jac: &DMatrix<f64>,
@@ -154,6 +168,21 @@ impl OpSpace {
                 col[p] *= dinv_sqrt[k];
             }
         }
+    }
+
+    /// `Λ⁻¹_rr` from the packed columns of [`sweep`](Self::sweep): the same sum, in the same
+    /// order, as the diagonal that [`products`](Self::products) writes.
+    pub(crate) fn diagonal(&self, r: usize) -> f64 {
+        let mut acc = 0.0;
+        for x in &self.packed[self.start[r]..self.start[r + 1]] {
+            acc += x * x;
+        }
+        acc
+    }
+
+    /// `Λ⁻¹` from the packed columns of [`sweep`](Self::sweep).
+    pub(crate) fn products(&mut self) {
+        let rows = self.support.len();
         let lam = self.lambda_inv.as_mut_slice();
         let mut idx = 0;
         for r in 0..rows {

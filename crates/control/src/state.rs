@@ -90,6 +90,9 @@ pub(crate) struct LevelState {
     pub(crate) y: Vec<f64>,
     pub(crate) w: DVector<f64>,
     pub(crate) rank: usize,
+    /// The structure of a level of joint-space rows on distinct DOFs (solved without `Λ⁻¹`
+    /// when unbounded).
+    pub(crate) joint: Option<crate::controller::JointLevel>,
 }
 
 #[derive(Clone, Debug)]

@@ -30,11 +30,17 @@ use gid_rbd::{random_configuration, BaseKind, Rng, Se3};
 use nalgebra::Vector3;
 
 /// Tolerance of the comparison, relative to the largest entry of each recorded vector.
-/// `0.0` demands bit equality: the split of `controller.rs` into modules and the speed-ups after
-/// it (packed supports, contiguous factors, kinematics reused by CRBA and RNEA) keep every
-/// operation and its order. A speed-up that reorders arithmetic may relax this to `1e-12`,
-/// saying why here.
-const REL_TOL: f64 = 0.0;
+/// Bit equality held through the split of `controller.rs` into modules and the first speed-ups
+/// (packed supports, contiguous factors, kinematics reused by CRBA and RNEA), which kept every
+/// operation and its order. `1e-12` since a joint-space level without force bounds is solved
+/// as `f = Λ (ẍ − c)` with `Λ = H` or its Schur complement (controller/joint_level.rs) instead
+/// of through the pivoted Cholesky factors of `Λ⁻¹ = (H⁻¹)_SS`: the same linear system, other
+/// arithmetic, so the forces differ by round-off amplified by the condition of `H`. The
+/// discrete outcomes (dependent rows, active bounds, statuses) must still match exactly.
+/// `4e-12`, not `1e-12`: the worst difference, 1.8e-12, is on the humanoid's unloaded foot,
+/// whose wrench is zero to 2e-12 N (so its scale is the floor of 1) while the QP that finds it
+/// works with the other foot's 980 N (`--nocapture` prints the worst difference).
+const REL_TOL: f64 = 4e-12;
 
 const FIXTURE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),

@@ -8,6 +8,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 use super::kinematics::row_dof;
 use super::objective::{set_row_bounds, update_finite_bounds};
 use super::Controller;
+use super::JointLevel;
 use crate::contact::Contact;
 use crate::error::ConfigError;
 use crate::opspace::{body_support, dof_support, OpSpace};
@@ -235,6 +236,7 @@ impl Controller {
                 y: vec![0.0; rows],
                 w: DVector::zeros(rows),
                 rank: 0,
+                joint: None,
             };
             let mut support = vec![Vec::new(); rows];
             for t in task_states.iter().filter(|t| t.level == k) {
@@ -259,6 +261,18 @@ impl Controller {
             }
             update_finite_bounds(&mut lvl);
             lvl.os = OpSpace::new(&model, support);
+            // Every row a joint row: the level may be solved without Λ⁻¹ (joint_level.rs).
+            let mut dofs = vec![usize::MAX; rows];
+            let mut all_joints = rows > 0;
+            for t in task_states.iter().filter(|t| t.level == k) {
+                all_joints &= matches!(t.space, Resolved::Joints { .. });
+                for (i, &s) in t.select.iter().enumerate() {
+                    dofs[t.row0 + i] = row_dof(&model, t, s);
+                }
+            }
+            if all_joints {
+                lvl.joint = JointLevel::new(nv, dofs);
+            }
             levels.push(lvl);
         }
 

@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 
+use super::joint_level::solve_joint_level;
 use super::{elapsed, Controller};
 use crate::state::LevelState;
 
@@ -26,8 +27,18 @@ impl Controller {
         for i in 0..nv {
             self.force_tmp[i] = self.tau[i] - self.b[i];
         }
-        lvl.os
-            .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+        // A joint-space level without force bounds may skip Λ⁻¹ (joint_level.rs).
+        let joint = lvl.joint.is_some()
+            && !self.settings.always_lcp
+            && (0..lvl.rows)
+                .all(|r| lvl.lower[r] == f64::NEG_INFINITY && lvl.upper[r] == f64::INFINITY);
+        if joint {
+            lvl.os
+                .sweep(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+        } else {
+            lvl.os
+                .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+        }
         lvl.os.bias(
             &self.model,
             &self.data,
@@ -35,6 +46,40 @@ impl Controller {
             self.force_tmp.as_slice(),
             &lvl.jdot,
         );
+        let (tol, weak) = (
+            self.settings.singular_tolerance,
+            self.settings.weak_row_tolerance,
+        );
+        let ok = if joint && solve_joint_level(&self.model, &self.data, lvl, tol, weak, rep) {
+            true
+        } else {
+            if joint {
+                lvl.os.products();
+            }
+            self.solve_general(k, t0)?
+        };
+        let lvl = &mut self.levels[k];
+        let rep = &mut self.output.report.levels[k];
+        // Force objectives are added to f_v after the LCP (paper III-A).
+        for t in self.tasks.iter().filter(|t| t.level == k && t.enabled) {
+            for (i, &s) in t.select.iter().enumerate() {
+                lvl.fv[t.row0 + i] += t.force[s];
+            }
+        }
+        self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);
+        rep.time_ns = elapsed(t0);
+        if lvl.fv.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        Some(ok)
+    }
+
+    /// The general path of level `k` once `Λ⁻¹` and `c` are current: dependent rows, the
+    /// direct solve or the box LCP, the report. `Some(ok)` as [`solve_level`](Self::solve_level),
+    /// `None` on non-finite data.
+    fn solve_general(&mut self, k: usize, t0: Instant) -> Option<bool> {
+        let lvl = &mut self.levels[k];
+        let rep = &mut self.output.report.levels[k];
         let dependent = find_dependent_rows(
             lvl,
             self.settings.singular_tolerance,
@@ -102,17 +147,6 @@ impl Controller {
             }
         }
         rep.dependent_rows = dependent;
-        // Force objectives are added to f_v after the LCP (paper III-A).
-        for t in self.tasks.iter().filter(|t| t.level == k && t.enabled) {
-            for (i, &s) in t.select.iter().enumerate() {
-                lvl.fv[t.row0 + i] += t.force[s];
-            }
-        }
-        self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);
-        rep.time_ns = elapsed(t0);
-        if lvl.fv.iter().any(|x| !x.is_finite()) {
-            return None;
-        }
         Some(ok)
     }
 }

@@ -25,6 +25,7 @@ use crate::task::TaskId;
 use crate::wheels::WheelConfig;
 
 mod builder;
+mod joint_level;
 mod kinematics;
 mod level;
 mod objective;
@@ -32,6 +33,7 @@ mod targets;
 
 pub use crate::settings::{Compensation, Settings};
 pub use builder::ControllerBuilder;
+pub(crate) use joint_level::JointLevel;
 pub use kinematics::log3;
 
 /// A whole-body controller by Generalized Inverse Dynamics (paper III).
