@@ -61,6 +61,11 @@ pub use kinematics::log3;
 /// (`L = U = 0`), so the LCP's free block is regular; a consistent dependent row is met anyway
 /// through the others, a conflicting one yields (its `w ≠ 0` in the report). The LCP's own
 /// Tikhonov fallback stays as a last resort.
+///
+/// **Joint-space levels.** A level whose rows are all joint-space rows on distinct DOFs, with
+/// no finite force bound, is solved as `f = Λ (ẍ − c)` with `Λ = H` or its Schur complement over
+/// the other DOFs, without forming `Λ⁻¹` (submodule `joint_level`), whenever the diagonal of
+/// `Λ⁻¹` shows that the general path would keep every row; the forces agree to round-off.
 #[derive(Clone, Debug)]
 pub struct Controller {
     pub(crate) model: Model,
