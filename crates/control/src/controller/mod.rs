@@ -16,6 +16,7 @@ use gid_rbd::{
 };
 use nalgebra::{DVector, Matrix6xX};
 
+use crate::contact::Contact;
 use crate::error::CycleError;
 use crate::realforce::RealForce;
 use crate::report::{Output, RealForceMethod, RealForceReport, SafeReason, Saturation, Status};
@@ -24,6 +25,7 @@ use crate::task::TaskId;
 use crate::wheels::WheelConfig;
 
 mod builder;
+mod joint_level;
 mod kinematics;
 mod level;
 mod objective;
@@ -31,6 +33,7 @@ mod targets;
 
 pub use crate::settings::{Compensation, Settings};
 pub use builder::ControllerBuilder;
+pub(crate) use joint_level::JointLevel;
 pub use kinematics::log3;
 
 /// A whole-body controller by Generalized Inverse Dynamics (paper III).
@@ -58,6 +61,11 @@ pub use kinematics::log3;
 /// (`L = U = 0`), so the LCP's free block is regular; a consistent dependent row is met anyway
 /// through the others, a conflicting one yields (its `w ≠ 0` in the report). The LCP's own
 /// Tikhonov fallback stays as a last resort.
+///
+/// **Joint-space levels.** A level whose rows are all joint-space rows on distinct DOFs, with
+/// no finite force bound, is solved as `f = Λ (ẍ − c)` with `Λ = H` or its Schur complement over
+/// the other DOFs, without forming `Λ⁻¹` (submodule `joint_level`), whenever the diagonal of
+/// `Λ⁻¹` shows that the general path would keep every row; the forces agree to round-off.
 #[derive(Clone, Debug)]
 pub struct Controller {
     pub(crate) model: Model,
@@ -103,6 +111,10 @@ impl Controller {
     /// The handle of the contact called `name`.
     pub fn contact(&self, name: &str) -> Option<usize> {
         self.contacts.iter().position(|c| c.spec.name == name)
+    }
+    /// The contacts, in handle order.
+    pub fn contacts(&self) -> impl Iterator<Item = &Contact> {
+        self.contacts.iter().map(|c| &c.spec)
     }
     /// The task names, in handle order.
     pub fn task_names(&self) -> impl Iterator<Item = &str> {
