@@ -121,6 +121,20 @@ impl GraspGid {
         self.ctrl.set_pose_target(self.pose, pose)
     }
 
+    /// Sets the object's target pose (world) with its velocity `[ω; v]` and acceleration
+    /// `[ω̇; a]` (world axes, of the object frame's origin): a moving target's feedforward, so
+    /// that the object's virtual force carries `m a` as well as the weight.
+    pub fn set_target_motion(
+        &mut self,
+        pose: &Se3,
+        velocity: &[f64; 6],
+        acceleration: &[f64; 6],
+    ) -> Result<(), CycleError> {
+        self.ctrl.set_pose_target(self.pose, pose)?;
+        self.ctrl.set_velocity_target(self.pose, velocity)?;
+        self.ctrl.set_acceleration_target(self.pose, acceleration)
+    }
+
     /// Moves contact `c` (in the order given): its frame in the object frame.
     pub fn set_contact_placement(&mut self, c: usize, placement: &Se3) -> Result<(), CycleError> {
         self.ctrl.set_contact_placement(c, placement)

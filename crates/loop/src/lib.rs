@@ -43,10 +43,13 @@
 
 mod boards;
 mod closed_loop;
+pub mod grasp;
 mod integral;
 pub mod scenario;
+pub mod trajectory;
 
 pub use closed_loop::{ClosedLoop, LoopSettings, LoopStats};
+pub use grasp::{GraspHand, GraspSettings, GraspState, GraspSupervisor};
 pub use integral::PoseIntegral;
 
 /// An error building a closed loop or running a scenario: names the key, file, link or joint.

@@ -133,6 +133,14 @@ fn write_replay(r: &scenario::RunResult, ctx: &Context) -> Result<(), RunError> 
     )
     .map_err(|e| RunError::invalid("replay", e))?;
     let mut replay = gid_viewer::Replay::new(&ctx.name, &r.urdf, r.plant_base, &[], &model);
+    // The scene: static supports (wood), the object (cardboard) moving per frame.
+    const TABLE: [f64; 4] = [0.55, 0.4, 0.25, 1.0];
+    const OBJECT: [f64; 4] = [0.8, 0.65, 0.4, 1.0];
+    if let Some(s) = &r.scene {
+        for (name, centre, size) in &s.supports {
+            replay.add_box(name.as_str(), *size, TABLE, *centre, [0.0, 0.0, 0.0, 1.0]);
+        }
+    }
     let error_cols: Vec<(String, usize)> = r
         .targets
         .iter()
@@ -153,6 +161,14 @@ fn write_replay(r: &scenario::RunResult, ctx: &Context) -> Result<(), RunError> 
             if m.iter().any(|x| *x != 0.0) {
                 let torque = gid_viewer::ArrowKind::Torque;
                 frame.arrow(&format!("{name} moment"), link, torque, *p, *m);
+            }
+        }
+        if let Some(s) = &r.scene {
+            if let Some((c, quat, pads)) = s.samples.get(k) {
+                frame.scene_box(&s.object.0, s.object.1, OBJECT, *c, *quat);
+                for (name, (p, f)) in s.pads.iter().zip(pads) {
+                    frame.contact(name, *p, *f);
+                }
             }
         }
         for (f, p, quat) in &r.targets {

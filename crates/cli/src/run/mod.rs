@@ -27,7 +27,6 @@ use toml::{Table, Value};
 
 pub mod closed_loop;
 pub mod error;
-pub mod grasp;
 pub mod iju;
 pub mod output;
 pub mod plot;
@@ -143,11 +142,6 @@ pub const KINDS: &[Kind] = &[
         name: closed_loop::KIND,
         defaults: Table::new,
         run: closed_loop::run,
-    },
-    Kind {
-        name: "grasp",
-        defaults: grasp::defaults,
-        run: grasp::run,
     },
 ];
 

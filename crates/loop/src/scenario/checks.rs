@@ -31,11 +31,28 @@ pub enum Metric {
     /// Kinetic energy `after` seconds past the event's end over its peak between the end and
     /// then (0 when the peak is under 1 µJ: nothing moved).
     EnergyRatio,
+    /// The grasped object's largest position error from the grasp's target in the window [m]
+    /// (truth against the target carried into the plant's world; needs `[grasp]`).
+    ObjectError,
+    /// The largest drift of a pad's centre over the object's face, from where the window found
+    /// it, in the face's plane [m] (needs `[grasp]`).
+    Slip,
+    /// The largest friction a pad used in the window, `|f_t| / (μ f_n)` with the friction `μ`
+    /// the grasp assumes (samples with `f_n` > 0.5 N; needs `[grasp]`).
+    FrictionUse,
+    /// Time in the window with some pad not touching the object [s] (needs `[grasp]`).
+    ContactLost,
 }
 
 impl Metric {
     fn needs_link(self) -> bool {
-        !matches!(self, Metric::EnergyRatio)
+        !matches!(self, Metric::EnergyRatio) && !self.needs_grasp()
+    }
+    fn needs_grasp(self) -> bool {
+        matches!(
+            self,
+            Metric::ObjectError | Metric::Slip | Metric::FrictionUse | Metric::ContactLost
+        )
     }
     fn needs_after(self) -> bool {
         matches!(self, Metric::ErrorAfter | Metric::EnergyRatio)
@@ -51,6 +68,11 @@ pub struct CheckSpec {
     /// The event whose window (its `[start, end]`), link and direction the check takes; none:
     /// the whole run.
     pub event: Option<String>,
+    /// Or the phase whose window (its `[start, end]`) the check takes.
+    pub phase: Option<String>,
+    /// The window runs to the end of the run instead of the event's or phase's end.
+    #[serde(default)]
+    pub until_end: bool,
     /// The frame read (default: the event's link).
     pub link: Option<String>,
     /// For `travel`: the direction, world axes (default: the event's).
@@ -119,17 +141,44 @@ impl CheckOutcome {
     }
 }
 
+/// What checks are declared against: the events, the phases' windows, whether there is a grasp.
+#[derive(Clone, Copy)]
+pub(crate) struct Context<'a> {
+    pub events: &'a BTreeMap<String, EventSpec>,
+    pub phases: &'a BTreeMap<String, [f64; 2]>,
+    pub grasp: bool,
+}
+
 impl CheckSpec {
     pub(crate) fn validate(
         &self,
         name: &str,
-        events: &BTreeMap<String, EventSpec>,
+        cx: &Context<'_>,
         file: &str,
         is_check: bool,
     ) -> Result<(), LoopError> {
+        let events = cx.events;
         let table = if is_check { "checks" } else { "metrics" };
         let key = format!("{file}: {table}.{name}");
         let bad = |why: String| Err(LoopError::invalid(&key, why));
+        if let Some(p) = &self.phase {
+            if self.event.is_some() {
+                return bad("give `event` or `phase`, not both".into());
+            }
+            if !cx.phases.contains_key(p) {
+                let known: Vec<&str> = cx.phases.keys().map(String::as_str).collect();
+                return bad(format!("phase '{p}' is not among [phases] {known:?}"));
+            }
+            if self.metric.needs_after() {
+                return bad(format!("{:?} is measured after an `event`", self.metric));
+            }
+        }
+        if self.metric.needs_grasp() && !cx.grasp {
+            return bad(format!("{:?} reads the grasp: the file has no [grasp]", self.metric));
+        }
+        if self.metric.needs_grasp() && self.link.is_some() {
+            return bad(format!("{:?} reads the grasp's object and pads, not a `link`", self.metric));
+        }
         let ev = match &self.event {
             Some(e) => match events.get(e) {
                 Some(ev) => Some(ev),
@@ -209,6 +258,12 @@ impl CheckSpec {
 /// What was sampled at the log rate, for the checks.
 pub(crate) struct Samples {
     pub t: Vec<f64>,
+    /// The log period [s].
+    pub dt: f64,
+    /// Per sample, the grasp's (empty without one).
+    pub grasp: Vec<GraspSample>,
+    /// Half the object's size, in its frame [m].
+    pub object_half: Vector3<f64>,
     /// Tracked frames, in the order of each sample's poses.
     pub frames: Vec<String>,
     /// Per sample, the true pose of each tracked frame.
@@ -216,6 +271,42 @@ pub(crate) struct Samples {
     /// Per sample, the true pose of each frame at the start of the run.
     pub start: Vec<Se3>,
     pub kinetic: Vec<f64>,
+}
+
+/// What the grasp's metrics read at a sample.
+pub(crate) struct GraspSample {
+    /// The object's position error from the grasp's target [m].
+    pub error: f64,
+    /// The largest `|f_t| / (μ f_n)` over the pads with `f_n` > 0.5 N.
+    pub friction_use: Option<f64>,
+    /// Whether some pad touches not at all.
+    pub lost: bool,
+    /// Each pad's centre in the object frame [m].
+    pub pads: Vec<Vector3<f64>>,
+}
+
+/// The largest drift of each pad over the face it lies on, from sample `k0`, in the face's
+/// plane, over the samples `ks`.
+fn slip(s: &Samples, k0: usize, ks: &[usize]) -> Option<f64> {
+    let g0 = &s.grasp.get(k0)?.pads;
+    let mut out: Option<f64> = None;
+    for (i, p0) in g0.iter().enumerate() {
+        // The face the pad lies on: its centre's largest coordinate relative to the half size.
+        let face = (0..3)
+            .max_by(|&a, &b| {
+                (p0[a].abs() / s.object_half[a]).total_cmp(&(p0[b].abs() / s.object_half[b]))
+            })
+            .unwrap_or(0);
+        for &k in ks {
+            let Some(p) = s.grasp.get(k).and_then(|g| g.pads.get(i)) else {
+                continue;
+            };
+            let mut d = p - p0;
+            d[face] = 0.0;
+            out = Some(out.map_or(d.norm(), |m: f64| m.max(d.norm())));
+        }
+    }
+    out
 }
 
 /// The angle of the rotation from `b` to `a` [deg].
@@ -231,15 +322,20 @@ pub(crate) fn angle_deg(a: &Se3, b: &Se3) -> f64 {
 pub(crate) fn evaluate(
     name: &str,
     c: &CheckSpec,
-    events: &BTreeMap<String, EventSpec>,
+    cx: &Context<'_>,
     duration: f64,
     s: &Samples,
 ) -> CheckOutcome {
+    let events = cx.events;
     let ev = c.event.as_ref().and_then(|e| events.get(e));
-    let (a, b) = match ev {
-        Some(e) => (e.start + c.from, e.end() + c.to),
-        None => (c.from, duration + c.to),
+    let phase = c.phase.as_ref().and_then(|p| cx.phases.get(p));
+    let (a, b) = match (ev, phase) {
+        (Some(e), _) => (e.start, e.end()),
+        (None, Some(p)) => (p[0], p[1]),
+        (None, None) => (0.0, duration),
     };
+    let b = if c.until_end { duration } else { b };
+    let (a, b) = (a + c.from, b + c.to);
     let link = c.link(events).map(str::to_string);
     let fi = link
         .as_ref()
@@ -327,6 +423,30 @@ pub(crate) fn evaluate(
                 }
                 None => None,
             }
+        }
+        Metric::ObjectError | Metric::FrictionUse => {
+            let g = |k: usize| s.grasp.get(k);
+            in_window
+                .iter()
+                .filter_map(|&k| {
+                    if c.metric == Metric::ObjectError {
+                        g(k).map(|g| g.error)
+                    } else {
+                        g(k).and_then(|g| g.friction_use)
+                    }
+                })
+                .reduce(f64::max)
+        }
+        Metric::Slip => match in_window.first() {
+            Some(&k0) => slip(s, k0, &in_window),
+            None => None,
+        },
+        Metric::ContactLost => {
+            let lost = in_window
+                .iter()
+                .filter(|&&k| s.grasp.get(k).is_some_and(|g| g.lost))
+                .count();
+            (!in_window.is_empty() && !s.grasp.is_empty()).then(|| lost as f64 * s.dt)
         }
     };
     let Some(value) = value.filter(|v| v.is_finite()) else {

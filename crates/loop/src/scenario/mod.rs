@@ -59,7 +59,9 @@
 //! where the task targets are set from.
 
 mod checks;
+mod phases;
 mod run;
+mod scene;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -70,7 +72,11 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
-pub use run::{build, run, run_with, Built, Log, RunResult, Watch};
+pub use phases::{
+    timeline, AlignSpec, GainSpec, GraspAction, MoveFrame, MoveSpec, PhaseSpec,
+};
+pub use run::{build, run, run_with, Built, Log, RunResult, SceneRecord, Watch};
+pub use scene::{GraspSpec, HandSpec, ObjectBoxSpec, PadSpec, SceneSpec, SupportSpec};
 
 use crate::LoopError;
 
@@ -349,6 +355,13 @@ pub struct Scenario {
     /// Named events.
     #[serde(default)]
     pub events: BTreeMap<String, EventSpec>,
+    /// The plant's scene: an object, supports, the robot's pads.
+    pub scene: Option<SceneSpec>,
+    /// The grasp supervisor of the scene's object.
+    pub grasp: Option<GraspSpec>,
+    /// Named phases: the scenario's sequence.
+    #[serde(default)]
+    pub phases: BTreeMap<String, PhaseSpec>,
     /// Declared checks by name.
     #[serde(default)]
     pub checks: BTreeMap<String, CheckSpec>,
@@ -396,6 +409,11 @@ impl Scenario {
         self.dir.join(&self.robot)
     }
 
+    /// When each phase starts and ends [s].
+    pub fn timeline(&self, file: &str) -> Result<BTreeMap<String, [f64; 2]>, LoopError> {
+        phases::timeline(&self.phases, file)
+    }
+
     fn validate(&self, file: &str) -> Result<(), LoopError> {
         let bad = |key: &str, why: String| Err(LoopError::invalid(format!("{file}: {key}"), why));
         if let Some(k) = &self.kind {
@@ -429,11 +447,30 @@ impl Scenario {
         for (name, e) in &self.events {
             e.interaction(name)?;
         }
+        if self.grasp.is_some() && self.scene.is_none() {
+            return bad("grasp", "a grasp needs a [scene] with its object and pads".into());
+        }
+        let phases = self.timeline(file)?;
+        let cx = checks::Context {
+            events: &self.events,
+            phases: &phases,
+            grasp: self.grasp.is_some(),
+        };
         for (name, c) in &self.checks {
-            c.validate(name, &self.events, file, true)?;
+            c.validate(name, &cx, file, true)?;
         }
         for (name, c) in &self.metrics {
-            c.validate(name, &self.events, file, false)?;
+            c.validate(name, &cx, file, false)?;
+        }
+        for (name, p) in &self.phases {
+            for task in p.moves.keys() {
+                if self.integrals.contains_key(task) {
+                    return bad(
+                        &format!("phases.{name}.move.{task}"),
+                        "the task has an integral ([integrals]), which sets its target".into(),
+                    );
+                }
+            }
         }
         for task in self.integrals.keys() {
             if !self.controller.tasks.iter().any(|t| t.name == *task) {

@@ -8,9 +8,11 @@ use gid_robot::RobotFile;
 use nalgebra::Vector3;
 use serde_json::Value;
 
-use super::checks::{angle_deg, evaluate, CheckOutcome, Samples};
+use super::checks::{angle_deg, evaluate, CheckOutcome, Context, Samples};
+use super::phases::Sequencer;
+use super::scene::{Probe, SceneSample};
 use super::Scenario;
-use crate::{ClosedLoop, LoopError, LoopSettings, PoseIntegral};
+use crate::{ClosedLoop, GraspState, LoopError, LoopSettings, PoseIntegral};
 
 /// A time series with one column per signal; each header names the signal and its SI unit.
 #[derive(Clone, Debug, Default)]
@@ -63,6 +65,22 @@ pub struct RunResult {
     /// The frames the checks read, and where each was at the start (position, quaternion
     /// `[x, y, z, w]`): their targets.
     pub targets: Vec<(String, [f64; 3], [f64; 4])>,
+    /// The scene, if the scenario has one.
+    pub scene: Option<SceneRecord>,
+}
+
+/// The scene of a run, for the replay.
+#[derive(Clone, Debug)]
+pub struct SceneRecord {
+    /// The static supports (the floor left out): name, centre and size [m].
+    pub supports: Vec<(String, [f64; 3], [f64; 3])>,
+    /// The object's name and size [m].
+    pub object: (String, [f64; 3]),
+    /// The pads' links.
+    pub pads: Vec<String>,
+    /// At each log row: the object's centre and orientation `[x, y, z, w]`, and each pad's
+    /// centre and force on the object (world).
+    pub samples: Vec<SceneSample>,
 }
 
 /// Called about every 0.1 s of simulated time with the time reached; returning `false` stops
@@ -138,13 +156,38 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             &mut ctrl, id, &q0, spec.rate, spec.limit,
         )?);
     }
+    let scene = sc.scene.as_ref().map(|s| s.scene()).transpose()?;
     let settings = LoopSettings {
         observer: sc.loop_.observer,
         friction_compensation: sc.loop_.friction_compensation,
-        plant: sc.plant.settings(),
+        plant: gid_sim::plant::PlantSettings {
+            scene: scene.clone(),
+            ..sc.plant.settings()
+        },
         ..LoopSettings::default()
     };
     let mut lp = ClosedLoop::new(&robot, ctrl, &q0, settings)?;
+    let to_world = lp.controller_to_world();
+    let mut grasp = match (&sc.grasp, &sc.scene) {
+        (Some(g), Some(s)) => Some(g.supervisor(s, lp.controller(), &q0, &to_world)?),
+        _ => None,
+    };
+    let phase_times = sc.timeline("phases")?;
+    let mut sequencer = Sequencer::new(
+        &sc.phases,
+        &phase_times,
+        lp.controller(),
+        &sc.controller,
+        &q0,
+        grasp.as_ref().map(|g| g.told()),
+    )?;
+    let mut probe = sc.scene.as_ref().map(|s| {
+        Probe::new(
+            s,
+            sc.grasp.as_ref().map_or(1.0, |g| g.friction),
+            to_world,
+        )
+    });
     for (name, e) in &sc.events {
         lp.add_interaction(name, &e.interaction(name)?)
             .map_err(|err| LoopError::invalid(format!("events.{name}"), err))?;
@@ -197,6 +240,9 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         .clone();
     if wheeled {
         track(&base_frame);
+    }
+    if let Some(s) = &sc.scene {
+        track(&s.object.name);
     }
     let mut frame_ids = Vec::new();
     for f in &frames {
@@ -258,6 +304,12 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     for (h, _, _) in &joint_cols {
         headers.push(h.clone());
     }
+    if let Some(p) = &probe {
+        headers.extend(p.headers(grasp.is_some()));
+    }
+    // The plant's robot (an object is appended after it).
+    let robot_nq = lp.plant().model().nq - if scene.is_some() { 7 } else { 0 };
+    let mut scene_samples = Vec::new();
 
     let board_dt = lp.board_dt();
     let steps = (sc.duration / board_dt).round().max(1.0) as u64;
@@ -269,6 +321,9 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         .collect();
     let mut samples = Samples {
         t: Vec::new(),
+        dt: log_every as f64 * board_dt,
+        grasp: Vec::new(),
+        object_half: probe.as_ref().map_or(Vector3::zeros(), |p| p.half()),
         frames: frames.clone(),
         poses: Vec::new(),
         start: start.clone(),
@@ -293,7 +348,12 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
                 i.update(lp.controller(), &q_est, control_dt);
             }
         }
-        lp.tick();
+        lp.tick_with(|ctrl, q, v, t| {
+            sequencer.update(ctrl, q, t, grasp.as_mut());
+            if let Some(g) = grasp.as_mut() {
+                g.update(ctrl, q, v, t);
+            }
+        });
         if lp.plant().has_diverged() {
             diverged_at = Some(lp.time());
             break;
@@ -346,11 +406,16 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
                     lp.estimated_q()[*i]
                 });
             }
+            if let Some(p) = probe.as_mut() {
+                let (g, scene) = p.sample(&mut lp, grasp.as_ref(), &mut row);
+                samples.grasp.extend(g);
+                scene_samples.push(scene);
+            }
             log.values.extend_from_slice(&row);
             samples.t.push(t);
             samples.poses.push(poses);
             samples.kinetic.push(ke);
-            plant_q.push(lp.plant().q().to_vec());
+            plant_q.push(lp.plant().q()[..robot_nq].to_vec());
         }
         if k % watch_every == 0 && !watch(lp.time()) {
             interrupted = true;
@@ -360,10 +425,15 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     let wall_s = wall.elapsed().as_secs_f64();
     let simulated_s = lp.time();
 
+    let cx = Context {
+        events: &sc.events,
+        phases: &phase_times,
+        grasp: grasp.is_some(),
+    };
     let mut checks: Vec<CheckOutcome> = sc
         .checks
         .iter()
-        .map(|(name, c)| evaluate(name, c, &sc.events, sc.duration, &samples))
+        .map(|(name, c)| evaluate(name, c, &cx, sc.duration, &samples))
         .collect();
     let whole = [0.0, simulated_s];
     // A run whose state left physics fails here, whatever the windows above saw.
@@ -380,11 +450,32 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         0.0,
         whole,
     ));
+    if scene.is_some() {
+        checks.push(CheckOutcome::at_most(
+            "plant_contact_failures",
+            lp.plant().contact_failures() as f64,
+            0.0,
+            whole,
+        ));
+    }
+    // A grasp the object's GID found infeasible before the object moved was let go.
+    let aborted_at = match grasp.as_ref().map(|g| g.state()) {
+        Some(GraspState::Aborted(t)) => Some(t),
+        _ => None,
+    };
+    if grasp.is_some() {
+        checks.push(CheckOutcome::at_most(
+            "grasp_aborted",
+            if aborted_at.is_some() { 1.0 } else { 0.0 },
+            0.0,
+            whole,
+        ));
+    }
 
     let st = lp.stats().clone();
     let mut metrics: Vec<(String, Value)> = Vec::new();
     for (name, c) in &sc.metrics {
-        let v = evaluate(name, c, &sc.events, sc.duration, &samples).value;
+        let v = evaluate(name, c, &cx, sc.duration, &samples).value;
         metrics.push((
             name.clone(),
             v.and_then(serde_json::Number::from_f64)
@@ -405,6 +496,12 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     );
     num("iju_saturated_periods", st.iju_saturations as f64);
     num("contact_failures", lp.plant().contact_failures() as f64);
+    if let Some(g) = &grasp {
+        num("grasp_infeasible_cycles", g.infeasible_cycles() as f64);
+        if let Some(t) = aborted_at {
+            num("grasp_aborted_at_s", t);
+        }
+    }
     num(
         "closed_loop_real_time_factor",
         if wall_s > 0.0 {
@@ -460,5 +557,15 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             .collect(),
         event_samples,
         targets,
+        scene: sc.scene.as_ref().map(|s| SceneRecord {
+            supports: s
+                .supports
+                .iter()
+                .map(|(n, b)| (n.clone(), b.centre, b.size))
+                .collect(),
+            object: (s.object.name.clone(), s.object.size),
+            pads: probe.as_ref().map_or(Vec::new(), |p| p.pads().to_vec()),
+            samples: scene_samples,
+        }),
     })
 }
