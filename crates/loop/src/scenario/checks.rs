@@ -489,3 +489,124 @@ fn not_exercised(
         link,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(text: &str) -> CheckSpec {
+        toml::from_str(text).unwrap()
+    }
+
+    /// Five samples 0.01 s apart in `[1.00, 1.04]` s; pad 0 on the box's +y face (half size
+    /// 0.15) drifts 3 mm along x and presses 1 mm along y; pad 1 stays.
+    fn samples(lost: [bool; 5], friction: [Option<f64>; 5]) -> Samples {
+        let t: Vec<f64> = (0..5).map(|k| 1.0 + 0.01 * k as f64).collect();
+        let grasp = (0..5)
+            .map(|k| {
+                let s = k as f64 / 4.0;
+                GraspSample {
+                    error: 0.001 * k as f64,
+                    friction_use: friction[k],
+                    lost: lost[k],
+                    pads: vec![
+                        Vector3::new(0.003 * s, 0.15 - 0.001 * s, 0.0),
+                        Vector3::new(0.0, -0.15, 0.0),
+                    ],
+                }
+            })
+            .collect();
+        Samples {
+            dt: 0.01,
+            grasp,
+            object_half: Vector3::new(0.08, 0.15, 0.07),
+            frames: vec![],
+            poses: vec![vec![]; 5],
+            start: vec![],
+            kinetic: vec![0.0; 5],
+            t,
+        }
+    }
+
+    fn run(text: &str, s: &Samples, phases: &BTreeMap<String, [f64; 2]>) -> CheckOutcome {
+        let events = BTreeMap::new();
+        let cx = Context {
+            events: &events,
+            phases,
+            grasp: true,
+        };
+        let c = spec(text);
+        c.validate("c", &cx, "f", true).unwrap();
+        evaluate("c", &c, &cx, 2.0, s)
+    }
+
+    #[test]
+    fn grasp_metrics_measure_their_window_and_fail_when_it_is_empty() {
+        let s = samples(
+            [false, true, false, true, false],
+            [Some(0.2), None, Some(0.7), None, Some(0.4)],
+        );
+        let mut phases = BTreeMap::new();
+        phases.insert("hold".to_string(), [1.0, 1.04]);
+        phases.insert("late".to_string(), [1.5, 1.6]);
+        let slip = run("metric = \"slip\"\nphase = \"hold\"\nat_most = 1.0", &s, &phases);
+        // In the face's plane only: the 1 mm press along the face's normal is not slip.
+        assert!((slip.value.unwrap() - 0.003).abs() < 1e-12, "{slip:?}");
+        let lost = run(
+            "metric = \"contact_lost\"\nphase = \"hold\"\nat_most = 0.0",
+            &s,
+            &phases,
+        );
+        assert!((lost.value.unwrap() - 0.02).abs() < 1e-12 && !lost.pass);
+        let cone = run(
+            "metric = \"friction_use\"\nphase = \"hold\"\nat_most = 1.0",
+            &s,
+            &phases,
+        );
+        assert_eq!(cone.value, Some(0.7));
+        let err = run(
+            "metric = \"object_error\"\nphase = \"hold\"\nfrom = 0.015\nat_most = 0.01",
+            &s,
+            &phases,
+        );
+        assert!((err.value.unwrap() - 0.004).abs() < 1e-12 && err.pass);
+        for m in ["slip", "contact_lost", "friction_use", "object_error"] {
+            let c = run(
+                &format!("metric = \"{m}\"\nphase = \"late\"\nat_least = 0.0"),
+                &s,
+                &phases,
+            );
+            assert!(c.value.is_none() && !c.pass, "{m}: {c:?}");
+            assert!(c.note.as_deref().unwrap().contains("not exercised"));
+        }
+        // No pad ever pressed (no friction sample): not exercised either.
+        let none = samples([true; 5], [None; 5]);
+        let c = run(
+            "metric = \"friction_use\"\nphase = \"hold\"\nat_most = 1.0",
+            &none,
+            &phases,
+        );
+        assert!(c.value.is_none() && !c.pass);
+    }
+
+    #[test]
+    fn a_grasp_metric_without_a_grasp_or_an_unknown_phase_is_refused() {
+        let events = BTreeMap::new();
+        let phases = BTreeMap::new();
+        let cx = Context {
+            events: &events,
+            phases: &phases,
+            grasp: false,
+        };
+        let e = spec("metric = \"slip\"\nat_most = 1.0")
+            .validate("s", &cx, "f", true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("checks.s") && e.contains("[grasp]"), "{e}");
+        let e = spec("metric = \"position_error\"\nlink = \"a\"\nphase = \"nope\"\nat_most = 1.0")
+            .validate("p", &cx, "f", true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("checks.p") && e.contains("nope"), "{e}");
+    }
+}
