@@ -133,7 +133,10 @@ fn grasp_holds_through_the_base_pushes_for_box_mass_and_friction_variations() {
 #[test]
 fn a_box_too_heavy_for_the_friction_is_let_go_before_the_lift_and_never_dropped() {
     // 2 pads × μ 0.4 (0.5 assumed × 0.8 margin) × 18 N hold 14.4 N: 1.47 kg at most.
-    let (code, s, out) = run("heavy", &["--set", "scene.object.mass=1.6", "--duration", "12"]);
+    let (code, s, out) = run(
+        "heavy",
+        &["--set", "scene.object.mass=1.6", "--duration", "12"],
+    );
     assert_eq!(code, 1);
     let aborted = checks(&s)
         .iter()

@@ -327,7 +327,8 @@ impl GraspSupervisor {
     /// Hand `k`'s commanded force on the object, split into its normal part (along the pad's
     /// normal) and the size of the rest [N].
     pub fn commanded_force(&self, k: usize) -> (f64, f64) {
-        let (Some(c), Some(g), Some(p)) = (self.commanded.get(k), self.grip.get(k), self.pads.get(k))
+        let (Some(c), Some(g), Some(p)) =
+            (self.commanded.get(k), self.grip.get(k), self.pads.get(k))
         else {
             return (0.0, 0.0);
         };
@@ -396,7 +397,9 @@ impl GraspSupervisor {
             if !self.close_requested {
                 let n = self.pads.len() as f64;
                 self.estimate = Se3::from_translation(
-                    (0..self.pads.len()).map(|k| self.pad_pose(k).trans / n).sum(),
+                    (0..self.pads.len())
+                        .map(|k| self.pad_pose(k).trans / n)
+                        .sum(),
                 );
                 return;
             }

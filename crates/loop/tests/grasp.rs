@@ -95,7 +95,10 @@ fn pad_wrenches_balance_weight_and_commanded_acceleration_inside_the_cones() {
             let n = Vector3::new(0.0, if k == 0 { -1.0 } else { 1.0 }, 0.0);
             let fn_ = w.lin.dot(&n);
             let ft = (w.lin - n * fn_).norm();
-            assert!((2.0 - 1e-6..=18.0 + 1e-6).contains(&fn_), "pad {k}: f_n = {fn_}");
+            assert!(
+                (2.0 - 1e-6..=18.0 + 1e-6).contains(&fn_),
+                "pad {k}: f_n = {fn_}"
+            );
             assert!(ft <= 0.4 * fn_ + 1e-6, "pad {k}: f_t = {ft}, f_n = {fn_}");
         }
         assert!((sum - expected).norm() < 1e-6, "{sum:?} vs {expected:?}");
@@ -130,7 +133,10 @@ fn pad_wrenches_balance_weight_and_commanded_acceleration_inside_the_cones() {
         let n = Vector3::new(0.0, if k == 0 { -1.0 } else { 1.0 }, 0.0);
         let (cn, ct) = sup.commanded_force(k);
         assert!((cn - 0.5 * w.lin.dot(&n)).abs() < 1e-9, "{cn}");
-        assert!((ct - 0.5 * (w.lin - n * w.lin.dot(&n)).norm()).abs() < 1e-9, "{ct}");
+        assert!(
+            (ct - 0.5 * (w.lin - n * w.lin.dot(&n)).norm()).abs() < 1e-9,
+            "{ct}"
+        );
     }
 }
 

@@ -174,10 +174,16 @@ impl CheckSpec {
             }
         }
         if self.metric.needs_grasp() && !cx.grasp {
-            return bad(format!("{:?} reads the grasp: the file has no [grasp]", self.metric));
+            return bad(format!(
+                "{:?} reads the grasp: the file has no [grasp]",
+                self.metric
+            ));
         }
         if self.metric.needs_grasp() && self.link.is_some() {
-            return bad(format!("{:?} reads the grasp's object and pads, not a `link`", self.metric));
+            return bad(format!(
+                "{:?} reads the grasp's object and pads, not a `link`",
+                self.metric
+            ));
         }
         let ev = match &self.event {
             Some(e) => match events.get(e) {
@@ -446,7 +452,7 @@ pub(crate) fn evaluate(
                 .iter()
                 .filter(|&&k| s.grasp.get(k).is_some_and(|g| g.lost))
                 .count();
-            (!in_window.is_empty() && !s.grasp.is_empty()).then(|| lost as f64 * s.dt)
+            (!in_window.is_empty() && !s.grasp.is_empty()).then_some(lost as f64 * s.dt)
         }
     };
     let Some(value) = value.filter(|v| v.is_finite()) else {
@@ -549,7 +555,11 @@ mod tests {
         let mut phases = BTreeMap::new();
         phases.insert("hold".to_string(), [1.0, 1.04]);
         phases.insert("late".to_string(), [1.5, 1.6]);
-        let slip = run("metric = \"slip\"\nphase = \"hold\"\nat_most = 1.0", &s, &phases);
+        let slip = run(
+            "metric = \"slip\"\nphase = \"hold\"\nat_most = 1.0",
+            &s,
+            &phases,
+        );
         // In the face's plane only: the 1 mm press along the face's normal is not slip.
         assert!((slip.value.unwrap() - 0.003).abs() < 1e-12, "{slip:?}");
         let lost = run(

@@ -72,9 +72,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
-pub use phases::{
-    timeline, AlignSpec, GainSpec, GraspAction, MoveFrame, MoveSpec, PhaseSpec,
-};
+pub use phases::{timeline, AlignSpec, GainSpec, GraspAction, MoveFrame, MoveSpec, PhaseSpec};
 pub use run::{build, run, run_with, Built, Log, RunResult, SceneRecord, Watch};
 pub use scene::{GraspSpec, HandSpec, ObjectBoxSpec, PadSpec, SceneSpec, SupportSpec};
 
@@ -448,7 +446,10 @@ impl Scenario {
             e.interaction(name)?;
         }
         if self.grasp.is_some() && self.scene.is_none() {
-            return bad("grasp", "a grasp needs a [scene] with its object and pads".into());
+            return bad(
+                "grasp",
+                "a grasp needs a [scene] with its object and pads".into(),
+            );
         }
         let phases = self.timeline(file)?;
         let cx = checks::Context {

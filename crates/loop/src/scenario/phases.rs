@@ -462,11 +462,17 @@ impl Sequencer {
                 }
             }
         }
-        let grasped = grasp.as_deref().is_some_and(|g| g.state() != GraspState::Open);
+        let grasped = grasp
+            .as_deref()
+            .is_some_and(|g| g.state() != GraspState::Open);
         for (id, m) in &self.moving {
             let (id, Some(seg)) = (*id, m) else { continue };
             // Once the grasp has closed, its hands follow the object: the grasp sets them.
-            if grasped && grasp.as_deref().is_some_and(|g| g.hand_tasks().any(|h| h == id)) {
+            if grasped
+                && grasp
+                    .as_deref()
+                    .is_some_and(|g| g.hand_tasks().any(|h| h == id))
+            {
                 continue;
             }
             let (pose, vel, acc) = seg.at(t);

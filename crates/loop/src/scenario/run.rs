@@ -181,13 +181,10 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         &q0,
         grasp.as_ref().map(|g| g.told()),
     )?;
-    let mut probe = sc.scene.as_ref().map(|s| {
-        Probe::new(
-            s,
-            sc.grasp.as_ref().map_or(1.0, |g| g.friction),
-            to_world,
-        )
-    });
+    let mut probe = sc
+        .scene
+        .as_ref()
+        .map(|s| Probe::new(s, sc.grasp.as_ref().map_or(1.0, |g| g.friction), to_world));
     for (name, e) in &sc.events {
         lp.add_interaction(name, &e.interaction(name)?)
             .map_err(|err| LoopError::invalid(format!("events.{name}"), err))?;

@@ -112,11 +112,7 @@ fn check3(key: &str, v: &[f64; 3], positive: bool) -> Result<(), LoopError> {
     if v.iter().all(|x| x.is_finite() && (!positive || *x > 0.0)) {
         Ok(())
     } else {
-        let what = if positive {
-            "finite and > 0"
-        } else {
-            "finite"
-        };
+        let what = if positive { "finite and > 0" } else { "finite" };
         Err(LoopError::invalid(key, format!("{v:?} must be {what}")))
     }
 }
@@ -382,7 +378,8 @@ impl Probe {
                     let mut d = local[k] - c[k];
                     let face = (0..3)
                         .max_by(|&a, &b| {
-                            (c[k][a].abs() / self.half[a]).total_cmp(&(c[k][b].abs() / self.half[b]))
+                            (c[k][a].abs() / self.half[a])
+                                .total_cmp(&(c[k][b].abs() / self.half[b]))
                         })
                         .unwrap_or(0);
                     d[face] = 0.0;
