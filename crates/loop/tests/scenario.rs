@@ -112,3 +112,43 @@ fn a_check_whose_window_holds_no_sample_fails_as_not_exercised() {
     let rows = r.log.rows().count();
     assert!((350..=352).contains(&rows), "{rows}");
 }
+
+fn grasp_table() -> toml::Table {
+    std::fs::read_to_string(scenarios().join("grasp.toml"))
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn the_grasp_file_chains_its_phases_and_refuses_a_phase_on_a_missing_task() {
+    let sc = load(grasp_table()).unwrap();
+    let t = sc.timeline("grasp.toml").unwrap();
+    assert_eq!(t["approach"], [0.5, 6.5]);
+    assert_eq!(t["close"], [6.5, 8.0]);
+    assert_eq!(t["squeeze"], [8.0, 9.0]);
+    assert_eq!(t["lift"], [9.0, 11.0]);
+    // A move of a task the controller does not have is refused when the run is built.
+    let mut t = grasp_table();
+    let mv = t["phases"]["approach"]["move"].as_table_mut().unwrap();
+    let l = mv.remove("l_hand").unwrap();
+    mv.insert("l_hnad".into(), l);
+    t.insert("duration".into(), toml::Value::Float(0.01));
+    let e = scenario::run(&load(t).unwrap()).unwrap_err().to_string();
+    assert!(e.contains("phases.approach.move.l_hnad"), "{e}");
+    // A grasp metric's window after a missing phase, or a grasp with no scene, is refused.
+    let mut t = grasp_table();
+    t["checks"]["pad_slip_max_m"]
+        .as_table_mut()
+        .unwrap()
+        .insert("phase".into(), "lfit".into());
+    let e = load(t).unwrap_err();
+    assert!(
+        e.contains("checks.pad_slip_max_m") && e.contains("lfit"),
+        "{e}"
+    );
+    let mut t = grasp_table();
+    t.remove("scene");
+    let e = load(t).unwrap_err();
+    assert!(e.contains("grasp") && e.contains("[scene]"), "{e}");
+}
