@@ -31,11 +31,28 @@ pub enum Metric {
     /// Kinetic energy `after` seconds past the event's end over its peak between the end and
     /// then (0 when the peak is under 1 µJ: nothing moved).
     EnergyRatio,
+    /// The grasped object's largest position error from the grasp's target in the window [m]
+    /// (truth against the target carried into the plant's world; needs `[grasp]`).
+    ObjectError,
+    /// The largest drift of a pad's centre over the object's face, from where the window found
+    /// it, in the face's plane [m] (needs `[grasp]`).
+    Slip,
+    /// The largest friction a pad used in the window, `|f_t| / (μ f_n)` with the friction `μ`
+    /// the grasp assumes (samples with `f_n` > 0.5 N; needs `[grasp]`).
+    FrictionUse,
+    /// Time in the window with some pad not touching the object [s] (needs `[grasp]`).
+    ContactLost,
 }
 
 impl Metric {
     fn needs_link(self) -> bool {
-        !matches!(self, Metric::EnergyRatio)
+        !matches!(self, Metric::EnergyRatio) && !self.needs_grasp()
+    }
+    fn needs_grasp(self) -> bool {
+        matches!(
+            self,
+            Metric::ObjectError | Metric::Slip | Metric::FrictionUse | Metric::ContactLost
+        )
     }
     fn needs_after(self) -> bool {
         matches!(self, Metric::ErrorAfter | Metric::EnergyRatio)
@@ -51,6 +68,11 @@ pub struct CheckSpec {
     /// The event whose window (its `[start, end]`), link and direction the check takes; none:
     /// the whole run.
     pub event: Option<String>,
+    /// Or the phase whose window (its `[start, end]`) the check takes.
+    pub phase: Option<String>,
+    /// The window runs to the end of the run instead of the event's or phase's end.
+    #[serde(default)]
+    pub until_end: bool,
     /// The frame read (default: the event's link).
     pub link: Option<String>,
     /// For `travel`: the direction, world axes (default: the event's).
@@ -119,17 +141,50 @@ impl CheckOutcome {
     }
 }
 
+/// What checks are declared against: the events, the phases' windows, whether there is a grasp.
+#[derive(Clone, Copy)]
+pub(crate) struct Context<'a> {
+    pub events: &'a BTreeMap<String, EventSpec>,
+    pub phases: &'a BTreeMap<String, [f64; 2]>,
+    pub grasp: bool,
+}
+
 impl CheckSpec {
     pub(crate) fn validate(
         &self,
         name: &str,
-        events: &BTreeMap<String, EventSpec>,
+        cx: &Context<'_>,
         file: &str,
         is_check: bool,
     ) -> Result<(), LoopError> {
+        let events = cx.events;
         let table = if is_check { "checks" } else { "metrics" };
         let key = format!("{file}: {table}.{name}");
         let bad = |why: String| Err(LoopError::invalid(&key, why));
+        if let Some(p) = &self.phase {
+            if self.event.is_some() {
+                return bad("give `event` or `phase`, not both".into());
+            }
+            if !cx.phases.contains_key(p) {
+                let known: Vec<&str> = cx.phases.keys().map(String::as_str).collect();
+                return bad(format!("phase '{p}' is not among [phases] {known:?}"));
+            }
+            if self.metric.needs_after() {
+                return bad(format!("{:?} is measured after an `event`", self.metric));
+            }
+        }
+        if self.metric.needs_grasp() && !cx.grasp {
+            return bad(format!(
+                "{:?} reads the grasp: the file has no [grasp]",
+                self.metric
+            ));
+        }
+        if self.metric.needs_grasp() && self.link.is_some() {
+            return bad(format!(
+                "{:?} reads the grasp's object and pads, not a `link`",
+                self.metric
+            ));
+        }
         let ev = match &self.event {
             Some(e) => match events.get(e) {
                 Some(ev) => Some(ev),
@@ -209,6 +264,12 @@ impl CheckSpec {
 /// What was sampled at the log rate, for the checks.
 pub(crate) struct Samples {
     pub t: Vec<f64>,
+    /// The log period [s].
+    pub dt: f64,
+    /// Per sample, the grasp's (empty without one).
+    pub grasp: Vec<GraspSample>,
+    /// Half the object's size, in its frame [m].
+    pub object_half: Vector3<f64>,
     /// Tracked frames, in the order of each sample's poses.
     pub frames: Vec<String>,
     /// Per sample, the true pose of each tracked frame.
@@ -216,6 +277,42 @@ pub(crate) struct Samples {
     /// Per sample, the true pose of each frame at the start of the run.
     pub start: Vec<Se3>,
     pub kinetic: Vec<f64>,
+}
+
+/// What the grasp's metrics read at a sample.
+pub(crate) struct GraspSample {
+    /// The object's position error from the grasp's target [m].
+    pub error: f64,
+    /// The largest `|f_t| / (μ f_n)` over the pads with `f_n` > 0.5 N.
+    pub friction_use: Option<f64>,
+    /// Whether some pad touches not at all.
+    pub lost: bool,
+    /// Each pad's centre in the object frame [m].
+    pub pads: Vec<Vector3<f64>>,
+}
+
+/// The largest drift of each pad over the face it lies on, from sample `k0`, in the face's
+/// plane, over the samples `ks`.
+fn slip(s: &Samples, k0: usize, ks: &[usize]) -> Option<f64> {
+    let g0 = &s.grasp.get(k0)?.pads;
+    let mut out: Option<f64> = None;
+    for (i, p0) in g0.iter().enumerate() {
+        // The face the pad lies on: its centre's largest coordinate relative to the half size.
+        let face = (0..3)
+            .max_by(|&a, &b| {
+                (p0[a].abs() / s.object_half[a]).total_cmp(&(p0[b].abs() / s.object_half[b]))
+            })
+            .unwrap_or(0);
+        for &k in ks {
+            let Some(p) = s.grasp.get(k).and_then(|g| g.pads.get(i)) else {
+                continue;
+            };
+            let mut d = p - p0;
+            d[face] = 0.0;
+            out = Some(out.map_or(d.norm(), |m: f64| m.max(d.norm())));
+        }
+    }
+    out
 }
 
 /// The angle of the rotation from `b` to `a` [deg].
@@ -231,15 +328,20 @@ pub(crate) fn angle_deg(a: &Se3, b: &Se3) -> f64 {
 pub(crate) fn evaluate(
     name: &str,
     c: &CheckSpec,
-    events: &BTreeMap<String, EventSpec>,
+    cx: &Context<'_>,
     duration: f64,
     s: &Samples,
 ) -> CheckOutcome {
+    let events = cx.events;
     let ev = c.event.as_ref().and_then(|e| events.get(e));
-    let (a, b) = match ev {
-        Some(e) => (e.start + c.from, e.end() + c.to),
-        None => (c.from, duration + c.to),
+    let phase = c.phase.as_ref().and_then(|p| cx.phases.get(p));
+    let (a, b) = match (ev, phase) {
+        (Some(e), _) => (e.start, e.end()),
+        (None, Some(p)) => (p[0], p[1]),
+        (None, None) => (0.0, duration),
     };
+    let b = if c.until_end { duration } else { b };
+    let (a, b) = (a + c.from, b + c.to);
     let link = c.link(events).map(str::to_string);
     let fi = link
         .as_ref()
@@ -328,6 +430,30 @@ pub(crate) fn evaluate(
                 None => None,
             }
         }
+        Metric::ObjectError | Metric::FrictionUse => {
+            let g = |k: usize| s.grasp.get(k);
+            in_window
+                .iter()
+                .filter_map(|&k| {
+                    if c.metric == Metric::ObjectError {
+                        g(k).map(|g| g.error)
+                    } else {
+                        g(k).and_then(|g| g.friction_use)
+                    }
+                })
+                .reduce(f64::max)
+        }
+        Metric::Slip => match in_window.first() {
+            Some(&k0) => slip(s, k0, &in_window),
+            None => None,
+        },
+        Metric::ContactLost => {
+            let lost = in_window
+                .iter()
+                .filter(|&&k| s.grasp.get(k).is_some_and(|g| g.lost))
+                .count();
+            (!in_window.is_empty() && !s.grasp.is_empty()).then_some(lost as f64 * s.dt)
+        }
     };
     let Some(value) = value.filter(|v| v.is_finite()) else {
         return not_exercised(name, threshold, comparison, window, link);
@@ -367,5 +493,130 @@ fn not_exercised(
         )),
         window,
         link,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(text: &str) -> CheckSpec {
+        toml::from_str(text).unwrap()
+    }
+
+    /// Five samples 0.01 s apart in `[1.00, 1.04]` s; pad 0 on the box's +y face (half size
+    /// 0.15) drifts 3 mm along x and presses 1 mm along y; pad 1 stays.
+    fn samples(lost: [bool; 5], friction: [Option<f64>; 5]) -> Samples {
+        let t: Vec<f64> = (0..5).map(|k| 1.0 + 0.01 * k as f64).collect();
+        let grasp = (0..5)
+            .map(|k| {
+                let s = k as f64 / 4.0;
+                GraspSample {
+                    error: 0.001 * k as f64,
+                    friction_use: friction[k],
+                    lost: lost[k],
+                    pads: vec![
+                        Vector3::new(0.003 * s, 0.15 - 0.001 * s, 0.0),
+                        Vector3::new(0.0, -0.15, 0.0),
+                    ],
+                }
+            })
+            .collect();
+        Samples {
+            dt: 0.01,
+            grasp,
+            object_half: Vector3::new(0.08, 0.15, 0.07),
+            frames: vec![],
+            poses: vec![vec![]; 5],
+            start: vec![],
+            kinetic: vec![0.0; 5],
+            t,
+        }
+    }
+
+    fn run(text: &str, s: &Samples, phases: &BTreeMap<String, [f64; 2]>) -> CheckOutcome {
+        let events = BTreeMap::new();
+        let cx = Context {
+            events: &events,
+            phases,
+            grasp: true,
+        };
+        let c = spec(text);
+        c.validate("c", &cx, "f", true).unwrap();
+        evaluate("c", &c, &cx, 2.0, s)
+    }
+
+    #[test]
+    fn grasp_metrics_measure_their_window_and_fail_when_it_is_empty() {
+        let s = samples(
+            [false, true, false, true, false],
+            [Some(0.2), None, Some(0.7), None, Some(0.4)],
+        );
+        let mut phases = BTreeMap::new();
+        phases.insert("hold".to_string(), [1.0, 1.04]);
+        phases.insert("late".to_string(), [1.5, 1.6]);
+        let slip = run(
+            "metric = \"slip\"\nphase = \"hold\"\nat_most = 1.0",
+            &s,
+            &phases,
+        );
+        // In the face's plane only: the 1 mm press along the face's normal is not slip.
+        assert!((slip.value.unwrap() - 0.003).abs() < 1e-12, "{slip:?}");
+        let lost = run(
+            "metric = \"contact_lost\"\nphase = \"hold\"\nat_most = 0.0",
+            &s,
+            &phases,
+        );
+        assert!((lost.value.unwrap() - 0.02).abs() < 1e-12 && !lost.pass);
+        let cone = run(
+            "metric = \"friction_use\"\nphase = \"hold\"\nat_most = 1.0",
+            &s,
+            &phases,
+        );
+        assert_eq!(cone.value, Some(0.7));
+        let err = run(
+            "metric = \"object_error\"\nphase = \"hold\"\nfrom = 0.015\nat_most = 0.01",
+            &s,
+            &phases,
+        );
+        assert!((err.value.unwrap() - 0.004).abs() < 1e-12 && err.pass);
+        for m in ["slip", "contact_lost", "friction_use", "object_error"] {
+            let c = run(
+                &format!("metric = \"{m}\"\nphase = \"late\"\nat_least = 0.0"),
+                &s,
+                &phases,
+            );
+            assert!(c.value.is_none() && !c.pass, "{m}: {c:?}");
+            assert!(c.note.as_deref().unwrap().contains("not exercised"));
+        }
+        // No pad ever pressed (no friction sample): not exercised either.
+        let none = samples([true; 5], [None; 5]);
+        let c = run(
+            "metric = \"friction_use\"\nphase = \"hold\"\nat_most = 1.0",
+            &none,
+            &phases,
+        );
+        assert!(c.value.is_none() && !c.pass);
+    }
+
+    #[test]
+    fn a_grasp_metric_without_a_grasp_or_an_unknown_phase_is_refused() {
+        let events = BTreeMap::new();
+        let phases = BTreeMap::new();
+        let cx = Context {
+            events: &events,
+            phases: &phases,
+            grasp: false,
+        };
+        let e = spec("metric = \"slip\"\nat_most = 1.0")
+            .validate("s", &cx, "f", true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("checks.s") && e.contains("[grasp]"), "{e}");
+        let e = spec("metric = \"position_error\"\nlink = \"a\"\nphase = \"nope\"\nat_most = 1.0")
+            .validate("p", &cx, "f", true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("checks.p") && e.contains("nope"), "{e}");
     }
 }
