@@ -13,41 +13,7 @@ use super::{Context, Outcome};
 /// The kind's name.
 pub const KIND: &str = "closed_loop";
 
-/// Fills the optional tables a file may leave out (`[loop]`, `[plant]`, an event's spring keys)
-/// with their defaults, so that `--set plant.mass_scale=1.1` or
-/// `--set events.pull.stiffness=300.0` finds its key in any closed-loop scenario.
-pub fn with_defaults(mut table: Table) -> Table {
-    if let (Some(Value::Table(events)), Ok(default)) = (
-        table.get_mut("events"),
-        Table::try_from(scenario::EventSpec::default()),
-    ) {
-        for (_, e) in events.iter_mut() {
-            if let Value::Table(e) = e {
-                for (k, v) in &default {
-                    e.entry(k.clone()).or_insert_with(|| v.clone());
-                }
-            }
-        }
-    }
-    for (key, default) in [
-        ("loop", Table::try_from(scenario::LoopSpec::default())),
-        ("plant", Table::try_from(scenario::PlantSpec::default())),
-    ] {
-        let Ok(default) = default else { continue };
-        match table.get_mut(key) {
-            Some(Value::Table(t)) => {
-                for (k, v) in default {
-                    t.entry(k).or_insert(v);
-                }
-            }
-            Some(_) => {}
-            None => {
-                table.insert(key.into(), Value::Table(default));
-            }
-        }
-    }
-    table
-}
+pub use gid_loop::scenario::with_defaults;
 
 /// Runs a resolved closed-loop scenario.
 pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {

@@ -200,44 +200,13 @@ pub fn apply_set(table: &mut Table, arg: &str) -> Result<(), RunError> {
             "the kind of a scenario cannot be --set",
         ));
     }
-    let mut parts = key.split('.').peekable();
-    let mut node = table;
-    loop {
-        let Some(part) = parts.next() else {
-            return Err(RunError::BadSet(arg.to_string()));
-        };
-        let unknown = || RunError::UnknownKey {
+    let slot =
+        gid_loop::scenario::value_at_mut(table, key).ok_or_else(|| RunError::UnknownKey {
             key: key.to_string(),
             origin: "--set".to_string(),
-        };
-        if parts.peek().is_none() {
-            let slot = node.get_mut(part).ok_or_else(unknown)?;
-            let value = parse_value(key, slot, raw)?;
-            *slot = value;
-            return Ok(());
-        }
-        node = match node.get_mut(part) {
-            Some(Value::Table(t)) => t,
-            // An array of tables is entered by an element's `name`: `controller.task.head.k`.
-            Some(Value::Array(items)) => {
-                let Some(name) = parts.next() else {
-                    return Err(unknown());
-                };
-                let found = items.iter_mut().find_map(|v| match v {
-                    Value::Table(t) if t.get("name").and_then(Value::as_str) == Some(name) => {
-                        Some(t)
-                    }
-                    _ => None,
-                });
-                match found {
-                    Some(t) if parts.peek().is_some() => t,
-                    _ => return Err(unknown()),
-                }
-            }
-            Some(_) => return Err(unknown()),
-            None => return Err(unknown()),
-        };
-    }
+        })?;
+    *slot = parse_value(key, slot, raw)?;
+    Ok(())
 }
 
 fn parse_value(key: &str, slot: &Value, raw: &str) -> Result<Value, RunError> {

@@ -59,6 +59,7 @@
 //! where the task targets are set from.
 
 mod checks;
+mod overrides;
 mod run;
 
 use std::collections::BTreeMap;
@@ -70,6 +71,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
+pub use overrides::{value_at_mut, with_defaults};
 pub use run::{run, run_with, Log, RunResult, Watch};
 
 use crate::LoopError;
@@ -343,6 +345,31 @@ impl Scenario {
         let text = std::fs::read_to_string(path).map_err(|e| LoopError::invalid(&file, e))?;
         let table: toml::Table = text.parse().map_err(|e| LoopError::invalid(&file, e))?;
         Scenario::from_table(table, &file, path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// The controller's configuration at the start: `[initial]`'s joint values (1-DOF joints
+    /// by name), neutral elsewhere; `urdf` names the robot's URDF in the error for a name that
+    /// is not a 1-DOF joint of `model` (the controller's model).
+    pub fn initial_configuration(
+        &self,
+        model: &gid_rbd::Model,
+        urdf: &Path,
+    ) -> Result<Vec<f64>, LoopError> {
+        let mut q0 = gid_rbd::neutral(model);
+        for (name, v) in &self.initial {
+            let j = model.joint_id(name).filter(|&j| model.joints[j].nq() == 1);
+            let Some(j) = j else {
+                return Err(LoopError::invalid(
+                    format!("initial.{name}"),
+                    format!(
+                        "is not a 1-DOF joint of the controller's model of {}",
+                        urdf.display()
+                    ),
+                ));
+            };
+            q0[model.joints[j].q_index] = *v;
+        }
+        Ok(q0)
     }
 
     /// The robot file's path.

@@ -90,20 +90,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         .build_for_robot(&cm)
         .map_err(|e| LoopError::invalid("controller", e))?;
     let model = ctrl.model().clone();
-    let mut q0 = gid_rbd::neutral(&model);
-    for (name, v) in &sc.initial {
-        let j = model.joint_id(name).filter(|&j| model.joints[j].nq() == 1);
-        let Some(j) = j else {
-            return Err(LoopError::invalid(
-                format!("initial.{name}"),
-                format!(
-                    "is not a 1-DOF joint of the controller's model of {}",
-                    robot.urdf.display()
-                ),
-            ));
-        };
-        q0[model.joints[j].q_index] = *v;
-    }
+    let q0 = sc.initial_configuration(&model, &robot.urdf)?;
     ctrl.set_targets_from_state(&q0)
         .map_err(|e| LoopError::invalid("initial", e))?;
     let mut integrals = Vec::new();
