@@ -1,0 +1,86 @@
+"""gid.run and gid.ClosedLoop: a short run from Python gives the same summary as `gid run` with
+the same settings, and a push applied from Python moves the hand along it and lets it return."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import gid
+
+# A short panda-impedance run that still exercises the hand push (1 s to 3 s) with an override.
+SETTINGS = {"events.hand_push.force": [25.0, 0.0, 0.0], "plant.mass_scale": 1.05}
+DURATION = 4.0
+
+
+def test_run_gives_the_summary_of_gid_run(root, rust_bins, tmp_path):
+    summary, log = gid.run(root / "scenarios/panda-impedance.toml", set=SETTINGS, duration=DURATION)
+    cmd = [str(rust_bins["gid"]), "run", str(root / "scenarios/panda-impedance.toml"),
+           "--out", str(tmp_path), "--duration", str(DURATION)]
+    for k, v in SETTINGS.items():
+        cmd += ["--set", f"{k}={json.dumps(v)}"]
+    subprocess.run(cmd, check=False, capture_output=True)
+    cli = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["scenario"] == cli["scenario"] == "panda-impedance"
+    assert summary["duration_s"] == cli["duration_s"] == DURATION
+    assert summary["metrics"] == cli["metrics"]
+    assert summary["checks"] == cli["checks"]
+    assert any(c["name"].startswith("hand_push") for c in summary["checks"])
+    # The log: one numpy column per header of log.csv, the same numbers.
+    header, *rows = (tmp_path / "log.csv").read_text().splitlines()
+    assert list(log) == header.split(",")
+    csv = np.array([[float(x) for x in r.split(",")] for r in rows])
+    assert np.array_equal(np.column_stack(list(log.values())), csv)
+
+
+def test_run_refuses_bad_overrides_naming_the_key(root):
+    sc = root / "scenarios/panda-impedance.toml"
+    with pytest.raises(ValueError, match="unknown key 'plant.mass_scal'"):
+        gid.run(sc, set={"plant.mass_scal": 1.0})
+    with pytest.raises(ValueError, match="'plant.mass_scale' is a number, not 'heavy'"):
+        gid.run(sc, set={"plant.mass_scale": "heavy"})
+    with pytest.raises(ValueError, match="'events.hand_push.force' is a number, not 'x'"):
+        gid.run(sc, set={"events.hand_push.force": ["x", 0, 0]})
+
+
+def test_a_push_from_python_moves_the_hand_along_it_and_it_returns(root):
+    lp = gid.ClosedLoop.from_scenario(root / "scenarios/panda-impedance.toml",
+                                      set={"events.hand_push.start": 100.0,
+                                           "events.elbow_push.start": 100.0})
+    lp.run_for(0.3)
+    _, p0 = lp.frame_pose("panda_hand")
+    lp.apply("poke", "panda_hand", force=[0.0, 20.0, 0.0], duration=0.8, ramp=0.1)
+    lp.run_for(0.8)
+    force, _ = lp.interaction_wrench("poke")
+    _, p1 = lp.frame_pose("panda_hand")
+    travel = (p1 - p0)[1]
+    # The 6D impedance (K = 150 /s² per unit operational mass) yields centimetres to 20 N.
+    assert 0.005 < travel < 0.1
+    assert abs((p1 - p0)[0]) < 0.5 * travel
+    lp.remove("poke")
+    lp.run_for(2.0)
+    _, p2 = lp.frame_pose("panda_hand")
+    assert np.linalg.norm(p2 - p0) < 0.2 * travel
+    s = lp.sensors()
+    assert len(s["encoder_counts"]) == len(s["drive_names"]) == len(s["joint_torque"])
+    assert len(s["estimated_q"]) == lp.controller.nq
+    truth = lp.truth()
+    assert truth["t"] == pytest.approx(lp.time) and len(truth["q"]) == lp.plant_model.nq
+    assert lp.stats()["gid_cycles"] == pytest.approx(lp.time / lp.control_dt, abs=1)
+    with pytest.raises(ValueError, match="no interaction named 'poke'"):
+        lp.remove("poke")
+    with pytest.raises(ValueError, match="no_link"):
+        lp.apply("bad", "no_link", force=[1.0, 0.0, 0.0])
+
+
+def test_a_loop_from_a_robot_file_and_a_controller(root):
+    robot = root / "robots/panda.toml"
+    c = gid.Controller.from_spec(root / "scenarios/panda-impedance.toml", robot=robot)
+    lp = gid.ClosedLoop(robot, c)
+    with pytest.raises(ValueError, match="moved into a ClosedLoop"):
+        c.compute(c.initial_configuration, np.zeros(7 + 2))
+    lp.controller.set_gains("hand", 75.0, 17.0)
+    lp.step(400)
+    assert lp.time == pytest.approx(400 * lp.board_dt)
+    assert lp.report()["report"]["status"] == "ok"
