@@ -26,13 +26,20 @@ pub struct Model {
     data: Data,
     jac: Matrix6xX<f64>,
     qbuf: Vec<f64>,
+    /// The moving mass as the centre-of-mass pass sums it (subtrees, leaves first).
+    mass: f64,
 }
 
 impl Model {
     /// Wraps a model (a controller's, say) with fresh buffers.
     pub fn wrap(model: gid_rbd::Model) -> Model {
+        let mut data = Data::new(&model);
+        // The masses do not depend on q; the pass fixes the order of their sum (as `gid model
+        // eval`'s "mass").
+        center_of_mass(&model, &mut data, &neutral(&model));
         Model {
-            data: Data::new(&model),
+            mass: data.mass,
+            data,
             jac: Matrix6xX::zeros(model.nv),
             qbuf: vec![0.0; model.nq],
             model,
@@ -124,7 +131,7 @@ impl Model {
     /// The mass of the moving bodies [kg] (links welded to the world by a fixed base left out).
     #[getter]
     fn mass(&self) -> f64 {
-        self.model.moving_mass()
+        self.mass
     }
 
     /// Gravity in the world [m/s²].

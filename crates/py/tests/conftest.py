@@ -29,7 +29,7 @@ def rust_bins():
     """Paths of the `gid` binary and the `controller_cycle` example, built if needed."""
     subprocess.run(
         ["cargo", "build", "--quiet", "-p", "gid", "--bin", "gid",
-         "-p", "gid-py", "--example", "controller_cycle"],
+         "-p", "gid-loop", "--example", "controller_cycle"],
         cwd=ROOT, env=cargo_env(), check=True,
     )
     meta = subprocess.run(

@@ -12,6 +12,8 @@ import gid
 # A short panda-impedance run that still exercises the hand push (1 s to 3 s) with an override.
 SETTINGS = {"events.hand_push.force": [25.0, 0.0, 0.0], "plant.mass_scale": 1.05}
 DURATION = 4.0
+# The metrics measured on the wall clock, which no two runs share.
+WALL_CLOCK = ("gid_mean_us", "closed_loop_real_time_factor")
 
 
 def test_run_gives_the_summary_of_gid_run(root, rust_bins, tmp_path):
@@ -24,6 +26,9 @@ def test_run_gives_the_summary_of_gid_run(root, rust_bins, tmp_path):
     cli = json.loads((tmp_path / "summary.json").read_text())
     assert summary["scenario"] == cli["scenario"] == "panda-impedance"
     assert summary["duration_s"] == cli["duration_s"] == DURATION
+    for m in (summary["metrics"], cli["metrics"]):
+        for k in WALL_CLOCK:
+            assert m.pop(k) > 0
     assert summary["metrics"] == cli["metrics"]
     assert summary["checks"] == cli["checks"]
     assert any(c["name"].startswith("hand_push") for c in summary["checks"])
@@ -31,7 +36,7 @@ def test_run_gives_the_summary_of_gid_run(root, rust_bins, tmp_path):
     header, *rows = (tmp_path / "log.csv").read_text().splitlines()
     assert list(log) == header.split(",")
     csv = np.array([[float(x) for x in r.split(",")] for r in rows])
-    assert np.array_equal(np.column_stack(list(log.values())), csv)
+    assert np.array_equal(np.column_stack(list(log.values())), csv, equal_nan=True)
 
 
 def test_run_refuses_bad_overrides_naming_the_key(root):

@@ -2,7 +2,7 @@
 //! [`Scenario`]). A scenario file with no `kind`, or `kind = "closed_loop"`, is one.
 
 use gid_loop::scenario::{self, Comparison, Scenario};
-use toml::{Table, Value};
+use toml::Table;
 
 use super::error::RunError;
 use super::output::{Check, Log, Metrics};

@@ -1,10 +1,10 @@
-//! The Rust side of the bindings' controller test: one GID cycle of a scenario's controller
+//! The Rust side of the Python bindings' controller test (`crates/py`): one GID cycle of a scenario's controller
 //! for a seeded state, printed as JSON (numbers round-trip exactly), so that
 //! `crates/py/tests/test_controller.py` can check that `gid.Controller.compute` gives the same
 //! torques to the last bit.
 //!
 //! ```sh
-//! cargo run -p gid-py --example controller_cycle -- scenarios/interaction.toml 7
+//! cargo run -p gid-loop --example controller_cycle -- scenarios/interaction.toml 7
 //! ```
 //!
 //! The state: the scenario's initial posture (which the targets hold) with every 1-DOF joint
