@@ -15,6 +15,9 @@ use crate::controller::{output_dict, Controller};
 use crate::convert::{array1, json_to_py, os_error, pose, to_array, to_vec, value_error, Vector};
 use crate::model::Model;
 
+/// Two numpy vectors (a force and a moment).
+type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// The whole robot in closed loop: the plant of ``gid-sim`` (truth, for evaluation only), one
 /// board per drive (an IJU or a current drive, as the robot file says), the state estimate from
 /// the encoders and odometry, and GID at its own rate.
@@ -479,7 +482,7 @@ impl ClosedLoop {
         &self,
         py: Python<'py>,
         name: &str,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<VectorPair<'py>> {
         let (f, m) = self
             .inner
             .interaction_wrench(name)
