@@ -478,11 +478,7 @@ impl ClosedLoop {
 
     /// The force and moment ``(force, moment)`` [N, N·m] (world axes, the moment about the
     /// point) that interaction ``name`` applied in the last step: truth, for evaluation.
-    fn interaction_wrench<'py>(
-        &self,
-        py: Python<'py>,
-        name: &str,
-    ) -> PyResult<VectorPair<'py>> {
+    fn interaction_wrench<'py>(&self, py: Python<'py>, name: &str) -> PyResult<VectorPair<'py>> {
         let (f, m) = self
             .inner
             .interaction_wrench(name)

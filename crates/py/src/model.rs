@@ -54,6 +54,27 @@ impl Model {
         check_vector(what, x, self.model.nv).map_err(value_error)
     }
 
+    /// Runs `f` on a checked state `q` (nq), `v` and `x` (nv each; `x` is called `what`).
+    fn with_state<R>(
+        &mut self,
+        q: &Vector<'_>,
+        v: &Vector<'_>,
+        x: &Vector<'_>,
+        what: &'static str,
+        f: impl FnOnce(&mut Self, &[f64], &[f64], &[f64]) -> PyResult<R>,
+    ) -> PyResult<R> {
+        with_slice(q, |q| {
+            with_slice(v, |v| {
+                with_slice(x, |x| {
+                    self.check_q(q)?;
+                    self.check_nv("v", v)?;
+                    self.check_nv(what, x)?;
+                    f(self, q, v, x)
+                })
+            })
+        })
+    }
+
     fn frame(&self, name: &str) -> PyResult<usize> {
         self.model.require_frame(name).map_err(model_error)
     }
@@ -160,18 +181,8 @@ impl Model {
         v: Vector<'py>,
         a: Vector<'py>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        with_slice(&q, |q| {
-            with_slice(&v, |v| {
-                with_slice(&a, |a| {
-                    self.check_q(q)?;
-                    self.check_nv("v", v)?;
-                    self.check_nv("a", a)?;
-                    Ok(array1(
-                        py,
-                        rnea(&self.model, &mut self.data, q, v, a).as_slice(),
-                    ))
-                })
-            })
+        self.with_state(&q, &v, &a, "a", |m, q, v, a| {
+            Ok(array1(py, rnea(&m.model, &mut m.data, q, v, a).as_slice()))
         })
     }
 
@@ -192,17 +203,9 @@ impl Model {
         v: Vector<'py>,
         tau: Vector<'py>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        with_slice(&q, |q| {
-            with_slice(&v, |v| {
-                with_slice(&tau, |tau| {
-                    self.check_q(q)?;
-                    self.check_nv("v", v)?;
-                    self.check_nv("tau", tau)?;
-                    let qdd = aba_checked(&self.model, &mut self.data, q, v, tau, None)
-                        .map_err(value_error)?;
-                    Ok(array1(py, qdd.as_slice()))
-                })
-            })
+        self.with_state(&q, &v, &tau, "tau", |m, q, v, tau| {
+            let qdd = aba_checked(&m.model, &mut m.data, q, v, tau, None).map_err(value_error)?;
+            Ok(array1(py, qdd.as_slice()))
         })
     }
 
