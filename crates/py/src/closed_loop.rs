@@ -275,13 +275,11 @@ impl ClosedLoop {
     #[pyo3(signature = (scenario, set = None))]
     fn from_scenario(scenario: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<ClosedLoop> {
         let (sc, _) = resolve(&scenario, set, None)?;
-        let rf = RobotFile::load(sc.robot_path()).map_err(value_error)?;
-        let cm = rf.controller_model().map_err(value_error)?;
-        let mut ctrl = sc.controller.build_for_robot(&cm).map_err(value_error)?;
-        let q0 = sc
-            .initial_configuration(ctrl.model(), &rf.urdf)
-            .map_err(value_error)?;
-        ctrl.set_targets_from_state(&q0).map_err(value_error)?;
+        let scenario::Start {
+            robot: rf,
+            ctrl,
+            q0,
+        } = scenario::build_controller(&sc).map_err(value_error)?;
         let s = LoopSettings {
             observer: sc.loop_.observer,
             friction_compensation: sc.loop_.friction_compensation,

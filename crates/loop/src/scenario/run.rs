@@ -78,8 +78,20 @@ fn yaw(r: &nalgebra::Matrix3<f64>) -> f64 {
     r[(1, 0)].atan2(r[(0, 0)])
 }
 
-/// Runs a scenario, with a watcher (progress, interruption).
-pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+/// A scenario's robot file, its controller with the targets set from the initial posture, and
+/// that posture (the controller's `q`): what [`build_controller`] gives.
+pub struct Start {
+    /// The robot file.
+    pub robot: RobotFile,
+    /// The controller of `[controller]` on the robot file's model, its targets where the
+    /// initial posture puts the frames.
+    pub ctrl: gid_control::Controller,
+    /// The initial posture `[initial]` (others at the neutral configuration).
+    pub q0: Vec<f64>,
+}
+
+/// Reads the robot file and builds the controller at the initial posture, as a run starts.
+pub fn build_controller(sc: &Scenario) -> Result<Start, LoopError> {
     let robot_path = sc.robot_path();
     let robot = RobotFile::load(&robot_path).map_err(|e| LoopError::invalid("robot", e))?;
     let cm = robot
@@ -89,10 +101,20 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         .controller
         .build_for_robot(&cm)
         .map_err(|e| LoopError::invalid("controller", e))?;
-    let model = ctrl.model().clone();
-    let q0 = sc.initial_configuration(&model, &robot.urdf)?;
+    let q0 = sc.initial_configuration(ctrl.model(), &robot.urdf)?;
     ctrl.set_targets_from_state(&q0)
         .map_err(|e| LoopError::invalid("initial", e))?;
+    Ok(Start { robot, ctrl, q0 })
+}
+
+/// Runs a scenario, with a watcher (progress, interruption).
+pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+    let Start {
+        robot,
+        mut ctrl,
+        q0,
+    } = build_controller(sc)?;
+    let model = ctrl.model().clone();
     let mut integrals = Vec::new();
     for (task, spec) in &sc.integrals {
         let id = ctrl
