@@ -119,21 +119,7 @@ pub fn build_controller(sc: &Scenario) -> Result<Start, LoopError> {
         .controller
         .build_for_robot(&cm)
         .map_err(|e| LoopError::invalid("controller", e))?;
-    let model = ctrl.model();
-    let mut q0 = gid_rbd::neutral(model);
-    for (name, v) in &sc.initial {
-        let j = model.joint_id(name).filter(|&j| model.joints[j].nq() == 1);
-        let Some(j) = j else {
-            return Err(LoopError::invalid(
-                format!("initial.{name}"),
-                format!(
-                    "is not a 1-DOF joint of the controller's model of {}",
-                    robot.urdf.display()
-                ),
-            ));
-        };
-        q0[model.joints[j].q_index] = *v;
-    }
+    let q0 = sc.initial_configuration(ctrl.model(), &robot.urdf)?;
     ctrl.set_targets_from_state(&q0)
         .map_err(|e| LoopError::invalid("initial", e))?;
     Ok(Start { robot, ctrl, q0 })
