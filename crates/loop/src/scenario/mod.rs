@@ -70,7 +70,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
-pub use run::{run, run_with, Log, RunResult, Watch};
+pub use run::{build, run, run_with, Built, Log, RunResult, Watch};
 
 use crate::LoopError;
 

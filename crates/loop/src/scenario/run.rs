@@ -78,8 +78,37 @@ fn yaw(r: &nalgebra::Matrix3<f64>) -> f64 {
     r[(1, 0)].atan2(r[(0, 0)])
 }
 
-/// Runs a scenario, with a watcher (progress, interruption).
-pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+/// A scenario's closed loop as [`run`] builds it, before its first tick: the robot file, the
+/// loop with the scenario's events added, its integral supervisors and the initial posture.
+/// `gid serve` steps one live with [`Built::tick`].
+pub struct Built {
+    /// The loop.
+    pub lp: ClosedLoop,
+    /// The integral supervisors, updated when GID is due.
+    pub integrals: Vec<PoseIntegral>,
+    /// The initial configuration (the controller's layout).
+    pub q0: Vec<f64>,
+    q_est: Vec<f64>,
+}
+
+impl Built {
+    /// One board period: the integrals when GID is due (on the state the loop estimated for it
+    /// last period), then the loop's tick.
+    pub fn tick(&mut self) {
+        if self.lp.gid_due() {
+            self.q_est.copy_from_slice(self.lp.estimated_q());
+            let dt = self.lp.control_dt();
+            for i in &mut self.integrals {
+                i.update(self.lp.controller(), &self.q_est, dt);
+            }
+        }
+        self.lp.tick();
+    }
+}
+
+/// Builds a scenario's closed loop (controller, initial posture, integrals, events), and returns
+/// it with the robot file it was built from.
+pub fn build(sc: &Scenario) -> Result<(RobotFile, Built), LoopError> {
     let robot_path = sc.robot_path();
     let robot = RobotFile::load(&robot_path).map_err(|e| LoopError::invalid("robot", e))?;
     let cm = robot
@@ -126,6 +155,20 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         lp.add_interaction(name, &e.interaction(name)?)
             .map_err(|err| LoopError::invalid(format!("events.{name}"), err))?;
     }
+    let q_est = q0.clone();
+    let built = Built {
+        lp,
+        integrals,
+        q0,
+        q_est,
+    };
+    Ok((robot, built))
+}
+
+/// Runs a scenario, with a watcher (progress, interruption).
+pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+    let (robot, mut built) = build(sc)?;
+    let model = built.lp.controller().model().clone();
 
     // What is sampled: every frame a check or a signal reads, and the base of a wheeled robot.
     let wheeled = robot.wheels().is_some();
@@ -177,7 +220,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     }
     let mut frame_ids = Vec::new();
     for f in &frames {
-        let id = lp.plant().model().frame_id(f).ok_or_else(|| {
+        let id = built.lp.plant().model().frame_id(f).ok_or_else(|| {
             LoopError::invalid(
                 f.as_str(),
                 format!(
@@ -192,7 +235,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     // Each event's point, in the body of its link, for the record.
     let mut event_points = Vec::new();
     for e in sc.events.values() {
-        let m = lp.plant().model();
+        let m = built.lp.plant().model();
         let f = m.frame_id(&e.link).ok_or_else(|| {
             LoopError::invalid(&e.link, format!("no such link in {}", robot.urdf.display()))
         })?;
@@ -236,13 +279,12 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         headers.push(h.clone());
     }
 
-    let board_dt = lp.board_dt();
+    let board_dt = built.lp.board_dt();
     let steps = (sc.duration / board_dt).round().max(1.0) as u64;
     let log_every = ((1.0 / (sc.log_rate * board_dt)).round() as u64).max(1);
-    let control_dt = lp.control_dt();
     let start: Vec<Se3> = frame_ids
         .iter()
-        .map(|&f| lp.plant().frame_pose(f))
+        .map(|&f| built.lp.plant().frame_pose(f))
         .collect();
     let mut samples = Samples {
         t: Vec::new(),
@@ -256,38 +298,30 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         values: Vec::new(),
     };
     let mut plant_q = Vec::new();
-    let mut q_est = q0.clone();
     let mut diverged_at = None;
     let mut interrupted = false;
     let watch_every = ((0.1 / board_dt).round() as u64).max(1);
     let wall = Instant::now();
     let mut row: Vec<f64> = Vec::with_capacity(log.headers.len());
     for k in 0..steps {
-        // The integrals run with GID, on the state the loop estimated for it last period.
-        if lp.gid_due() {
-            q_est.copy_from_slice(lp.estimated_q());
-            for i in &mut integrals {
-                i.update(lp.controller(), &q_est, control_dt);
-            }
-        }
-        lp.tick();
-        if lp.plant().has_diverged() {
-            diverged_at = Some(lp.time());
+        built.tick();
+        if built.lp.plant().has_diverged() {
+            diverged_at = Some(built.lp.time());
             break;
         }
         if k % log_every == 0 || k + 1 == steps {
             row.clear();
-            let t = lp.time();
+            let t = built.lp.time();
             row.push(t);
             let poses: Vec<Se3> = frame_ids
                 .iter()
-                .map(|&f| lp.plant().frame_pose(f))
+                .map(|&f| built.lp.plant().frame_pose(f))
                 .collect();
             if wheeled {
                 let bi = frames.iter().position(|f| *f == base_frame).unwrap_or(0);
                 let b = poses[bi];
-                let qe = lp.estimated_q();
-                let w = lp.wheel_torques();
+                let qe = built.lp.estimated_q();
+                let w = built.lp.wheel_torques();
                 row.extend([
                     b.trans.x,
                     b.trans.y,
@@ -299,15 +333,16 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
                     w[1],
                 ]);
             }
-            let ke = lp.plant().kinetic_energy();
+            let ke = built.lp.plant().kinetic_energy();
             row.push(ke);
             let mut applied = Vec::with_capacity(event_names.len());
             for (e, (body, p)) in event_names.iter().zip(&event_points) {
-                let (f, m) = lp
+                let (f, m) = built
+                    .lp
                     .interaction_wrench(e)
                     .unwrap_or((Vector3::zeros(), Vector3::zeros()));
                 row.extend(f.iter().chain(m.iter()));
-                let at = lp.plant().body_pose(*body).act_point(p);
+                let at = built.lp.plant().body_pose(*body).act_point(p);
                 applied.push([at.into(), f.into(), m.into()]);
             }
             event_samples.push(applied);
@@ -318,24 +353,24 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             }
             for (_, i, torque) in &joint_cols {
                 row.push(if *torque {
-                    lp.gid_torques()[*i]
+                    built.lp.gid_torques()[*i]
                 } else {
-                    lp.estimated_q()[*i]
+                    built.lp.estimated_q()[*i]
                 });
             }
             log.values.extend_from_slice(&row);
             samples.t.push(t);
             samples.poses.push(poses);
             samples.kinetic.push(ke);
-            plant_q.push(lp.plant().q().to_vec());
+            plant_q.push(built.lp.plant().q().to_vec());
         }
-        if k % watch_every == 0 && !watch(lp.time()) {
+        if k % watch_every == 0 && !watch(built.lp.time()) {
             interrupted = true;
             break;
         }
     }
     let wall_s = wall.elapsed().as_secs_f64();
-    let simulated_s = lp.time();
+    let simulated_s = built.lp.time();
 
     let mut checks: Vec<CheckOutcome> = sc
         .checks
@@ -350,7 +385,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         0.0,
         whole,
     ));
-    let faults = lp.iju_faults();
+    let faults = built.lp.iju_faults();
     checks.push(CheckOutcome::at_most(
         "iju_faults",
         faults.len() as f64,
@@ -358,7 +393,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         whole,
     ));
 
-    let st = lp.stats().clone();
+    let st = built.lp.stats().clone();
     let mut metrics: Vec<(String, Value)> = Vec::new();
     for (name, c) in &sc.metrics {
         let v = evaluate(name, c, &sc.events, sc.duration, &samples).value;
@@ -381,7 +416,10 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         1e6 * st.gid_wall / st.gid_cycles.max(1) as f64,
     );
     num("iju_saturated_periods", st.iju_saturations as f64);
-    num("contact_failures", lp.plant().contact_failures() as f64);
+    num(
+        "contact_failures",
+        built.lp.plant().contact_failures() as f64,
+    );
     num(
         "closed_loop_real_time_factor",
         if wall_s > 0.0 {
@@ -390,7 +428,8 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             0.0
         },
     );
-    let names: Vec<String> = lp
+    let names: Vec<String> = built
+        .lp
         .plant()
         .drive_names()
         .iter()
