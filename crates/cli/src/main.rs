@@ -2,7 +2,7 @@
 //!
 //! A thin layer over the library crates: `model` inspects and cross-checks any URDF with the
 //! dynamics library, `scenarios` and `run` drive closed-loop experiments in the simulator, and
-//! `replay` rebuilds a run's 3D replay page.
+//! `replay` rebuilds a run's 3D replay page, `serve` runs one live in the browser.
 //! The command-line contract (names, JSON shapes, exit statuses) is DESIGN.md section 5.
 
 use std::process::ExitCode;
@@ -14,6 +14,7 @@ mod alloc_meter;
 mod model_cmd;
 mod replay_cmd;
 mod run;
+mod serve;
 
 /// Whole-body force control by Generalized Inverse Dynamics and Idealized Joint Units.
 #[derive(Parser)]
@@ -36,6 +37,9 @@ enum Command {
     Run(run::RunArgs),
     /// Rebuild a run's 3D replay page (OUT_DIR/replay.html) from its OUT_DIR/replay.json.
     Replay(replay_cmd::ReplayArgs),
+    /// Run a closed-loop scenario live on a page at http://127.0.0.1:PORT/: drag any link with
+    /// the mouse (a spring pulls it), pause, reset, slow motion.
+    Serve(serve::ServeArgs),
 }
 
 fn main() -> ExitCode {
@@ -45,5 +49,6 @@ fn main() -> ExitCode {
         Command::Scenarios => run::list_scenarios(),
         Command::Run(args) => run::main(args),
         Command::Replay(args) => replay_cmd::main(args),
+        Command::Serve(args) => serve::main(args),
     }
 }

@@ -37,10 +37,12 @@
 //! with a note), play/pause, scrub, 0.25×–4× speed, follow camera, orbit/pan/zoom, labelled
 //! arrows, ghost targets, the centre of mass and its ground projection, contact forces, a strip
 //! chart with a cursor, and the checks (click one to jump to its window). Its test hook,
-//! `window.gidReplay`, is documented in `src/page.js`.
+//! `window.gidReplay`, is documented in `src/page.js`. [`LivePage`] is the same page in live
+//! mode, for `gid serve`: frames from a WebSocket, and a spring the user drags.
 #![warn(missing_docs)]
 
 mod error;
+mod live;
 mod render;
 mod replay;
 mod visuals;
@@ -51,7 +53,8 @@ use std::path::{Path, PathBuf};
 use gid_rbd::{Model, UrdfOptions};
 
 pub use error::ViewerError;
-pub use render::{render_html, FRAME_BUDGET_BYTES, THREE_VERSION};
+pub use live::LivePage;
+pub use render::{base64, render_html, FRAME_BUDGET_BYTES, THREE_VERSION};
 pub use replay::{
     model_joint_names, Arrow, ArrowKind, Base, CheckMark, Contact, Frame, Replay, SceneBox, Series,
     Target,

@@ -16,6 +16,18 @@
 //   checkCount, jumpToCheck(i)  (seeks to the start of check i's window)
 //   overlayCounts()  {arrows, targets, contacts, boxes, com}
 //   errors           messages of uncaught errors seen by the page
+//
+// Live mode (`gid serve`, the data carries `live`): the frames come over a WebSocket from the
+// server that served the page; the replay's playback controls give way to pause/resume,
+// reset, a 0.1x-1x speed and the drag spring's stiffness. A left press on the robot grabs the
+// link under the pointer and drags it: the server pulls the grab point toward the pointer's ray
+// with a spring (drawn as the `drag` arrow); elsewhere the mouse moves the camera. Test hook,
+// window.gidLive:
+//   ready, connected()   the scene is built; the WebSocket is open
+//   state()              the last state message (t, paused, speed, stiffness, grab, links...)
+//   screenPoint(link)    a viewport pixel {x, y} whose pick ray hits `link`, or null
+//   pick(x, y)           the link under viewport pixel (x, y), or null
+//   send(msg)            sends a message object to the server (what the controls send)
 (function () {
   'use strict';
   const errors = [];
@@ -33,11 +45,13 @@
   const i16 = (s) => new Int16Array(bytes(s));
   const times = f32(D.times);
   const P = f32(D.positions);
-  const R = i16(D.rotations);
+  const LIVE = D.live || null;
+  // Live frames overwrite frame 0 with float quaternions.
+  const R = LIVE ? Float32Array.from(i16(D.rotations), (x) => x / 32767) : i16(D.rotations);
   const NB = D.bodies;
   const NF = D.frames;
-  const t0 = times[0];
-  const t1 = times[NF - 1];
+  let t0 = times[0];
+  let t1 = times[NF - 1];
 
   // ---- layout ---------------------------------------------------------------------------
   const el = (tag, attrs, parent, text) => {
@@ -58,6 +72,19 @@
     const o = el('option', { value: s }, speedSel, s + '×');
     if (s === 1) o.selected = true;
   }
+  const live = {};
+  if (LIVE) {
+    for (const e of [playBtn, slider, spLabel]) e.style.display = 'none';
+    live.pause = el('button', { id: 'live-pause' }, bar, 'Pause');
+    live.reset = el('button', { id: 'live-reset' }, bar, 'Reset');
+    const l = el('label', {}, bar, 'speed ');
+    live.speed = el('select', { id: 'live-speed' }, l);
+    for (const s of LIVE.speeds) el('option', { value: s }, live.speed, s + '×');
+    const k = el('label', { title: 'the drag spring: force = stiffness × distance from the grab point to the mouse ray' }, bar, 'spring ');
+    live.stiffness = el('input', { id: 'live-stiffness', type: 'number', min: LIVE.stiffness.min, max: LIVE.stiffness.max, step: 50, value: LIVE.stiffness.value, style: 'width:70px' }, k);
+    k.appendChild(document.createTextNode(' N/m'));
+    live.status = el('span', { id: 'live-status' }, bar, 'connecting…');
+  }
   const fLabel = el('label', {}, bar);
   const followBox = el('input', { id: 'follow', type: 'checkbox' }, fLabel);
   fLabel.appendChild(document.createTextNode(' follow'));
@@ -71,7 +98,7 @@
   const chart = el('canvas', { id: 'chart' }, chartWrap);
 
   // ---- state ----------------------------------------------------------------------------
-  let time = t0, playing = true, speed = 1, follow = false, selCheck = -1;
+  let time = t0, playing = !LIVE, speed = 1, follow = false, selCheck = -1;
   let rendered = 0;
   let renderer = null;
   try {
@@ -219,6 +246,7 @@
   const arrows = D.arrows.map((a) => ({ a, data: f32(a.data), view: makeArrow(kindColor[a.kind] || 0xd9480f, a.kind === 'torque' ? 2 : 1), label: el('div', { class: 'lbl' }, labels) }));
   const kindMax = {};
   for (const a of arrows) kindMax[a.a.kind] = Math.max(kindMax[a.a.kind] || 0, maxNorm(a.data, 6, 3));
+  if (LIVE) Object.assign(kindMax, LIVE.scale); // fixed scales: live frames come one by one
   const contacts = D.contacts.map((c) => ({ c, data: f32(c.data), view: makeArrow(0x2b8a3e, 1) }));
   let contactMax = 0;
   for (const c of contacts) contactMax = Math.max(contactMax, maxNorm(c.data, 6, 3));
@@ -257,7 +285,7 @@
     s.style.background = '#' + hex.toString(16).padStart(6, '0');
     legend.appendChild(document.createTextNode(text));
   };
-  legend.appendChild(document.createTextNode(D.robot + ': ' + D.visuals.length + ' visuals, ' + NF + ' frames'));
+  legend.appendChild(document.createTextNode(D.robot + ': ' + D.visuals.length + ' visuals, ' + (LIVE ? 'live' : NF + ' frames')));
   if (kindMax.force) sw(kindColor.force, 'force (' + ARROW_LEN + ' m = ' + kindMax.force.toFixed(1) + ' N)');
   if (kindMax.torque) sw(kindColor.torque, 'torque (' + ARROW_LEN + ' m = ' + kindMax.torque.toFixed(2) + ' N·m)');
   if (contactMax) sw(0x2b8a3e, 'contact (' + ARROW_LEN + ' m = ' + contactMax.toFixed(1) + ' N)');
@@ -266,7 +294,15 @@
   for (const n of D.notes) el('div', { class: 'note' }, legend, n);
   if (fallbackCount) el('div', { class: 'note' }, legend, 'translucent boxes with brown edges: inertia boxes standing in for meshes');
 
-  el('h2', {}, side, 'Checks');
+  if (LIVE) {
+    el('h2', {}, side, 'Live');
+    for (const t of [
+      'Press the left button on any link and drag: a spring pulls the point you grabbed toward the mouse ray (dashed line; the arrow is its force). The controller feels it only through its sensors. Release to let go.',
+      'Elsewhere: left drag orbits, right or shift drag pans, the wheel zooms.',
+      'One tab drags at a time; every tab watches. Blue ghost frames: where the checked links started (the strip chart plots their distance from it).',
+    ]) el('p', { class: 'v' }, side, t);
+  }
+  if (!LIVE) el('h2', {}, side, 'Checks');
   const fmt = (x) => (x === null || x === undefined) ? '—' : (Math.abs(x) >= 100 || Math.abs(x) < 0.01 && x !== 0 ? x.toExponential(2) : x.toFixed(3));
   const checkEls = D.checks.map((c, i) => {
     const d = el('div', { class: 'check ' + (c.pass ? 'pass' : 'fail'), title: c.window ? 'jump to ' + c.window[0].toFixed(2) + '–' + c.window[1].toFixed(2) + ' s' : '' }, side);
@@ -275,7 +311,7 @@
     d.addEventListener('click', () => jumpToCheck(i));
     return d;
   });
-  if (!D.checks.length) el('div', { class: 'v' }, side, 'no checks');
+  if (!D.checks.length && !LIVE) el('div', { class: 'v' }, side, 'no checks');
 
   // ---- orbit camera (left drag: orbit; right or shift drag: pan; wheel: zoom) -------------
   const orbit = { target: new THREE.Vector3(), r: 2.4, az: -1.1, el: 0.38 };
@@ -294,9 +330,14 @@
   let drag = null;
   const dom = renderer ? renderer.domElement : view;
   dom.addEventListener('contextmenu', (e) => e.preventDefault());
-  dom.addEventListener('pointerdown', (e) => { drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey }; dom.setPointerCapture(e.pointerId); });
-  dom.addEventListener('pointerup', () => { drag = null; });
+  dom.addEventListener('pointerdown', (e) => {
+    dom.setPointerCapture(e.pointerId);
+    if (LIVE && e.button === 0 && !e.shiftKey && liveGrab(e)) return;
+    drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey };
+  });
+  dom.addEventListener('pointerup', () => { drag = null; if (LIVE) liveRelease(); });
   dom.addEventListener('pointermove', (e) => {
+    if (LIVE && liveDrag(e)) return;
     if (!drag) return;
     const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
     drag.x = e.clientX; drag.y = e.clientY;
@@ -313,17 +354,21 @@
   dom.addEventListener('wheel', (e) => { e.preventDefault(); orbit.r = Math.max(0.2, Math.min(60, orbit.r * Math.exp(e.deltaY * 0.001))); }, { passive: false });
 
   // ---- strip chart ----------------------------------------------------------------------
-  const series = D.series.map((s, i) => ({ s, data: f32(s.data), color: ['#1971c2', '#e8590c', '#2f9e44', '#9c36b5', '#c2255c', '#0c8599', '#5c940d', '#862e9c'][i % 8] }));
+  const series = D.series.map((s, i) => ({ s, data: LIVE ? [] : f32(s.data), color: ['#1971c2', '#e8590c', '#2f9e44', '#9c36b5', '#c2255c', '#0c8599', '#5c940d', '#862e9c'][i % 8] }));
   const lanes = [];
   for (const s of series) {
     let lane = lanes.find((l) => l.unit === s.s.unit);
     if (!lane) { lane = { unit: s.s.unit, items: [], lo: Infinity, hi: -Infinity }; lanes.push(lane); }
     lane.items.push(s);
-    for (const v of s.data) if (Number.isFinite(v)) { lane.lo = Math.min(lane.lo, v); lane.hi = Math.max(lane.hi, v); }
   }
-  for (const l of lanes) {
-    if (!(l.hi >= l.lo)) { l.lo = -1; l.hi = 1; }
-    if (l.hi - l.lo < 1e-12) { l.lo -= 1e-3; l.hi += 1e-3; }
+  let chartTimes = times, chartN = NF;
+  function laneRanges() {
+    for (const l of lanes) {
+      l.lo = Infinity; l.hi = -Infinity;
+      for (const s of l.items) for (let k = 0; k < chartN; k++) { const v = s.data[k]; if (Number.isFinite(v)) { l.lo = Math.min(l.lo, v); l.hi = Math.max(l.hi, v); } }
+      if (!(l.hi >= l.lo)) { l.lo = -1; l.hi = 1; }
+      if (l.hi - l.lo < 1e-12) { l.lo -= 1e-3; l.hi += 1e-3; }
+    }
   }
   const PADL = 64, PADR = 10;
   let chartBg = null;
@@ -337,6 +382,7 @@
     const c = chartBg.getContext('2d');
     c.scale(dpr, dpr);
     c.fillStyle = '#fff'; c.fillRect(0, 0, w, h);
+    laneRanges();
     c.font = '11px system-ui, sans-serif';
     if (selCheck >= 0 && D.checks[selCheck].window) {
       const [a, b] = D.checks[selCheck].window;
@@ -357,10 +403,10 @@
       for (const s of l.items) {
         c.strokeStyle = s.color; c.lineWidth = 1.3; c.beginPath();
         let pen = false;
-        for (let k = 0; k < NF; k++) {
+        for (let k = 0; k < chartN; k++) {
           const v = s.data[k];
           if (!Number.isFinite(v)) { pen = false; continue; }
-          const X = tx(times[k], w), Yv = y(v);
+          const X = tx(chartTimes[k], w), Yv = y(v);
           if (pen) c.lineTo(X, Yv); else c.moveTo(X, Yv);
           pen = true;
         }
@@ -379,10 +425,12 @@
     c.setTransform(1, 0, 0, 1, 0, 0);
     c.drawImage(chartBg, 0, 0);
     c.setTransform(dpr, 0, 0, dpr, 0, 0);
+    if (LIVE) return;
     const X = tx(time, chart.clientWidth);
     c.strokeStyle = '#d6336c'; c.lineWidth = 1.5; c.beginPath(); c.moveTo(X, 0); c.lineTo(X, chart.clientHeight - 14); c.stroke();
   }
   chart.addEventListener('pointerdown', (e) => {
+    if (LIVE) return;
     const r = chart.getBoundingClientRect();
     const t = t0 + (e.clientX - r.left - PADL) / Math.max(r.width - PADL - PADR, 1) * (t1 - t0);
     seek(t);
@@ -471,7 +519,7 @@
         com.line.computeLineDistances();
       }
     }
-    clock.textContent = 't = ' + time.toFixed(2) + ' / ' + t1.toFixed(2) + ' s';
+    clock.textContent = LIVE ? 't = ' + time.toFixed(2) + ' s' : 't = ' + time.toFixed(2) + ' / ' + t1.toFixed(2) + ' s';
     if (document.activeElement !== slider) slider.value = time;
   }
   function resize() {
@@ -504,7 +552,7 @@
 
   let last = null;
   function tick(now) {
-    if (last !== null && playing) {
+    if (last !== null && playing && !LIVE) {
       time += Math.min((now - last) / 1000, 0.1) * speed;
       if (time > t1) time = t0 + ((time - t0) % Math.max(t1 - t0, 1e-9)); // loop
     }
@@ -517,6 +565,124 @@
   resize();
   apply();
   requestAnimationFrame(tick);
+
+  // ---- live mode (gid serve) --------------------------------------------------------------
+  let ws = null, wsOpen = false, lastState = null, myId = null, grabbing = false, note = null;
+  const raycaster = new THREE.Raycaster();
+  const robotMeshes = [];
+  scene.traverse((o) => { if (o.isMesh && o.userData.gidVisual !== undefined) robotMeshes.push(o); });
+  const springLine = new THREE.Line(new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]),
+    new THREE.LineDashedMaterial({ color: 0xd9480f, dashSize: 0.02, gapSize: 0.015, depthTest: false }));
+  springLine.renderOrder = 11;
+  springLine.visible = false;
+  scene.add(springLine);
+  const histT = [];
+  const v3 = (v) => [v.x, v.y, v.z];
+  // The world ray through viewport pixel (x, y) of the 3D view.
+  function rayAt(x, y) {
+    const r = dom.getBoundingClientRect();
+    raycaster.setFromCamera(new THREE.Vector2((x / r.width) * 2 - 1, 1 - (y / r.height) * 2), camera);
+    return raycaster.ray;
+  }
+  function pickAt(x, y) {
+    camera.updateMatrixWorld();
+    scene.updateMatrixWorld();
+    rayAt(x, y);
+    const hit = raycaster.intersectObjects(robotMeshes, false)[0];
+    return hit ? { link: hit.object.userData.gidVisual, point: hit.point } : null;
+  }
+  function send(m) { if (ws && ws.readyState === 1) ws.send(JSON.stringify(m)); }
+  const inView = (e) => { const r = dom.getBoundingClientRect(); return [e.clientX - r.left, e.clientY - r.top]; };
+  function liveGrab(e) {
+    const [x, y] = inView(e);
+    const h = pickAt(x, y);
+    if (!h) return false;
+    const ray = rayAt(x, y);
+    send({ type: 'grab', link: h.link, point: v3(h.point), origin: v3(ray.origin), direction: v3(ray.direction) });
+    grabbing = true;
+    return true;
+  }
+  function liveDrag(e) {
+    if (!grabbing) return false;
+    const ray = rayAt(...inView(e));
+    send({ type: 'drag', origin: v3(ray.origin), direction: v3(ray.direction) });
+    return true;
+  }
+  function liveRelease() { if (grabbing) { grabbing = false; send({ type: 'release' }); } }
+  // A client pixel whose pick ray hits `link`: its visuals' centres, then rings around them.
+  function screenPoint(link) {
+    const r = dom.getBoundingClientRect();
+    camera.updateMatrixWorld();
+    scene.updateMatrixWorld();
+    for (const m of robotMeshes.filter((o) => o.userData.gidVisual === link)) {
+      if (!m.geometry.boundingSphere) m.geometry.computeBoundingSphere();
+      const c = m.geometry.boundingSphere.center.clone().applyMatrix4(m.matrixWorld).project(camera);
+      const cx = (c.x + 1) / 2 * r.width, cy = (1 - c.y) / 2 * r.height;
+      for (let rad = 0; rad <= 12; rad += 2) {
+        for (let a = 0; a < (rad ? 8 : 1); a++) {
+          const x = cx + rad * Math.cos(a * Math.PI / 4), y = cy + rad * Math.sin(a * Math.PI / 4);
+          const h = pickAt(x, y);
+          if (h && h.link === link) return { x: x + r.left, y: y + r.top };
+        }
+      }
+    }
+    return null;
+  }
+  function onState(m) {
+    lastState = m;
+    P.set(m.p);
+    R.set(m.r);
+    arrows.forEach((a, i) => a.data.set(m.arrows[i]));
+    targets.forEach((g, i) => { if (m.targets[i]) g.data.set(m.targets[i]); else g.data[0] = NaN; });
+    if (com) { if (m.com) com.data.set(m.com); else com.data[0] = NaN; }
+    if (histT.length && m.t < histT[histT.length - 1]) { histT.length = 0; for (const s of series) s.data.length = 0; }
+    histT.push(m.t);
+    series.forEach((s, i) => s.data.push(m.series[i] === null ? NaN : m.series[i]));
+    while (histT.length > 2 && histT[0] < m.t - LIVE.window_s) { histT.shift(); for (const s of series) s.data.shift(); }
+    chartTimes = histT; chartN = histT.length;
+    t1 = Math.max(m.t, LIVE.window_s); t0 = t1 - LIVE.window_s;
+    time = m.t;
+    chartBg = null;
+    const g = m.grab;
+    springLine.visible = !!g;
+    if (g) {
+      springLine.geometry.setFromPoints([new THREE.Vector3(...g.point), new THREE.Vector3(...g.target)]);
+      springLine.computeLineDistances();
+    }
+    live.pause.textContent = m.paused ? 'Resume' : 'Pause';
+    live.speed.value = String(m.speed);
+    if (document.activeElement !== live.stiffness) live.stiffness.value = m.stiffness;
+    let text = (m.paused ? 'paused' : 'running at ' + m.speed + '×') + (m.lagging ? ' (the simulation cannot keep up: ' + m.achieved.toFixed(2) + '×)' : '') + ' · ' + m.viewers + (m.viewers === 1 ? ' tab' : ' tabs');
+    if (g) text += ' · ' + (g.holder === myId ? 'you drag ' : 'another tab drags ') + g.link + ' with ' + Math.hypot(...g.force).toFixed(1) + ' N';
+    if (m.diverged) text += ' · the simulation diverged: reset';
+    if (note && performance.now() < note.until) text = note.text;
+    live.status.textContent = text;
+  }
+  function startLive() {
+    live.pause.addEventListener('click', () => send({ type: lastState && lastState.paused ? 'resume' : 'pause' }));
+    live.reset.addEventListener('click', () => send({ type: 'reset' }));
+    live.speed.addEventListener('change', () => send({ type: 'speed', value: Number(live.speed.value) }));
+    live.stiffness.addEventListener('change', () => send({ type: 'stiffness', value: Number(live.stiffness.value) }));
+    ws = new WebSocket((location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + LIVE.ws);
+    ws.onopen = () => { wsOpen = true; };
+    ws.onclose = () => { wsOpen = false; live.status.textContent = 'disconnected (the server stopped?)'; };
+    ws.onmessage = (e) => {
+      const m = JSON.parse(e.data);
+      if (m.type === 'state') onState(m);
+      else if (m.type === 'hello') myId = m.id;
+      else if (m.type === 'refused') note = { text: m.message, until: performance.now() + 3000 };
+    };
+    window.gidLive = {
+      ready: true,
+      connected: () => wsOpen,
+      state: () => lastState,
+      id: () => myId,
+      screenPoint,
+      pick(x, y) { const r = dom.getBoundingClientRect(); const h = pickAt(x - r.left, y - r.top); return h ? h.link : null; },
+      send,
+    };
+  }
+  if (LIVE) startLive();
 
   window.gidReplay = {
     ready: true,

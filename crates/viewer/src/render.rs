@@ -37,6 +37,38 @@ pub fn render_html(
     model: &Model,
     visuals: &UrdfVisuals,
 ) -> Result<String, ViewerError> {
+    render_page(replay, model, visuals, None).map(|(html, _)| html)
+}
+
+type Placed = (Vec<(usize, Se3)>, Vec<usize>, usize);
+
+fn placed_visuals(model: &Model, visuals: &UrdfVisuals) -> Result<Placed, ViewerError> {
+    let mut placed = Vec::with_capacity(visuals.visuals.len());
+    for v in &visuals.visuals {
+        let f = model.frame_id(&v.link).ok_or_else(|| {
+            ViewerError::Replay(format!(
+                "a visual belongs to link '{}', which the model has no frame for",
+                v.link
+            ))
+        })?;
+        let frame = &model.frames[f];
+        placed.push((frame.body, frame.placement.compose(&v.origin)));
+    }
+    let root = usize::from(model.nbodies() > 1);
+    let mut bodies: Vec<usize> = placed.iter().map(|p| p.0).chain([root]).collect();
+    bodies.sort_unstable();
+    bodies.dedup();
+    Ok((placed, bodies, root))
+}
+
+/// The page, live or not: `live` is the settings of `gid serve`'s page (the page then takes
+/// its frames from a WebSocket), `None` for a replay. Also returns the body slots.
+pub(crate) fn render_page(
+    replay: &Replay,
+    model: &Model,
+    visuals: &UrdfVisuals,
+    live: Option<&Value>,
+) -> Result<(String, Vec<usize>), ViewerError> {
     replay.validate(Some(model.nq))?;
     let names = model_joint_names(model);
     if names != replay.joint_names {
@@ -55,21 +87,7 @@ pub fn render_html(
     }
 
     // Bodies that carry a visual, plus the root for the follow camera.
-    let mut placed = Vec::with_capacity(visuals.visuals.len());
-    for v in &visuals.visuals {
-        let f = model.frame_id(&v.link).ok_or_else(|| {
-            ViewerError::Replay(format!(
-                "a visual belongs to link '{}', which the model has no frame for",
-                v.link
-            ))
-        })?;
-        let frame = &model.frames[f];
-        placed.push((frame.body, frame.placement.compose(&v.origin)));
-    }
-    let root = usize::from(model.nbodies() > 1);
-    let mut bodies: Vec<usize> = placed.iter().map(|p| p.0).chain([root]).collect();
-    bodies.sort_unstable();
-    bodies.dedup();
+    let (placed, bodies, root) = placed_visuals(model, visuals)?;
     let slot = |b: usize| bodies.iter().position(|&x| x == b).unwrap_or(0);
 
     // Thin the frames to the budget.
@@ -238,7 +256,7 @@ pub fn render_html(
             "every {stride}th of the run's {n} frames is shown (page size budget)"
         ));
     }
-    let payload = json!({
+    let mut payload = json!({
         "scenario": replay.scenario,
         "robot": model.name,
         "three": THREE_VERSION,
@@ -259,18 +277,32 @@ pub fn render_html(
         "checks": checks,
         "notes": notes,
     });
+    if let (Some(live), Value::Object(o)) = (live, &mut payload) {
+        o.insert("live".into(), live.clone());
+    }
     // Inside <script>, "</" would end the element; "<\/" is the same JSON string.
     let data = payload.to_string().replace("</", "<\\/");
 
-    let title = escape_html(&format!("{} — gid replay", replay.scenario));
+    let what = if live.is_some() {
+        "gid serve"
+    } else {
+        "gid replay"
+    };
+    let title = escape_html(&format!("{} — {what}", replay.scenario));
     let mut html = String::with_capacity(THREE_JS.len() + data.len() + PAGE_JS.len() + 4096);
     html.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     html.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
-    // Nothing may be fetched: the policy forbids every origin, inline code and data URLs only.
-    html.push_str(
+    // Nothing may be fetched: the policy forbids every origin, inline code and data URLs only;
+    // the live page may also open its WebSocket to the server that served it.
+    html.push_str(&format!(
         "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; \
-         script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src data: blob:\">\n",
-    );
+         script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src data: blob:{}\">\n",
+        if live.is_some() {
+            "; connect-src 'self'"
+        } else {
+            ""
+        }
+    ));
     html.push_str(&format!("<title>{title}</title>\n<style>\n"));
     html.push_str(PAGE_CSS);
     html.push_str("</style>\n</head>\n<body>\n");
@@ -284,7 +316,7 @@ pub fn render_html(
     html.push_str("\n})(THREE);\n</script>\n<script>\n");
     html.push_str(PAGE_JS);
     html.push_str("\n</script>\n</body>\n</html>\n");
-    Ok(html)
+    Ok((html, bodies))
 }
 
 fn finite(x: f64) -> Value {
@@ -322,7 +354,7 @@ fn b64_i16(v: &[i16]) -> String {
 }
 
 /// Standard base64 with padding (RFC 4648 section 4), what the page's `atob` reads.
-pub(crate) fn base64(bytes: &[u8]) -> String {
+pub fn base64(bytes: &[u8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for c in bytes.chunks(3) {

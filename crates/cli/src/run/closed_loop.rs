@@ -120,8 +120,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
 }
 
 /// Writes `replay.json` and `replay.html`: the plant's true motion at the log rate, the events
-/// as arrows at their points, the checked frames' targets as ghost frames, their position
-/// errors as the strip chart, and the checks with their windows.
+/// as arrows at their points, the checked frames' targets as ghost frames, the true centre of
+/// mass (and its ground projection, which the page draws), the checked frames' position errors
+/// as the strip chart, and the checks with their windows.
 fn write_replay(r: &scenario::RunResult, ctx: &Context) -> Result<(), RunError> {
     let bad = |e: gid_viewer::ViewerError| RunError::invalid("replay", e);
     let model = gid_rbd::Model::from_urdf_file(
@@ -145,8 +146,11 @@ fn write_replay(r: &scenario::RunResult, ctx: &Context) -> Result<(), RunError> 
                 .map(|c| (f.clone(), c))
         })
         .collect();
+    let mut data = gid_rbd::Data::new(&model);
     for (k, (row, q)) in r.log.rows().zip(&r.plant_q).enumerate() {
+        let c = gid_rbd::center_of_mass(&model, &mut data, q);
         let mut frame = replay.frame(row[0], q);
+        frame.com([c.x, c.y, c.z]);
         for ((name, link), [p, f, m]) in r.events.iter().zip(&r.event_samples[k]) {
             let kind = gid_viewer::ArrowKind::Force;
             frame.arrow(name, link, kind, *p, *f);

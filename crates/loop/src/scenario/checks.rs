@@ -193,7 +193,7 @@ impl CheckSpec {
     }
 
     /// The frame this check reads.
-    pub(crate) fn link<'a>(&'a self, events: &'a BTreeMap<String, EventSpec>) -> Option<&'a str> {
+    pub fn link<'a>(&'a self, events: &'a BTreeMap<String, EventSpec>) -> Option<&'a str> {
         if !self.metric.needs_link() {
             return None;
         }

@@ -4,6 +4,8 @@
 
 #![allow(dead_code)]
 
+pub mod cdp;
+
 use std::path::PathBuf;
 
 use gid_rbd::{
