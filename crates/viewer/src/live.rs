@@ -62,3 +62,62 @@ impl LivePage {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gid_rbd::{forward_kinematics, BaseKind, UrdfOptions};
+    use serde_json::json;
+
+    #[test]
+    fn the_live_page_carries_its_settings_and_the_poses_are_the_bodies_kinematics() {
+        let urdf =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/mobile21.urdf");
+        let options = UrdfOptions {
+            base: BaseKind::Free,
+            locked_joints: vec![],
+        };
+        let model = Model::from_urdf_file(&urdf, &options).expect("mobile21 loads");
+        let visuals = UrdfVisuals::read(&urdf).expect("visuals");
+        let mut replay = Replay::new("live test", &urdf, BaseKind::Free, &[], &model);
+        let mut q = gid_rbd::neutral(&model);
+        replay.frame(0.0, &q);
+        let settings = json!({"ws": "/ws", "speeds": [0.1, 1.0], "window_s": 10.0,
+            "stiffness": {"value": 300.0, "min": 0.0, "max": 2000.0},
+            "scale": {"force": 40.0, "torque": 6.0}});
+        let page = LivePage::new(&replay, &model, &visuals, &settings).expect("page");
+        assert!(page.html.contains("\"live\":{"));
+        assert!(page.html.contains("connect-src 'self'"));
+        let replay_page = crate::render_html(&replay, &model, &visuals).expect("replay page");
+        assert!(
+            !replay_page.contains("connect-src"),
+            "a replay may connect nowhere"
+        );
+        let mut no_ws = settings.clone();
+        no_ws.as_object_mut().map(|o| o.remove("ws"));
+        let e = LivePage::new(&replay, &model, &visuals, &no_ws).expect_err("no ws");
+        assert!(e.to_string().contains("'ws'"));
+
+        // Poses: each body's world placement, a unit quaternion whose rotation is the body's.
+        q[0] = 0.3;
+        q[7] = 0.4;
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, &q);
+        let (mut pos, mut quat) = (Vec::new(), Vec::new());
+        page.poses(&data, &mut pos, &mut quat);
+        let n = page.bodies().len();
+        assert!(n > 10);
+        assert_eq!((pos.len(), quat.len()), (3 * n, 4 * n));
+        for (s, &b) in page.bodies().iter().enumerate() {
+            let x = &data.o_m_i[b];
+            let p = &pos[3 * s..3 * s + 3];
+            assert!((x.trans - nalgebra::Vector3::from_column_slice(p)).norm() < 1e-12);
+            let u = &quat[4 * s..4 * s + 4];
+            let uq = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                u[3], u[0], u[1], u[2],
+            ));
+            let err = (uq.to_rotation_matrix().matrix() - x.rot).norm();
+            assert!(err < 1e-9, "body {b}: rotation off by {err}");
+        }
+    }
+}

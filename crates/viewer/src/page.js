@@ -574,8 +574,11 @@
   const springLine = new THREE.Line(new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]),
     new THREE.LineDashedMaterial({ color: 0xd9480f, dashSize: 0.02, gapSize: 0.015, depthTest: false }));
   springLine.renderOrder = 11;
-  springLine.visible = false;
-  scene.add(springLine);
+  // The spring's other end: the point of the mouse ray it pulls toward.
+  const springEnd = new THREE.Mesh(new THREE.SphereGeometry(0.012, 12, 8), new THREE.MeshBasicMaterial({ color: 0xd9480f, depthTest: false }));
+  springEnd.renderOrder = 11;
+  springLine.visible = springEnd.visible = false;
+  scene.add(springLine, springEnd);
   const histT = [];
   const v3 = (v) => [v.x, v.y, v.z];
   // The world ray through viewport pixel (x, y) of the 3D view.
@@ -644,15 +647,16 @@
     time = m.t;
     chartBg = null;
     const g = m.grab;
-    springLine.visible = !!g;
+    springLine.visible = springEnd.visible = !!g;
     if (g) {
+      springEnd.position.set(...g.target);
       springLine.geometry.setFromPoints([new THREE.Vector3(...g.point), new THREE.Vector3(...g.target)]);
       springLine.computeLineDistances();
     }
     live.pause.textContent = m.paused ? 'Resume' : 'Pause';
     live.speed.value = String(m.speed);
     if (document.activeElement !== live.stiffness) live.stiffness.value = m.stiffness;
-    let text = (m.paused ? 'paused' : 'running at ' + m.speed + '×') + (m.lagging ? ' (the simulation cannot keep up: ' + m.achieved.toFixed(2) + '×)' : '') + ' · ' + m.viewers + (m.viewers === 1 ? ' tab' : ' tabs');
+    let text = (m.paused ? 'paused' : 'running at ' + m.speed + '×') + (m.lagging ? ' (behind: ' + m.achieved.toFixed(2) + '×)' : '') + ' · ' + m.viewers + (m.viewers === 1 ? ' tab' : ' tabs');
     if (g) text += ' · ' + (g.holder === myId ? 'you drag ' : 'another tab drags ') + g.link + ' with ' + Math.hypot(...g.force).toFixed(1) + ' N';
     if (m.diverged) text += ' · the simulation diverged: reset';
     if (note && performance.now() < note.until) text = note.text;

@@ -102,7 +102,11 @@ pub struct Live {
     diverged: bool,
     /// Wall clock and simulated time of the last (re)start of real-time pacing.
     anchor: (Instant, f64),
+    /// Wall clock and simulated time at the start of the current rate window.
+    window: (Instant, f64),
+    /// Simulated seconds per wall second over the last full window (1 s).
     achieved: f64,
+    /// Whether the last window ran slower than 90 % of the asked speed.
     lagging: bool,
     pos: Vec<f64>,
     quat: Vec<f64>,
@@ -210,6 +214,7 @@ impl Live {
             grab: None,
             diverged: false,
             anchor: (Instant::now(), 0.0),
+            window: (Instant::now(), 0.0),
             achieved: 1.0,
             lagging: false,
             pos: Vec::new(),
@@ -328,6 +333,8 @@ impl Live {
     fn reanchor(&mut self) {
         let t = self.built.lp.time();
         self.anchor = (Instant::now(), t);
+        self.window = self.anchor;
+        self.lagging = false;
     }
 
     /// Replaces the drag interaction by one whose target is the point of the ray nearest to
@@ -386,13 +393,16 @@ impl Live {
             }
         }
         let t = self.built.lp.time();
-        let wall = w0.elapsed().as_secs_f64();
-        if wall > 0.5 {
-            self.achieved = (t - t0) / wall;
+        let (ww, wt) = self.window;
+        let wall = ww.elapsed().as_secs_f64();
+        if wall >= 1.0 {
+            self.achieved = (t - wt) / wall;
+            self.lagging = self.achieved < 0.9 * self.speed;
+            self.window = (Instant::now(), t);
         }
-        // Behind by more than 0.2 s (a slow machine): pace from here, and say so.
-        self.lagging = want - t > 0.2;
-        if self.lagging {
+        // Behind by more than 0.2 s (a slow machine): pace from here rather than race to
+        // catch up (the page says it is behind).
+        if want - t > 0.2 {
             self.anchor = (Instant::now(), t);
         }
     }
