@@ -11,7 +11,7 @@
 //!   `summary.json` ([`output::Summary`]).
 //! * [`plot`]: PNG line plots with the font in `assets/fonts/`.
 //! * [`progress`]: the terminal progress bar with the real-time factor.
-//! * [`iju`]: the IJU experiments of Fig. 5 (`iju-angle`, `iju-torque-step`).
+//! * [`iju`], [`iju_step`]: the IJU experiments of Fig. 5 (`iju-angle`, `iju-torque-step`).
 //!
 //! A run resolves the scenario (defaults ⊕ file ⊕ `--set` ⊕ `--duration`), writes the resolved
 //! table to `DIR/scenario.toml`, runs the kind (timing it), then writes `DIR/log.csv`, the plots
@@ -29,6 +29,7 @@ pub mod closed_loop;
 pub mod error;
 pub mod grasp;
 pub mod iju;
+pub mod iju_step;
 pub mod output;
 pub mod plot;
 pub mod progress;
@@ -137,8 +138,8 @@ pub const KINDS: &[Kind] = &[
     },
     Kind {
         name: "iju-torque-step",
-        defaults: iju::step_defaults,
-        run: iju::run_step,
+        defaults: iju_step::step_defaults,
+        run: iju_step::run_step,
     },
     Kind {
         name: closed_loop::KIND,
@@ -222,14 +223,29 @@ pub fn resolve(args: &RunArgs) -> Result<Resolved, RunError> {
     if let Some(d) = args.duration {
         table.insert("duration".into(), Value::Float(d));
     }
-    match table.get("duration").and_then(Value::as_float) {
-        Some(d) if d.is_finite() && d > 0.0 => {}
+    match table.get("duration") {
+        Some(Value::Float(d)) if d.is_finite() && *d > 0.0 => {}
+        Some(Value::Float(d)) => {
+            return Err(RunError::invalid(
+                "duration",
+                format!("{d} s: must be a number of seconds > 0"),
+            ))
+        }
         other => {
             return Err(RunError::invalid(
                 "duration",
-                format!("must be a number of seconds > 0, found {other:?}"),
+                format!(
+                    "must be a number of seconds > 0, found {}",
+                    other.map_or("nothing".to_string(), |v| v.to_string())
+                ),
             ))
         }
+    }
+    if let Some((key, v)) = scenario::first_non_finite(&table) {
+        return Err(RunError::invalid(
+            key,
+            format!("is {v}: every number of a scenario must be finite"),
+        ));
     }
     if let Some(x) = args.min_rtf {
         if !(x.is_finite() && x >= 0.0) {

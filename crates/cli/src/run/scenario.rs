@@ -111,6 +111,33 @@ pub fn to_table<T: Serialize>(value: &T) -> Table {
     Table::try_from(value).unwrap_or_default()
 }
 
+/// The first number of `table` that is not finite (NaN or ±inf), as its dotted key (array
+/// entries by index, e.g. `controller.task[2].stiffness[0]`) and value. No scenario value has a
+/// meaning as NaN or infinity, so a run refuses them where they enter (exit 2).
+pub fn first_non_finite(table: &Table) -> Option<(String, f64)> {
+    fn walk(v: &Value, key: String) -> Option<(String, f64)> {
+        match v {
+            Value::Float(x) if !x.is_finite() => Some((key, *x)),
+            Value::Table(t) => t.iter().find_map(|(k, v)| {
+                walk(
+                    v,
+                    if key.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{key}.{k}")
+                    },
+                )
+            }),
+            Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .find_map(|(i, v)| walk(v, format!("{key}[{i}]"))),
+            _ => None,
+        }
+    }
+    table.iter().find_map(|(k, v)| walk(v, k.clone()))
+}
+
 /// The one-sentence description of a scenario table (`description`), or an empty string.
 pub fn description(table: &Table) -> &str {
     table
