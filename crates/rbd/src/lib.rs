@@ -26,6 +26,7 @@ mod osim;
 mod rnea;
 pub mod spatial;
 mod urdf;
+mod urdf_types;
 
 pub use aba::{aba, aba_checked, ABA_ABS_TOL, ABA_REL_TOL};
 pub use com::{
