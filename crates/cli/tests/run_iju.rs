@@ -329,3 +329,51 @@ fn scenarios_lists_the_builtins() {
         );
     }
 }
+
+/// Issue 14's rows for the bench: a non-finite command or threshold is refused before the run,
+/// naming its key (it used to run and log NaN); a torque too large for eq. 11's comparison
+/// window blames the torque, not the duration; an unbounded duration is refused, not
+/// allocated.
+#[test]
+fn bad_bench_inputs_exit_2_naming_the_key() {
+    let dir = temp_dir("bad-inputs");
+    for (scenario, set, key) in [
+        ("iju-angle", "command.tau_a=nan", "command.tau_a"),
+        (
+            "iju-torque-step",
+            "command.tau_after=nan",
+            "command.tau_after",
+        ),
+        (
+            "iju-angle",
+            "checks.max_rms_error=nan",
+            "checks.max_rms_error",
+        ),
+        ("iju-angle", "command.tau_a=1e6", "command.tau_a"),
+    ] {
+        let out = run(scenario, &dir, &["--set", set]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{scenario} --set {set}: {err}");
+        assert!(
+            err.contains(key),
+            "{scenario} --set {set} does not name {key}: {err}"
+        );
+        assert!(
+            !dir.join("log.csv").exists(),
+            "{scenario} --set {set} wrote a log"
+        );
+    }
+    let out = run("iju-angle", &dir, &["--set", "command.tau_a=1e6"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("velocity limit"), "the 1e6 N·m message: {err}");
+    for d in ["1e9", "0", "nan"] {
+        let out = run("iju-torque-step", &dir, &["--duration", d]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--duration {d}: {err}");
+        assert!(
+            err.contains("duration") && !err.contains("Some("),
+            "--duration {d}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
