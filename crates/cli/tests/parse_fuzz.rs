@@ -169,7 +169,10 @@ fn mutated_scenarios_never_panic_and_name_a_non_finite_key() {
             let err = String::from_utf8_lossy(&out.stderr).to_string();
             match out.status.code() {
                 Some(2) => Err(err),
-                other => Ok(eprintln!("exit {other:?}: {err}")),
+                other => {
+                    eprintln!("exit {other:?}: {err}");
+                    Ok(())
+                }
             }
         };
         fuzz(&path, 150, seed, &load, Some(&run));

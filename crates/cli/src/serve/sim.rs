@@ -259,7 +259,7 @@ impl Live {
                 let pose = self.lp().plant().frame_pose(frame);
                 let local = pose.inv_act_point(&v3(point));
                 let d = v3(direction);
-                if !(d.norm() > 1e-9) {
+                if d.norm() <= 1e-9 || !d.norm().is_finite() {
                     return Err("grab: the ray's direction is zero".into());
                 }
                 self.grab = Some(Grab {
