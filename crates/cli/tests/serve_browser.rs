@@ -149,22 +149,9 @@ fn dragging_the_right_palm_in_the_page_moves_the_plant_and_it_returns() {
     );
     let url = format!("http://{}/", server.addr);
     let mut b = cdp::Browser::launch(&exe);
-    b.page("Page.navigate", json!({"url": url}));
-    b.wait_event("Page.loadEventFired", Duration::from_secs(90));
-    let end = Instant::now() + Duration::from_secs(90);
-    while b.eval("!!(window.gidLive && gidLive.connected() && gidLive.state())") != json!(true) {
-        assert!(
-            Instant::now() < end,
-            "the page never got a state; errors: {:?}",
-            b.errors()
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    assert_eq!(
-        b.eval("gidReplay.webgl"),
-        json!(true),
-        "no WebGL: {:?}",
-        b.errors()
+    b.open(
+        &url,
+        "window.gidLive && gidLive.connected() && gidLive.state()",
     );
     assert_eq!(b.eval("gidReplay.overlayCounts().com"), json!(1));
 

@@ -16,7 +16,7 @@
 mod common;
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::cdp::{base64_decode, browser_or_skip, png_variance, Browser};
 use serde_json::json;
@@ -43,23 +43,7 @@ fn replay_of_mobile21_loads_offline_shows_every_visual_and_plays() {
     let url = format!("file://{}", page.display());
 
     let mut b = Browser::launch(&exe);
-    b.page("Page.navigate", json!({"url": url}));
-    b.wait_event("Page.loadEventFired", Duration::from_secs(90));
-    let end = Instant::now() + Duration::from_secs(60);
-    while b.eval("!!(window.gidReplay && window.gidReplay.ready)") != json!(true) {
-        assert!(
-            Instant::now() < end,
-            "the page never became ready; errors: {:?}",
-            b.errors()
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    assert_eq!(
-        b.eval("gidReplay.webgl"),
-        json!(true),
-        "no WebGL: {:?}",
-        b.errors()
-    );
+    b.open(&url, "window.gidReplay && window.gidReplay.ready");
 
     let visuals = urdf_visual_elements(&common::mobile21());
     assert_eq!(

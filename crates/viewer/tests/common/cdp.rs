@@ -199,6 +199,28 @@ impl Browser {
         self.call(Some(&s), method, params)
     }
 
+    /// Navigates to `url`, waits for its load and then for `ready` (a JavaScript expression)
+    /// to be true, and asserts that the page has WebGL.
+    pub fn open(&mut self, url: &str, ready: &str) {
+        self.page("Page.navigate", json!({"url": url}));
+        self.wait_event("Page.loadEventFired", Duration::from_secs(90));
+        let end = Instant::now() + Duration::from_secs(90);
+        while self.eval(&format!("!!({ready})")) != json!(true) {
+            assert!(
+                Instant::now() < end,
+                "the page never got to {ready}; errors: {:?}",
+                self.errors()
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        assert_eq!(
+            self.eval("gidReplay.webgl"),
+            json!(true),
+            "no WebGL: {:?}",
+            self.errors()
+        );
+    }
+
     pub fn eval(&mut self, expr: &str) -> Value {
         let r = self.page(
             "Runtime.evaluate",
