@@ -11,7 +11,7 @@
 //!   `summary.json` ([`output::Summary`]).
 //! * [`plot`]: PNG line plots with the font in `assets/fonts/`.
 //! * [`progress`]: the terminal progress bar with the real-time factor.
-//! * [`iju`]: the IJU experiments of Fig. 5 (`iju-angle`, `iju-torque-step`).
+//! * [`iju`], [`iju_step`]: the IJU experiments of Fig. 5 (`iju-angle`, `iju-torque-step`).
 //!
 //! A run resolves the scenario (defaults ⊕ file ⊕ `--set` ⊕ `--duration`), writes the resolved
 //! table to `DIR/scenario.toml`, runs the kind (timing it), then writes `DIR/log.csv`, the plots
@@ -28,6 +28,7 @@ use toml::{Table, Value};
 pub mod closed_loop;
 pub mod error;
 pub mod iju;
+pub mod iju_step;
 pub mod output;
 pub mod plot;
 pub mod progress;
@@ -90,8 +91,13 @@ extern "C" fn on_stop_signal(_: libc::c_int) {
     STOP.store(true, Ordering::Relaxed);
 }
 
+/// Whether SIGINT/SIGTERM arrived since [`catch_stop_signals`].
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::Relaxed)
+}
+
 /// Routes SIGINT and SIGTERM to [`STOP`] for the rest of the process.
-fn catch_stop_signals() {
+pub fn catch_stop_signals() {
     let handler = on_stop_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
     unsafe {
@@ -135,8 +141,8 @@ pub const KINDS: &[Kind] = &[
     },
     Kind {
         name: "iju-torque-step",
-        defaults: iju::step_defaults,
-        run: iju::run_step,
+        defaults: iju_step::step_defaults,
+        run: iju_step::run_step,
     },
     Kind {
         name: closed_loop::KIND,
@@ -228,14 +234,29 @@ pub fn resolve(args: &RunArgs) -> Result<Resolved, RunError> {
     if let Some(d) = args.duration {
         table.insert("duration".into(), Value::Float(d));
     }
-    match table.get("duration").and_then(Value::as_float) {
-        Some(d) if d.is_finite() && d > 0.0 => {}
+    match table.get("duration") {
+        Some(Value::Float(d)) if d.is_finite() && *d > 0.0 => {}
+        Some(Value::Float(d)) => {
+            return Err(RunError::invalid(
+                "duration",
+                format!("{d} s: must be a number of seconds > 0"),
+            ))
+        }
         other => {
             return Err(RunError::invalid(
                 "duration",
-                format!("must be a number of seconds > 0, found {other:?}"),
+                format!(
+                    "must be a number of seconds > 0, found {}",
+                    other.map_or("nothing".to_string(), |v| v.to_string())
+                ),
             ))
         }
+    }
+    if let Some((key, v)) = scenario::first_non_finite(&table) {
+        return Err(RunError::invalid(
+            key,
+            format!("is {v}: every number of a scenario must be finite"),
+        ));
     }
     if let Some(x) = args.min_rtf {
         if !(x.is_finite() && x >= 0.0) {

@@ -12,7 +12,7 @@ use super::checks::{angle_deg, evaluate, CheckOutcome, Context, Samples};
 use super::phases::Sequencer;
 use super::scene::{Probe, SceneSample};
 use super::Scenario;
-use crate::{ClosedLoop, GraspState, LoopError, LoopSettings, PoseIntegral};
+use crate::{ClosedLoop, GraspState, GraspSupervisor, LoopError, LoopSettings, PoseIntegral};
 
 /// A time series with one column per signal; each header names the signal and its SI unit.
 #[derive(Clone, Debug, Default)]
@@ -125,14 +125,53 @@ pub fn build_controller(sc: &Scenario) -> Result<Start, LoopError> {
     Ok(Start { robot, ctrl, q0 })
 }
 
-/// Runs a scenario, with a watcher (progress, interruption).
-pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+/// A scenario's closed loop as [`run`] builds it, before its first tick: the loop with the
+/// scenario's events added, its integral supervisors, its phases and grasp supervisor, and the
+/// initial posture. `gid serve` steps one live with [`Built::tick`].
+pub struct Built {
+    /// The loop.
+    pub lp: ClosedLoop,
+    /// The integral supervisors, updated when GID is due.
+    pub integrals: Vec<PoseIntegral>,
+    grasp: Option<GraspSupervisor>,
+    sequencer: Sequencer,
+    probe: Option<Probe>,
+    phase_times: std::collections::BTreeMap<String, [f64; 2]>,
+    scene: Option<gid_sim::scene::Scene>,
+    /// The initial configuration (the controller's layout).
+    pub q0: Vec<f64>,
+    q_est: Vec<f64>,
+}
+
+impl Built {
+    /// One board period: the integrals when GID is due (on the state the loop estimated for it
+    /// last period), then the loop's tick with the phases and the grasp supervisor.
+    pub fn tick(&mut self) {
+        if self.lp.gid_due() {
+            self.q_est.copy_from_slice(self.lp.estimated_q());
+            let dt = self.lp.control_dt();
+            for i in &mut self.integrals {
+                i.update(self.lp.controller(), &self.q_est, dt);
+            }
+        }
+        let (sequencer, grasp) = (&mut self.sequencer, &mut self.grasp);
+        self.lp.tick_with(|ctrl, q, v, t| {
+            sequencer.update(ctrl, q, t, grasp.as_mut());
+            if let Some(g) = grasp.as_mut() {
+                g.update(ctrl, q, v, t);
+            }
+        });
+    }
+}
+
+/// Builds a scenario's closed loop (controller, initial posture, integrals, scene, phases,
+/// grasp, events), and returns it with the robot file it was built from.
+pub fn build(sc: &Scenario) -> Result<(RobotFile, Built), LoopError> {
     let Start {
         robot,
         mut ctrl,
         q0,
     } = build_controller(sc)?;
-    let model = ctrl.model().clone();
     let mut integrals = Vec::new();
     for (task, spec) in &sc.integrals {
         let id = ctrl
@@ -154,12 +193,12 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     };
     let mut lp = ClosedLoop::new(&robot, ctrl, &q0, settings)?;
     let to_world = lp.controller_to_world();
-    let mut grasp = match (&sc.grasp, &sc.scene) {
+    let grasp = match (&sc.grasp, &sc.scene) {
         (Some(g), Some(s)) => Some(g.supervisor(s, lp.controller(), &q0, &to_world)?),
         _ => None,
     };
     let phase_times = sc.timeline("phases")?;
-    let mut sequencer = Sequencer::new(
+    let sequencer = Sequencer::new(
         &sc.phases,
         &phase_times,
         lp.controller(),
@@ -167,7 +206,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         &q0,
         grasp.as_ref().map(|g| g.told()),
     )?;
-    let mut probe = sc
+    let probe = sc
         .scene
         .as_ref()
         .map(|s| Probe::new(s, sc.grasp.as_ref().map_or(1.0, |g| g.friction), to_world));
@@ -175,6 +214,38 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         lp.add_interaction(name, &e.interaction(name)?)
             .map_err(|err| LoopError::invalid(format!("events.{name}"), err))?;
     }
+    let q_est = q0.clone();
+    Ok((
+        robot,
+        Built {
+            lp,
+            integrals,
+            grasp,
+            sequencer,
+            probe,
+            phase_times,
+            scene,
+            q0,
+            q_est,
+        },
+    ))
+}
+
+/// Runs a scenario, with a watcher (progress, interruption).
+pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError> {
+    let (robot, built) = build(sc)?;
+    let Built {
+        mut lp,
+        mut integrals,
+        mut grasp,
+        mut sequencer,
+        mut probe,
+        phase_times,
+        scene,
+        q0,
+        ..
+    } = built;
+    let model = lp.controller().model().clone();
 
     // What is sampled: every frame a check or a signal reads, and the base of a wheeled robot.
     let wheeled = robot.wheels().is_some();
