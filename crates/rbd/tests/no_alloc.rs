@@ -1,22 +1,30 @@
 //! Once `Data` exists, no algorithm allocates: counted by a global allocator around one pass of
 //! every per-cycle algorithm on the robot of the paper with each base kind (the wheel-equivalent
 //! planar joint, a fixed base, a free floating base: each has its own joint code in every
-//! algorithm), and on the free-floating humanoid. (One test function in this binary, so no
-//! other test thread allocates while counting.)
+//! algorithm), and on the free-floating humanoid. Only the counting thread's allocations count
+//! (the test harness's own threads allocate when they like, more so on a loaded machine).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gid_rbd::*;
 use nalgebra::{DMatrix, Matrix6xX};
 
 struct Counting;
 static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ON: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    /// Whether this thread's allocations are counted.
+    static ON: Cell<bool> = const { Cell::new(false) };
+}
+
+fn counting() -> bool {
+    ON.try_with(Cell::get).unwrap_or(false)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ON.load(Ordering::SeqCst) {
+        if counting() {
             COUNT.fetch_add(1, Ordering::SeqCst);
         }
         unsafe { System.alloc(l) }
@@ -25,7 +33,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ON.load(Ordering::SeqCst) {
+        if counting() {
             COUNT.fetch_add(1, Ordering::SeqCst);
         }
         unsafe { System.realloc(p, l, n) }
@@ -38,9 +46,9 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn algorithms_do_not_allocate() {
     // The counter sees allocations (so a zero below means something).
-    ON.store(true, Ordering::SeqCst);
+    ON.with(|on| on.set(true));
     drop(std::hint::black_box(vec![1u8; 16]));
-    ON.store(false, Ordering::SeqCst);
+    ON.with(|on| on.set(false));
     assert_eq!(COUNT.swap(0, Ordering::SeqCst), 1, "the counter must count");
 
     let robots = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
@@ -110,7 +118,7 @@ fn count_one_pass(model: &Model, frame_names: &[&str]) -> usize {
     let mut dq = vec![0.0; model.nv];
 
     COUNT.store(0, Ordering::SeqCst);
-    ON.store(true, Ordering::SeqCst);
+    ON.with(|on| on.set(true));
     rnea(model, &mut data, &q, &v, &a);
     rnea_with_forces(model, &mut data, &q, &v, &a, &fext);
     gravity(model, &mut data, &q);
@@ -163,6 +171,6 @@ fn count_one_pass(model: &Model, frame_names: &[&str]) -> usize {
     potential_energy(model, &data);
     integrate(model, &q, &v, &mut q_out);
     difference(model, &q, &q_out, &mut dq);
-    ON.store(false, Ordering::SeqCst);
+    ON.with(|on| on.set(false));
     COUNT.load(Ordering::SeqCst)
 }
