@@ -1,28 +1,13 @@
 //! `gid replay OUT_DIR` as a user runs it: the page rebuilt from `replay.json`, its path on
 //! stdout, and exit status 2 with a message naming the file when there is no replay.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 use gid_rbd::{BaseKind, Model, UrdfOptions};
 use gid_viewer::{ArrowKind, Replay};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn gid(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gid"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("gid runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::{gid, root};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("gid-cli-replay-{name}-{}", std::process::id()));

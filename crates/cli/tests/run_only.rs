@@ -1,27 +1,15 @@
 //! `gid run SCENARIO --only EVENT`: the other events and their checks go; a name the scenario
 //! does not have, or a scenario kind without events, exits 2 naming why.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn gid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gid"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap()
-}
+mod common;
+use common::gid;
 
 #[test]
 fn only_the_push_and_its_checks_run() {
     let out = std::env::temp_dir().join(format!("gid-only-{}", std::process::id()));
-    let o = gid(&[
+    let (code, _, err) = gid(&[
         "run",
         "interaction",
         "--only",
@@ -31,7 +19,7 @@ fn only_the_push_and_its_checks_run() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(matches!(o.status.code(), Some(0 | 1)), "{o:?}");
+    assert!(matches!(code, 0 | 1), "exit {code}: {err}");
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let names: Vec<&str> = s["checks"]
@@ -58,7 +46,7 @@ fn only_the_push_and_its_checks_run() {
 
 #[test]
 fn an_unknown_event_or_a_kind_without_events_exits_2() {
-    let o = gid(&[
+    let (code, _, e) = gid(&[
         "run",
         "interaction",
         "--only",
@@ -66,10 +54,9 @@ fn an_unknown_event_or_a_kind_without_events_exits_2() {
         "--out",
         "/nonexistent/x",
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(code, 2);
     assert!(e.contains("shove") && e.contains("push"), "{e}");
-    let o = gid(&[
+    let (code, _, e) = gid(&[
         "run",
         "iju-angle",
         "--only",
@@ -77,7 +64,6 @@ fn an_unknown_event_or_a_kind_without_events_exits_2() {
         "--out",
         "/nonexistent/x",
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(code, 2);
     assert!(e.contains("--only") && e.contains("iju-angle"), "{e}");
 }
