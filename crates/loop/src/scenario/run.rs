@@ -147,21 +147,39 @@ impl Built {
     /// One board period: the integrals when GID is due (on the state the loop estimated for it
     /// last period), then the loop's tick with the phases and the grasp supervisor.
     pub fn tick(&mut self) {
-        if self.lp.gid_due() {
-            self.q_est.copy_from_slice(self.lp.estimated_q());
-            let dt = self.lp.control_dt();
-            for i in &mut self.integrals {
-                i.update(self.lp.controller(), &self.q_est, dt);
-            }
-        }
-        let (sequencer, grasp) = (&mut self.sequencer, &mut self.grasp);
-        self.lp.tick_with(|ctrl, q, v, t| {
-            sequencer.update(ctrl, q, t, grasp.as_mut());
-            if let Some(g) = grasp.as_mut() {
-                g.update(ctrl, q, v, t);
-            }
-        });
+        tick(
+            &mut self.lp,
+            &mut self.integrals,
+            &mut self.q_est,
+            &mut self.sequencer,
+            &mut self.grasp,
+        );
     }
+}
+
+/// One board period of a scenario's loop: the integrals when GID is due (on the state the loop
+/// estimated for it last period, kept in `q_est`), then the loop's tick with the phases and the
+/// grasp supervisor.
+fn tick(
+    lp: &mut ClosedLoop,
+    integrals: &mut [PoseIntegral],
+    q_est: &mut [f64],
+    sequencer: &mut Sequencer,
+    grasp: &mut Option<GraspSupervisor>,
+) {
+    if lp.gid_due() {
+        q_est.copy_from_slice(lp.estimated_q());
+        let dt = lp.control_dt();
+        for i in integrals.iter_mut() {
+            i.update(lp.controller(), q_est, dt);
+        }
+    }
+    lp.tick_with(|ctrl, q, v, t| {
+        sequencer.update(ctrl, q, t, grasp.as_mut());
+        if let Some(g) = grasp.as_mut() {
+            g.update(ctrl, q, v, t);
+        }
+    });
 }
 
 /// Builds a scenario's closed loop (controller, initial posture, integrals, scene, phases,
@@ -368,7 +386,6 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     let board_dt = lp.board_dt();
     let steps = (sc.duration / board_dt).round().max(1.0) as u64;
     let log_every = ((1.0 / (sc.log_rate * board_dt)).round() as u64).max(1);
-    let control_dt = lp.control_dt();
     let start: Vec<Se3> = frame_ids
         .iter()
         .map(|&f| lp.plant().frame_pose(f))
@@ -395,19 +412,13 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     let wall = Instant::now();
     let mut row: Vec<f64> = Vec::with_capacity(log.headers.len());
     for k in 0..steps {
-        // The integrals run with GID, on the state the loop estimated for it last period.
-        if lp.gid_due() {
-            q_est.copy_from_slice(lp.estimated_q());
-            for i in &mut integrals {
-                i.update(lp.controller(), &q_est, control_dt);
-            }
-        }
-        lp.tick_with(|ctrl, q, v, t| {
-            sequencer.update(ctrl, q, t, grasp.as_mut());
-            if let Some(g) = grasp.as_mut() {
-                g.update(ctrl, q, v, t);
-            }
-        });
+        tick(
+            &mut lp,
+            &mut integrals,
+            &mut q_est,
+            &mut sequencer,
+            &mut grasp,
+        );
         if lp.plant().has_diverged() {
             diverged_at = Some(lp.time());
             break;
