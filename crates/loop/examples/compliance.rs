@@ -154,6 +154,32 @@ fn run(path: &str) -> Result<(), Box<dyn std::error::Error>> {
         w.fixed_rows_mut::<3>(3).copy_from(&force);
         let tau_ext = j.transpose() * &w;
         let dq = &kinv * &tau_ext;
+        // The nonlinear equilibrium: chord iterations on f(q) + J(q)ᵀ w = 0 with K from q₀.
+        let mut qn = q0.clone();
+        let mut res = f64::NAN;
+        for _ in 0..200 {
+            let mut d2 = Data::new(&model);
+            gid_rbd::compute_joint_jacobians(&model, &mut d2, &qn);
+            gid_rbd::update_frame_placements(&model, &mut d2);
+            let mut jn = Matrix6xX::zeros(nv);
+            gid_rbd::body_point_jacobian(
+                &model,
+                &d2,
+                fr.body,
+                &at,
+                ReferenceFrame::LocalWorldAligned,
+                &mut jn,
+            );
+            let r = f(qn.as_slice())? + jn.transpose() * &w;
+            res = r.norm();
+            let step = &kinv * &r;
+            let mut next = qn.clone();
+            integrate(&model, &qn, step.as_slice(), &mut next);
+            qn = next;
+            if res < 1e-9 {
+                break;
+            }
+        }
         let dir = e.direction();
         let axis = e.axis();
         println!(
@@ -163,6 +189,18 @@ fn run(path: &str) -> Result<(), Box<dyn std::error::Error>> {
         for fname in &frames {
             let jf = jac(&data, fname)?;
             let d = &jf * &dq;
+            let mut dn = Data::new(&model);
+            gid_rbd::compute_joint_jacobians(&model, &mut dn, &qn);
+            gid_rbd::update_frame_placements(&model, &mut dn);
+            let fid = model.frame_id(fname).ok_or("no frame")?;
+            let p0 = data.o_m_f[fid].trans;
+            let p1 = dn.o_m_f[fid].trans;
+            println!(
+                "    nonlinear (residual {res:.1e}): {fname} moves {:+.2} {:+.2} {:+.2} mm",
+                (p1 - p0)[0] * 1e3,
+                (p1 - p0)[1] * 1e3,
+                (p1 - p0)[2] * 1e3
+            );
             let ang = Vector3::new(d[0], d[1], d[2]);
             let lin = Vector3::new(d[3], d[4], d[5]);
             let along = dir.map(|u| lin.dot(&u));

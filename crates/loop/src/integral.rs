@@ -1,6 +1,7 @@
-//! Integral action on a pose task: a controller-side supervisor.
+//! Integral action on a pose task (or a position-only one: points, CoM): a controller-side
+//! supervisor.
 
-use gid_control::{log3, Controller, TaskId};
+use gid_control::{log3, Controller, CycleError, TaskId};
 use gid_rbd::Se3;
 use nalgebra::Vector3;
 
@@ -11,10 +12,13 @@ use crate::LoopError;
 /// `x̄' = x̄ + Kᵢ ∫ e dt` per row, so that a steady error under a sustained unknown load (a push
 /// the controller cannot see, a plant mass its model does not have, hidden joint friction) is
 /// driven to zero while the impedance (eq. 4) still sets the response on faster time scales.
-/// Each row's shift is clamped (anti-windup).
+/// Each row's shift is clamped (anti-windup). A task with a position only (a weighted sum of
+/// points, the CoM) takes the translation rows; its rotation rates must be zero.
 #[derive(Clone, Debug)]
 pub struct PoseIntegral {
     task: TaskId,
+    /// The task has a position only (points, CoM): its target is a translation.
+    positional: bool,
     /// The task's own target (controller world).
     target: Se3,
     /// Per row `[rx, ry, rz, x, y, z]` [1/s].
@@ -47,8 +51,29 @@ impl PoseIntegral {
         let target = ctrl
             .task_pose(task, q0)
             .map_err(|e| LoopError::invalid("integral", e))?;
+        // A pose task takes the pose it has at q0 (its initial target); one without a rotation
+        // refuses it and is positional.
+        let positional = match ctrl.set_pose_target(task, &target) {
+            Ok(()) => false,
+            Err(CycleError::WrongKind { .. }) => true,
+            Err(e) => return Err(LoopError::invalid("integral", e)),
+        };
+        if positional {
+            if rate[..3].iter().any(|r| *r != 0.0) {
+                return Err(LoopError::invalid(
+                    "integral",
+                    format!(
+                        "the task has a position only: its rotation rates {:?} must be 0",
+                        &rate[..3]
+                    ),
+                ));
+            }
+            ctrl.set_position_target(task, &target.trans)
+                .map_err(|e| LoopError::invalid("integral", e))?;
+        }
         Ok(PoseIntegral {
             task,
+            positional,
             target,
             rate,
             limit,
@@ -85,7 +110,11 @@ impl PoseIntegral {
             rot * self.target.rot,
             self.target.trans + Vector3::new(s[3], s[4], s[5]),
         );
-        // The task is a pose task (checked by task_pose in new).
-        let _ = ctrl.set_pose_target(self.task, &moved);
+        // The task's kind was checked in new.
+        let _ = if self.positional {
+            ctrl.set_position_target(self.task, &moved.trans)
+        } else {
+            ctrl.set_pose_target(self.task, &moved)
+        };
     }
 }

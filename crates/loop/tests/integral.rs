@@ -61,3 +61,78 @@ fn negative_or_non_finite_rates_and_limits_are_refused() {
         assert!(e.to_string().contains("integral"), "{e}");
     }
 }
+
+/// A task with a position only: the mean of two points of the arm, and the CoM.
+const POSITIONAL: &str = r#"
+    [[task]]
+    name = "pair"
+    level = 2
+    space = "points"
+    points = [{ frame = "panda_hand", weight = 0.5 }, { frame = "panda_link4", weight = 0.5 }]
+    objective = "impedance"
+    stiffness = 50.0
+    damping = 14.1
+    [[task]]
+    name = "com"
+    level = 2
+    space = "com"
+    objective = "impedance"
+    stiffness = 50.0
+    damping = 14.1
+"#;
+
+#[test]
+fn a_position_only_task_integrates_its_translation() {
+    let (mut ctrl, q0) = common::panda_controller_with(&common::panda_robot(), POSITIONAL);
+    let mut q = q0.clone();
+    q[0] += 0.02;
+    q[1] += 0.03;
+    for name in ["pair", "com"] {
+        let id = ctrl.task(name).unwrap();
+        let rate = [0.0, 0.0, 0.0, 1.0, 2.0, 3.0];
+        let mut integral = PoseIntegral::new(&mut ctrl, id, &q0, rate, [0.0, 1.0]).unwrap();
+        let e = ctrl.task_pose(id, &q0).unwrap().trans - ctrl.task_pose(id, &q).unwrap().trans;
+        assert!(e.norm() > 1e-3, "{name}: the test needs an error, {e:?}");
+        let dt = 1e-3;
+        for _ in 0..10 {
+            integral.update(&mut ctrl, &q, dt);
+        }
+        // Ten steps of a steady error: 10 · rate · e · dt per row.
+        let s = integral.shift();
+        for i in 0..3 {
+            let want = 10.0 * rate[3 + i] * e[i] * dt;
+            assert!((s[3 + i] - want).abs() < 1e-15, "{name}: {s:?} {e:?}");
+            assert_eq!(s[i], 0.0);
+        }
+    }
+}
+
+#[test]
+fn a_position_only_task_refuses_rotation_rates() {
+    let (mut ctrl, q0) = common::panda_controller_with(&common::panda_robot(), POSITIONAL);
+    let id = ctrl.task("pair").unwrap();
+    let e = PoseIntegral::new(
+        &mut ctrl,
+        id,
+        &q0,
+        [0.5, 0.0, 0.0, 1.0, 1.0, 1.0],
+        [0.1, 0.1],
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("rotation rates"), "{e}");
+}
+
+#[test]
+fn a_joint_task_is_refused() {
+    let (mut ctrl, q0) = controller();
+    let id = ctrl.task("posture").unwrap();
+    let e = PoseIntegral::new(
+        &mut ctrl,
+        id,
+        &q0,
+        [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+        [0.1, 0.1],
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("integral"), "{e}");
+}

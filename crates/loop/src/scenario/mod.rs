@@ -145,7 +145,7 @@ impl PlantSpec {
     }
 }
 
-/// `[integrals.<task>]`: integral action on a pose task's target ([`crate::PoseIntegral`]).
+/// `[integrals.<task>]`: integral action on a pose, points or CoM task's target ([`crate::PoseIntegral`]).
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntegralSpec {

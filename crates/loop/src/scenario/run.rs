@@ -195,9 +195,13 @@ pub fn build(sc: &Scenario) -> Result<(RobotFile, Built), LoopError> {
         let id = ctrl
             .task(task)
             .ok_or_else(|| LoopError::invalid(format!("integrals.{task}"), "no such task"))?;
-        integrals.push(PoseIntegral::new(
-            &mut ctrl, id, &q0, spec.rate, spec.limit,
-        )?);
+        integrals.push(
+            PoseIntegral::new(&mut ctrl, id, &q0, spec.rate, spec.limit).map_err(
+                |LoopError::Invalid { why, .. }| {
+                    LoopError::invalid(format!("integrals.{task}"), why)
+                },
+            )?,
+        );
     }
     let scene = sc.scene.as_ref().map(|s| s.scene()).transpose()?;
     let settings = LoopSettings {

@@ -18,8 +18,13 @@ pub fn panda_robot() -> RobotFile {
 
 /// The controller of `panda_robot()` and its initial configuration, targets set from it.
 pub fn panda_controller(robot: &RobotFile) -> (Controller, Vec<f64>) {
+    panda_controller_with(robot, "")
+}
+
+/// As [`panda_controller`], with `extra` (more `[[task]]` tables) appended to the spec.
+pub fn panda_controller_with(robot: &RobotFile, extra: &str) -> (Controller, Vec<f64>) {
     let spec = ControllerSpec::from_toml_str(
-        r#"
+        &(r#"
         [settings]
         compensation = "gravity_coriolis"
         [[task]]
@@ -38,7 +43,9 @@ pub fn panda_controller(robot: &RobotFile) -> (Controller, Vec<f64>) {
         objective = "impedance"
         stiffness = 10.0
         damping = 6.3
-        "#,
+        "#
+        .to_owned()
+            + extra),
         "<test>",
     )
     .unwrap();
