@@ -225,6 +225,51 @@ fn the_checks_hold_with_the_pull_25_percent_weaker() {
     assert_variation_passes("pull-0.75", &["events.pull.force=[11.25,0.0,0.0]"]);
 }
 
+// Issue 13: twice the catalogue friction on every drive of the plant (the controller still
+// compensates 70 % of the catalogue value): the wheels' breakaway doubles to 8.6 N, and every
+// check, the base's travel along the push and the pull included, still holds.
+#[test]
+fn the_checks_hold_with_twice_the_plant_friction() {
+    assert_variation_passes("friction-2", &["plant.friction_scale=2.0"]);
+}
+
+// Issue 13: VI-B's pull on the other hand, run alone. The pull checks name the pulled hand by
+// the event's link and the other one by `link`, which follows the event to the right hand.
+#[test]
+fn a_pull_on_the_left_hand_alone_moves_it_and_the_base_and_the_right_hand_holds() {
+    let args = [
+        "--only",
+        "pull",
+        "--set",
+        "events.pull.link=\"l_palm\"",
+        "--set",
+        "checks.pull_other_hand_position_error_max_m.link=\"r_palm\"",
+        "--set",
+        "checks.pull_other_hand_error_after_return_m.link=\"r_palm\"",
+    ];
+    let (dir, s) = full_run("left-pull", &args);
+    std::fs::remove_dir_all(&dir).ok();
+    let checks = s["checks"].as_array().unwrap();
+    let value = |name: &str| {
+        checks
+            .iter()
+            .find(|c| c["name"] == name)
+            .unwrap_or_else(|| panic!("no check {name}: {checks:?}"))
+    };
+    // The checks read the links the event and the overrides name, and all hold.
+    assert_eq!(value("pull_hand_travel_m")["link"], "l_palm");
+    assert_eq!(
+        value("pull_other_hand_position_error_max_m")["link"],
+        "r_palm"
+    );
+    assert_eq!(value("pull_base_travel_m")["link"], "base_link");
+    let failed: Vec<_> = checks.iter().filter(|c| c["pass"] != true).collect();
+    assert!(failed.is_empty(), "failed checks: {failed:?}");
+    assert!(checks
+        .iter()
+        .all(|c| !c["name"].as_str().unwrap().starts_with("push_")));
+}
+
 // Beyond the issue's variations: half the plant's joint friction and 10 % lighter links make the
 // twist turn the base 19°, which stretches the left arm until its shoulder and elbow yaw axes
 // nearly align. The mode between them (the upper arm turning about its length) is light on two

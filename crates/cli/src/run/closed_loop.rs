@@ -46,6 +46,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 Comparison::AtLeast => Check::at_least(&c.name, value, c.threshold),
             };
             check.note = c.note.clone();
+            check.link = c.link.clone();
             check
         })
         .collect();

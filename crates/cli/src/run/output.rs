@@ -75,6 +75,9 @@ pub struct Check {
     /// Why there is no value (a check whose window held no sample: "not exercised").
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+    /// The link a declared check reads (its own `link` or its event's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<String>,
 }
 
 impl Check {
@@ -86,6 +89,7 @@ impl Check {
             threshold,
             pass: value <= threshold,
             note: None,
+            link: None,
         }
     }
 
@@ -97,6 +101,7 @@ impl Check {
             threshold,
             pass: value >= threshold,
             note: None,
+            link: None,
         }
     }
 }
