@@ -45,7 +45,9 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
                 Comparison::AtMost => Check::at_most(&c.name, value, c.threshold),
                 Comparison::AtLeast => Check::at_least(&c.name, value, c.threshold),
             };
-            check.note = c.note.clone();
+            if let (None, Some(note)) = (c.value, &c.note) {
+                check.not_exercised(note);
+            }
             check
         })
         .collect();
@@ -81,6 +83,7 @@ pub fn run(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         log,
         plots,
         simulated_s: result.simulated_s,
+        time_reached_s: result.simulated_s,
         interrupted: result.interrupted,
     })
 }

@@ -170,50 +170,63 @@ pub(super) struct Trace {
     pub(super) fault: Option<(f64, Fault)>,
 }
 
+/// Runs the bench once per mode for `duration`, the modes side by side one control period at a
+/// time, so that a stop (`stop()` true, checked every period) leaves every trace with the same
+/// samples. Each mode has its own joint and unit from the same seed: the traces are those of
+/// separate runs.
 pub(super) fn simulate(
     bench: &Bench,
     load: Load,
-    mode: Mode,
+    modes: &[Mode],
     duration: f64,
     tau_a: &dyn Fn(f64) -> f64,
     progress: &mut Progress,
-) -> Result<Trace, RunError> {
+    stop: &dyn Fn() -> bool,
+) -> Result<Vec<Trace>, RunError> {
     let dt = bench.params.dt;
-    let mut joint = SingleJoint::new(bench.plant, load, bench.seed)
-        .map_err(|e| RunError::invalid("load", e))?;
-    let mut iju = Iju::new(bench.params).map_err(|e| RunError::invalid("iju", e))?;
-    iju.set_mode(mode);
+    let mut runs = Vec::with_capacity(modes.len());
+    for &mode in modes {
+        let joint = SingleJoint::new(bench.plant, load, bench.seed)
+            .map_err(|e| RunError::invalid("load", e))?;
+        let mut iju = Iju::new(bench.params).map_err(|e| RunError::invalid("iju", e))?;
+        iju.set_mode(mode);
+        runs.push((joint, iju, Trace::default()));
+    }
     // The duration is bounded where it enters (MAX_DURATION_S); the traces grow as they go.
     let n = (duration / dt).round() as usize;
-    let mut tr = Trace::default();
     for k in 0..n {
-        let t = k as f64 * dt;
-        let reading = joint.read();
-        let truth = joint.truth();
-        let out = iju.step(&Input {
-            tau_a: tau_a(t),
-            encoder_counts: reading.encoder_counts,
-            joint_torque: reading.joint_torque,
-        });
-        if let (Some(f), None) = (out.fault, tr.fault) {
-            tr.fault = Some((t, f));
+        if stop() {
+            break;
         }
-        tr.t.push(t);
-        tr.q.push(truth.q);
-        tr.qd.push(truth.qd);
-        tr.q_encoder.push(out.q);
-        tr.qd_encoder.push(out.qd);
-        tr.tau_sensor.push(reading.joint_torque);
-        tr.tau_spring.push(truth.spring_torque);
-        tr.tau_cmd.push(out.torque);
-        tr.disturbance.push(out.disturbance);
-        tr.tau_motor.push(truth.motor_torque);
-        tr.velocity_limited.push(out.velocity_limited);
-        tr.saturated.push(out.saturated);
-        joint.step(out.torque, dt);
-        progress.advance(dt);
+        let t = k as f64 * dt;
+        for (joint, iju, tr) in &mut runs {
+            let reading = joint.read();
+            let truth = joint.truth();
+            let out = iju.step(&Input {
+                tau_a: tau_a(t),
+                encoder_counts: reading.encoder_counts,
+                joint_torque: reading.joint_torque,
+            });
+            if let (Some(f), None) = (out.fault, tr.fault) {
+                tr.fault = Some((t, f));
+            }
+            tr.t.push(t);
+            tr.q.push(truth.q);
+            tr.qd.push(truth.qd);
+            tr.q_encoder.push(out.q);
+            tr.qd_encoder.push(out.qd);
+            tr.tau_sensor.push(reading.joint_torque);
+            tr.tau_spring.push(truth.spring_torque);
+            tr.tau_cmd.push(out.torque);
+            tr.disturbance.push(out.disturbance);
+            tr.tau_motor.push(truth.motor_torque);
+            tr.velocity_limited.push(out.velocity_limited);
+            tr.saturated.push(out.saturated);
+            joint.step(out.torque, dt);
+        }
+        progress.advance(dt * modes.len() as f64);
     }
-    Ok(tr)
+    Ok(runs.into_iter().map(|(_, _, tr)| tr).collect())
 }
 
 /// The longest bench run [s]. Every period of every mode is kept in memory for the checks and
@@ -356,24 +369,34 @@ pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         inertia: sc.load.inertia,
         viscosity: sc.load.viscosity,
     };
+    if sc.command.tau_a + sc.command.tau_e == 0.0 {
+        return Err(RunError::invalid(
+            "command.tau_a",
+            format!(
+                "{} N·m with command.tau_e = {} N·m gives a net torque of zero: eq. 11's angle stays 0 and the relative error has no meaning",
+                sc.command.tau_a, sc.command.tau_e
+            ),
+        ));
+    }
     let p = bench.params;
     let modes = [Mode::Iju, Mode::ObserverOff, Mode::FeedForward];
     let mut progress = Progress::new(&ctx.name, sc.duration * modes.len() as f64);
     let tau_a = sc.command.tau_a;
-    let mut traces = Vec::new();
-    for mode in modes {
-        traces.push(simulate(
-            &bench,
-            load,
-            mode,
-            sc.duration,
-            &|_| tau_a,
-            &mut progress,
-        )?);
-    }
+    let stop = || ctx.interrupted();
+    let traces = simulate(
+        &bench,
+        load,
+        &modes,
+        sc.duration,
+        &|_| tau_a,
+        &mut progress,
+        &stop,
+    )?;
     progress.finish();
+    let interrupted = ctx.interrupted();
     let (with, off, plain) = (&traces[0], &traces[1], &traces[2]);
     let t = &with.t;
+    let reached = t.len() as f64 * p.dt;
     let (qa, va): (Vec<f64>, Vec<f64>) = t
         .iter()
         .map(|&t| eq11_from_rest(p.inertia, p.viscosity, tau_a + sc.command.tau_e, t))
@@ -382,7 +405,7 @@ pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     // (beyond it the real joint cannot follow eq. 11, as in the paper's Fig. 5a).
     let limited = va.iter().position(|&v| v.abs() > p.velocity_limit);
     let window = limited.unwrap_or(t.len());
-    if window < 10 {
+    if window < 10 && !interrupted {
         return Err(match limited {
             Some(k) => RunError::invalid(
                 "command.tau_a",
@@ -402,6 +425,8 @@ pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             ),
         });
     }
+    // Stopped (SIGINT/SIGTERM) before the window held 10 samples: nothing is compared.
+    let exercised = window >= 10;
     let err_with = relative_rms(&with.q, &qa, window);
     let err_off = relative_rms(&off.q, &qa, window);
     let err_plain = relative_rms(&plain.q, &qa, window);
@@ -412,12 +437,14 @@ pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
     m.set("angle_rms_error", err_with);
     m.set("observer_off_rms_error", err_off);
     m.set("feed_forward_rms_error", err_plain);
-    m.set("analytic_angle_at_window_end_rad", qa[window - 1]);
-    m.set("iju_angle_at_window_end_rad", with.q[window - 1]);
-    m.set("observer_off_angle_at_window_end_rad", off.q[window - 1]);
+    if exercised {
+        m.set("analytic_angle_at_window_end_rad", qa[window - 1]);
+        m.set("iju_angle_at_window_end_rad", with.q[window - 1]);
+        m.set("observer_off_angle_at_window_end_rad", off.q[window - 1]);
+    }
     m.set(
         "iju_max_velocity_rad_s",
-        with.qd.iter().cloned().fold(f64::MIN, f64::max),
+        with.qd.iter().cloned().fold(f64::NAN, f64::max),
     );
     m.set(
         "iju_velocity_limited_fraction",
@@ -441,6 +468,14 @@ pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             sc.checks.min_observer_off_error,
         ),
     ];
+    if !exercised {
+        let why = format!(
+            "not exercised: stopped at {reached:.4} s, before 10 samples of the comparison window"
+        );
+        for c in &mut checks {
+            c.not_exercised(&why);
+        }
+    }
     checks.push(faults_check("iju", with, &mut m));
 
     let mut log = Log::new([
@@ -551,7 +586,8 @@ pub fn run_angle(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         log,
         plots,
         simulated_s: progress.simulated(),
-        interrupted: false,
+        time_reached_s: reached,
+        interrupted,
     })
 }
 

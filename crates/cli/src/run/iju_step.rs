@@ -211,20 +211,21 @@ pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             c.tau_after
         }
     };
-    let mut traces = Vec::new();
-    for mode in modes {
-        traces.push(simulate(
-            &bench,
-            Load::Locked,
-            mode,
-            sc.duration,
-            &target,
-            &mut progress,
-        )?);
-    }
+    let stop = || ctx.interrupted();
+    let traces = simulate(
+        &bench,
+        Load::Locked,
+        &modes,
+        sc.duration,
+        &target,
+        &mut progress,
+        &stop,
+    )?;
     progress.finish();
+    let interrupted = ctx.interrupted();
     let (with, plain) = (&traces[0], &traces[1]);
     let t = &with.t;
+    let reached = t.len() as f64 * p.dt;
     let n_avg = (ch.average_window / p.dt).round().max(1.0) as usize;
     let measured = trailing_mean(&with.tau_sensor, n_avg);
     let fig = step_figures(t, &measured, c.step_time, ch.final_window, ch.settling_band);
@@ -278,6 +279,16 @@ pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
             ch.max_settling_time,
         ),
     ];
+    // Stopped (SIGINT/SIGTERM) before the final window was reached: the step was not measured.
+    if reached < c.step_time + ch.final_window {
+        let why = format!(
+            "not exercised: stopped at {reached:.4} s, before the final window ends the step ({} s)",
+            c.step_time + ch.final_window
+        );
+        for c in &mut checks {
+            c.not_exercised(&why);
+        }
+    }
     checks.push(faults_check("iju", with, &mut m));
 
     let mut log = Log::new([
@@ -350,10 +361,10 @@ pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         Plot {
             file: "torque_step.png".into(),
             title: format!(
-                "Step detail: time constant {:.1} ms, 2 % settling {:.1} ms, steady-state error {:.2} %",
-                fig.time_constant * 1e3,
-                fig.settling_time * 1e3,
-                ss_error * 100.0
+                "Step detail: time constant {} ms, 2 % settling {} ms, steady-state error {} %",
+                shown(fig.time_constant * 1e3, 1),
+                shown(fig.settling_time * 1e3, 1),
+                shown(ss_error * 100.0, 2)
             ),
             x_label: "t [s]".into(),
             y_label: "τ [N·m]".into(),
@@ -368,8 +379,18 @@ pub fn run_step(table: &Table, ctx: &Context) -> Result<Outcome, RunError> {
         log,
         plots,
         simulated_s: progress.simulated(),
-        interrupted: false,
+        time_reached_s: reached,
+        interrupted,
     })
+}
+
+/// `x` with `digits` decimals, or "none" when it has no value (a step not reached).
+fn shown(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "none".into()
+    }
 }
 
 #[cfg(test)]

@@ -118,6 +118,9 @@ pub struct Outcome {
     pub plots: Vec<Plot>,
     /// Simulated seconds of all the runs made (for the real-time factor).
     pub simulated_s: f64,
+    /// The simulated time the run reached: its duration, or where SIGINT/SIGTERM stopped it
+    /// (a kind that makes several runs side by side counts one).
+    pub time_reached_s: f64,
     /// Whether the run was stopped before its end.
     pub interrupted: bool,
 }
@@ -293,10 +296,8 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
     })?;
     output::write_file(&dir.join("scenario.toml"), table.to_string().as_bytes())?;
 
-    // The closed-loop runner watches for a stop; the other kinds keep the default (terminate).
-    if kind.name == closed_loop::KIND {
-        catch_stop_signals();
-    }
+    // Every kind watches for a stop at each step and returns what it ran.
+    catch_stop_signals();
     let ctx = Context {
         name: name.clone(),
         dir: scenario_dir,
@@ -319,14 +320,16 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
     if let Some(x) = args.min_rtf {
         checks.push(Check::at_least("real_time_factor", rtf, x));
     }
+    let (metrics, unmeasured) = outcome.metrics.into_parts();
     let summary = Summary {
         scenario: name.clone(),
         duration_s: duration,
         wall_time_s: wall,
         real_time_factor: rtf,
         interrupted: outcome.interrupted.then_some(true),
-        time_reached_s: outcome.interrupted.then_some(outcome.simulated_s),
-        metrics: outcome.metrics.into_map(),
+        time_reached_s: outcome.interrupted.then_some(outcome.time_reached_s),
+        metrics,
+        unmeasured,
         checks,
     };
     summary.write(&dir.join("summary.json"))?;
@@ -341,11 +344,15 @@ fn run(args: &RunArgs) -> Result<bool, RunError> {
     }
     for c in &summary.checks {
         let verdict = if c.pass { "PASS" } else { "FAIL" };
-        match &c.note {
-            Some(note) => println!("  {verdict} {:<44} {note}", c.name),
-            None => println!(
-                "  {verdict} {:<44} {:>12.6} (threshold {})",
-                c.name, c.value, c.threshold
+        match (&c.note, c.value) {
+            (None, Some(value)) => println!(
+                "  {verdict} {:<44} {value:>12.6} (threshold {})",
+                c.name, c.threshold
+            ),
+            (note, _) => println!(
+                "  {verdict} {:<44} {}",
+                c.name,
+                note.as_deref().unwrap_or("no value")
             ),
         }
     }

@@ -66,38 +66,50 @@ impl Log {
 pub struct Check {
     /// What is checked, with the comparison in the name (e.g. `angle_rms_error_max`).
     pub name: String,
-    /// The measured value.
-    pub value: f64,
+    /// The measured value; `None` (JSON `null`) when the run gave none, with the reason in
+    /// `note` (the check then fails).
+    pub value: Option<f64>,
     /// The threshold it is compared with.
     pub threshold: f64,
-    /// Whether it passed (a NaN value never passes).
+    /// Whether it passed (a check with no value never passes).
     pub pass: bool,
-    /// Why there is no value (a check whose window held no sample: "not exercised").
+    /// Why there is no value (e.g. "not exercised: no sample in [11.000, 13.000] s").
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
 }
 
 impl Check {
-    /// Passes when `value ≤ threshold`.
+    /// Passes when `value ≤ threshold`; a value that is not finite is no measurement: the
+    /// check fails as not exercised.
     pub fn at_most(name: impl Into<String>, value: f64, threshold: f64) -> Self {
-        Check {
-            name: name.into(),
-            value,
-            threshold,
-            pass: value <= threshold,
-            note: None,
-        }
+        Check::compare(name.into(), value, threshold, value <= threshold)
     }
 
-    /// Passes when `value ≥ threshold`.
+    /// Passes when `value ≥ threshold` (a value that is not finite fails, as for
+    /// [`Check::at_most`]).
     pub fn at_least(name: impl Into<String>, value: f64, threshold: f64) -> Self {
-        Check {
-            name: name.into(),
-            value,
+        Check::compare(name.into(), value, threshold, value >= threshold)
+    }
+
+    fn compare(name: String, value: f64, threshold: f64, pass: bool) -> Self {
+        let mut check = Check {
+            name,
+            value: Some(value),
             threshold,
-            pass: value >= threshold,
+            pass,
             note: None,
+        };
+        if !value.is_finite() {
+            check.not_exercised("not exercised: the run gave no finite value");
         }
+        check
+    }
+
+    /// Marks the check as having no value, for the reason `why`: it fails.
+    pub fn not_exercised(&mut self, why: &str) {
+        self.value = None;
+        self.pass = false;
+        self.note = Some(why.to_string());
     }
 }
 
@@ -118,14 +130,20 @@ pub struct Summary {
     /// The simulated time reached when interrupted [s].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_reached_s: Option<f64>,
-    /// The scenario's measured figures, by name.
+    /// The scenario's measured figures, by name (numbers only: one the run gave no value
+    /// for is listed in `unmeasured` instead).
     pub metrics: Map<String, Value>,
+    /// The metrics the run gave no value for (e.g. an event's figure when the run ended
+    /// before the event); absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unmeasured: Vec<String>,
     /// The checks, in order.
     pub checks: Vec<Check>,
 }
 
 impl Summary {
-    /// Writes it as pretty JSON (non-finite numbers become `null`, as JSON has no NaN).
+    /// Writes it as pretty JSON (no number in it is NaN or infinite: a check without a value
+    /// has `null` and a `note`).
     pub fn write(&self, path: &Path) -> Result<(), RunError> {
         let mut text =
             serde_json::to_string_pretty(self).map_err(|e| RunError::invalid("summary.json", e))?;
@@ -134,25 +152,36 @@ impl Summary {
     }
 }
 
-/// Metrics as an ordered JSON object; non-finite values become `null`.
+/// Metrics as an ordered JSON object, and the names of those the run gave no value for.
 #[derive(Default)]
-pub struct Metrics(Map<String, Value>);
+pub struct Metrics {
+    values: Map<String, Value>,
+    unmeasured: Vec<String>,
+}
 
 impl Metrics {
-    /// Records a number.
+    /// Records a number; one that is not finite is no measurement and goes to `unmeasured`.
     pub fn set(&mut self, name: &str, value: f64) {
-        let v = serde_json::Number::from_f64(value).map_or(Value::Null, Value::Number);
-        self.0.insert(name.to_string(), v);
+        match serde_json::Number::from_f64(value) {
+            Some(n) => self.set_value(name, Value::Number(n)),
+            None => self.set_value(name, Value::Null),
+        }
     }
 
-    /// Records any JSON value.
+    /// Records any JSON value; `null` is no measurement and goes to `unmeasured`.
     pub fn set_value(&mut self, name: &str, value: Value) {
-        self.0.insert(name.to_string(), value);
+        self.values.remove(name);
+        self.unmeasured.retain(|n| n != name);
+        if value.is_null() {
+            self.unmeasured.push(name.to_string());
+        } else {
+            self.values.insert(name.to_string(), value);
+        }
     }
 
-    /// The JSON object.
-    pub fn into_map(self) -> Map<String, Value> {
-        self.0
+    /// The JSON object of the measured metrics, and the names of the unmeasured ones.
+    pub fn into_parts(self) -> (Map<String, Value>, Vec<String>) {
+        (self.values, self.unmeasured)
     }
 }
 

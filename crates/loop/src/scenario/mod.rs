@@ -389,9 +389,17 @@ impl Scenario {
     /// Reads a scenario from a TOML table (as `gid run` resolves it: file, then `--set`);
     /// `file` names it in errors, `dir` anchors its relative paths.
     pub fn from_table(table: toml::Table, file: &str, dir: &Path) -> Result<Scenario, LoopError> {
-        let mut sc: Scenario = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| LoopError::invalid(file, e.message()))?;
+        // The path of the value at fault (`plant.dt`, `controller.task[2].stiffness`) leads the
+        // message: serde's own says only what it expected.
+        let mut sc: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| {
+                let key = e.path().to_string();
+                let why = e.into_inner().message().to_string();
+                match key.as_str() {
+                    "" | "." => LoopError::invalid(file, why),
+                    _ => LoopError::invalid(format!("{file}: {key}"), why),
+                }
+            })?;
         sc.dir = dir.to_path_buf();
         sc.validate(file)?;
         Ok(sc)
