@@ -59,7 +59,7 @@ pub enum ModelCommand {
         batches: usize,
         /// Time budget per algorithm [s], above 0 and at most 3600: on a large model the batches
         /// and the states per batch are scaled down to fit it.
-        #[arg(long, default_value_t = 2.0)]
+        #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
         budget: f64,
     },
 }

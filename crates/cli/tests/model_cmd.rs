@@ -488,9 +488,8 @@ fn json_numbers_with_17_digits_read_back_exactly() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn bench_on_a_5000_link_chain_finishes_in_bounded_time() {
-    let n = 5000;
+/// A chain of `n` revolute links, axes alternating between x and y.
+fn chain_urdf(n: usize) -> String {
     let mut t = String::from("<robot name=\"chain\">\n<link name=\"l0\"/>\n");
     for i in 1..=n {
         t.push_str(&format!(
@@ -501,13 +500,19 @@ fn bench_on_a_5000_link_chain_finishes_in_bounded_time() {
         ));
     }
     t.push_str("</robot>\n");
+    t
+}
+
+#[test]
+fn bench_on_a_5000_link_chain_scales_its_batches_and_shows_progress_on_a_terminal() {
+    // It used to print nothing for 2 minutes. The batches are scaled to the time budget (a
+    // short one here, to keep the test cheap); a terminal shows which algorithm is timed.
+    let n = 5000;
     let dir = scratch("chain");
-    let f = write(&dir, "chain.urdf", &t);
-    let t0 = std::time::Instant::now();
-    let (code, out, err) = gid(&["model", "bench", &f, "--json"]);
-    let wall = t0.elapsed().as_secs_f64();
+    let f = write(&dir, "chain.urdf", &chain_urdf(n));
+    let (code, out, err) = gid(&["model", "bench", &f, "--json", "--budget", "0.2"]);
     assert_eq!(code, 0, "{err}");
-    assert!(wall < 45.0, "took {wall} s");
+    assert!(!err.contains("timing"), "progress on a pipe: {err}");
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["nv"], n);
     for key in ["rnea", "crba", "aba", "jacobians", "com"] {
@@ -518,6 +523,78 @@ fn bench_on_a_5000_link_chain_finishes_in_bounded_time() {
     assert!(
         v["crba"]["batches"].as_u64().unwrap() * v["crba"]["calls_per_batch"].as_u64().unwrap()
             < 200 * 64
+    );
+    let mut term = common::Terminal::start(&["model", "bench", &f, "--budget", "0.05"]);
+    assert!(
+        term.wait_for("timing crba (2/5)", std::time::Duration::from_secs(300)),
+        "no progress shown: {}",
+        term.text
+    );
+    let (code, text) = term.finish();
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("median"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Peak resident memory [kB] of `gid args...` run in the repository root with its output
+/// discarded (from wait4(2)); asserts exit status 0.
+fn peak_rss_kb(args: &[&str]) -> i64 {
+    // Waited for below by wait4(2), which std cannot see.
+    #[allow(clippy::zombie_processes)]
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args(args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: wait4(2) of our own child, not yet waited for, into a zeroed rusage.
+    let usage = unsafe {
+        let mut usage: libc::rusage = std::mem::zeroed();
+        assert_eq!(libc::wait4(pid, &mut status, 0, &mut usage), pid);
+        usage
+    };
+    assert!(
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        "{args:?}"
+    );
+    usage.ru_maxrss
+}
+
+#[test]
+fn eval_memory_does_not_grow_with_the_number_of_states() {
+    // 10k humanoid states used to take 8.6 GB (the whole output was built in memory): each
+    // result (about 100 kB here) is now written as it is computed.
+    let dir = scratch("stream");
+    let mut rng = gid_rbd::Rng::new(3);
+    let mut state = |_| {
+        let mut q: Vec<f64> = (0..39).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        q[3..7].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+        let mut v = || {
+            (0..38)
+                .map(|_| rng.uniform(-1.0, 1.0))
+                .collect::<Vec<f64>>()
+        };
+        serde_json::json!({"q": q, "v": v(), "a": v(), "tau": v()})
+    };
+    let few: Vec<Value> = (0..40).map(&mut state).collect();
+    let many: Vec<Value> = (0..400).map(&mut state).collect();
+    let rss = |states: &[Value], name: &str| {
+        let f = write(
+            &dir,
+            name,
+            &serde_json::json!({ "states": states }).to_string(),
+        );
+        let args = ["model", "eval", "robots/humanoid38.urdf", "--base", "free"];
+        peak_rss_kb(&[&args[..], &["--states", &f]].concat())
+    };
+    let (small, large) = (rss(&few, "few.json"), rss(&many, "many.json"));
+    // Ten times the states (36 MB more output) may not take 8 MB more memory.
+    assert!(
+        large < small + 8 * 1024,
+        "{small} kB for 40 states, {large} kB for 400"
     );
     std::fs::remove_dir_all(&dir).ok();
 }

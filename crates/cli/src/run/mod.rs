@@ -47,7 +47,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Override the scenario's duration, in seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Override any scenario value by dotted path, as key=value (repeatable), e.g.
     /// `--set plant.friction_scale=1.5`; an array of named tables is entered by name, e.g.
@@ -57,7 +57,7 @@ pub struct RunArgs {
     /// Also check that the run is at least this many times faster than real time (the
     /// real-time factor is otherwise a metric only: exit codes measure physics, not the
     /// machine).
-    #[arg(long = "min-rtf", value_name = "X")]
+    #[arg(long = "min-rtf", value_name = "X", allow_negative_numbers = true)]
     pub min_rtf: Option<f64>,
     /// Run only this event of a closed-loop scenario: the other events go, with the checks and
     /// metrics that name them; the timing is unchanged.
