@@ -310,11 +310,36 @@ fn a_bench_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
 }
 
 #[test]
-fn no_progress_is_drawn_on_a_pipe() {
-    let out = tmp("pipe");
-    let (code, stdout, err) = gid(&["run", "iju-torque-step", "--out", out.to_str().unwrap()]);
-    assert_eq!(code, 0, "{err}");
-    assert!(!err.contains("simulated") && !err.contains('%'), "{err}");
+fn progress_is_drawn_on_a_terminal_and_not_on_a_pipe() {
+    // The same run (about a second of wall time, twenty of the bar's redraw periods) on both.
+    let (pipe_out, term_out) = (tmp("pipe"), tmp("pipe-pty"));
+    let args = |out: &Path| {
+        ["run", "interaction", "--duration", "2", "--out"]
+            .map(String::from)
+            .into_iter()
+            .chain([out.to_str().unwrap().to_string()])
+            .collect::<Vec<_>>()
+    };
+    let a = args(&pipe_out);
+    let (code, stdout, err) = gid(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(code, 1, "{err}");
     assert!(stdout.contains("PASS"));
-    std::fs::remove_dir_all(&out).ok();
+    // The bar's text is `[=>  ]  5%  0.10 s simulated, 2x real time`, redrawn after a `\r`.
+    assert!(
+        !err.contains("s simulated, ") && !err.contains('\r'),
+        "{err}"
+    );
+    assert!(
+        !stdout.contains("s simulated, ") && !stdout.contains('\r'),
+        "{stdout}"
+    );
+    let a = args(&term_out);
+    let (code, text) = Terminal::start(&a.iter().map(String::as_str).collect::<Vec<_>>()).finish();
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("s simulated, ") && text.contains("x real time"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&pipe_out).ok();
+    std::fs::remove_dir_all(&term_out).ok();
 }

@@ -43,6 +43,23 @@ fn metric(s: &Value, name: &str) -> f64 {
     s["metrics"][name].as_f64().unwrap_or(f64::NAN)
 }
 
+/// Every number of `v` is finite and no value is null (serde_json cannot hold NaN; this
+/// walks for completeness).
+fn assert_no_null_or_nan(v: &Value, path: &str) {
+    match v {
+        Value::Null => panic!("null at {path}"),
+        Value::Number(n) => assert!(n.as_f64().is_some_and(f64::is_finite), "{path}"),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| assert_no_null_or_nan(x, &format!("{path}[{i}]"))),
+        Value::Object(o) => o
+            .iter()
+            .for_each(|(k, x)| assert_no_null_or_nan(x, &format!("{path}.{k}"))),
+        _ => {}
+    }
+}
+
 #[test]
 fn nominal_grasp_passes_every_check_and_writes_its_log_plots_and_scene() {
     let (code, s, out) = run("nominal", &[]);
@@ -84,6 +101,21 @@ fn nominal_grasp_passes_every_check_and_writes_its_log_plots_and_scene() {
         .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
         .collect();
     assert!(rows.iter().flatten().all(|x| x.is_finite()));
+    // Issue 14: the box's error used to be NaN for the 800 rows before the lift. It is now the
+    // distance from the box to the logged target at every row, the rest pose included.
+    let (bx, tx, e) = (
+        col("box x [m]"),
+        col("box target_x [m]"),
+        col("box error_from_target [m]"),
+    );
+    for r in &rows {
+        let d = ((r[bx] - r[tx]).powi(2)
+            + (r[bx + 1] - r[tx + 1]).powi(2)
+            + (r[bx + 2] - r[tx + 2]).powi(2))
+        .sqrt();
+        assert!((r[e] - d).abs() < 1e-6, "t = {}: {} vs {d}", r[t], r[e]);
+    }
+    assert_no_null_or_nan(&s, "summary");
     let row = rows.iter().find(|r| r[t] >= 13.0).unwrap();
     assert!(row[z] > 0.333 + 0.09, "box at z = {}", row[z]);
     assert_eq!(row[table], 0.0);
