@@ -23,6 +23,7 @@ use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
 use gid_control::{Contact, ContactModel, Controller, TaskId};
 use gid_rbd::{forward_kinematics_velocity, Data, Model, Motion, ReferenceFrame, Se3};
 use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
 
 use crate::trajectory::Segment;
 use crate::LoopError;
@@ -40,21 +41,17 @@ pub struct GraspHand {
     pub normal: Vector3<f64>,
 }
 
-/// What the grasp plans with.
-#[derive(Clone, Debug)]
-pub struct GraspSettings {
-    /// The object's inertia, as the robot is told it.
-    pub object: ObjectSpec,
-    /// Where the robot is told the object rests (controller world).
-    pub pose: Se3,
+/// How a grasp squeezes and lets go: the `[grasp]` keys of a scenario beside its hands and
+/// object.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspLimits {
     /// Friction coefficient assumed between the pads and the object.
     pub friction: f64,
     /// Fraction of `friction` the object's GID may use (the rest is margin).
     pub friction_margin: f64,
     /// Torsional friction `μ_r` of eq. 10 [m].
     pub torsional_friction: f64,
-    /// Half the side of each square pad [m] (its support polygon).
-    pub pad_half_side: f64,
     /// Smallest normal force per pad [N].
     pub min_normal_force: f64,
     /// Largest normal force per pad [N].
@@ -71,6 +68,19 @@ pub struct GraspSettings {
     pub release_time: f64,
 }
 
+/// What the grasp plans with.
+#[derive(Clone, Debug)]
+pub struct GraspSettings {
+    /// The object's inertia, as the robot is told it.
+    pub object: ObjectSpec,
+    /// Where the robot is told the object rests (controller world).
+    pub pose: Se3,
+    /// Half the side of each square pad [m] (its support polygon).
+    pub pad_half_side: f64,
+    /// How it squeezes and lets go.
+    pub limits: GraspLimits,
+}
+
 impl GraspSettings {
     /// Checks every value (finite, in range), naming the key.
     pub fn validate(&self) -> Result<(), LoopError> {
@@ -80,39 +90,39 @@ impl GraspSettings {
             return bad("mass", format!("{} kg must be positive", m.mass));
         }
         for (k, x) in [
-            ("friction", self.friction),
+            ("friction", self.limits.friction),
             ("pad_half_side", self.pad_half_side),
-            ("max_normal_force", self.max_normal_force),
+            ("max_normal_force", self.limits.max_normal_force),
         ] {
             if !(x.is_finite() && x > 0.0) {
                 return bad(k, format!("{x} must be finite and > 0"));
             }
         }
         for (k, x) in [
-            ("torsional_friction", self.torsional_friction),
-            ("min_normal_force", self.min_normal_force),
-            ("stiffness", self.stiffness),
-            ("damping", self.damping),
-            ("squeeze", self.squeeze),
-            ("release_distance", self.release_distance),
-            ("release_time", self.release_time),
+            ("torsional_friction", self.limits.torsional_friction),
+            ("min_normal_force", self.limits.min_normal_force),
+            ("stiffness", self.limits.stiffness),
+            ("damping", self.limits.damping),
+            ("squeeze", self.limits.squeeze),
+            ("release_distance", self.limits.release_distance),
+            ("release_time", self.limits.release_time),
         ] {
             if !(x.is_finite() && x >= 0.0) {
                 return bad(k, format!("{x} must be finite and >= 0"));
             }
         }
-        if !(self.friction_margin > 0.0 && self.friction_margin <= 1.0) {
+        if !(self.limits.friction_margin > 0.0 && self.limits.friction_margin <= 1.0) {
             return bad(
                 "friction_margin",
-                format!("{} must be in (0, 1]", self.friction_margin),
+                format!("{} must be in (0, 1]", self.limits.friction_margin),
             );
         }
-        if self.min_normal_force > self.max_normal_force {
+        if self.limits.min_normal_force > self.limits.max_normal_force {
             return bad(
                 "min_normal_force",
                 format!(
                     "{} N is above max_normal_force {} N",
-                    self.min_normal_force, self.max_normal_force
+                    self.limits.min_normal_force, self.limits.max_normal_force
                 ),
             );
         }
@@ -215,17 +225,17 @@ impl GraspSupervisor {
                 normal,
             });
         }
-        let mu = settings.friction * settings.friction_margin;
+        let mu = settings.limits.friction * settings.limits.friction_margin;
         let contacts = (0..hands.len())
             .map(|k| Contact {
-                max_normal_force: Some(settings.max_normal_force),
-                min_normal_force: settings.min_normal_force,
+                max_normal_force: Some(settings.limits.max_normal_force),
+                min_normal_force: settings.limits.min_normal_force,
                 ..Contact::new(
                     &format!("pad_{k}"),
                     OBJECT_FRAME,
                     ContactModel::Surface {
                         mu_t: mu,
-                        mu_r: settings.torsional_friction,
+                        mu_r: settings.limits.torsional_friction,
                         dx: settings.pad_half_side,
                         dy: settings.pad_half_side,
                     },
@@ -235,8 +245,8 @@ impl GraspSupervisor {
         let object = GraspGid::new(
             &settings.object,
             contacts,
-            settings.stiffness,
-            settings.damping,
+            settings.limits.stiffness,
+            settings.limits.damping,
         )
         .map_err(|e| LoopError::invalid("grasp", e))?;
         let n = hands.len();
@@ -435,8 +445,8 @@ impl GraspSupervisor {
             GraspState::Closed(t0) => t0,
             _ => t,
         };
-        let ramp = if self.settings.squeeze > 0.0 {
-            ((t - closed_at) / self.settings.squeeze).clamp(0.0, 1.0)
+        let ramp = if self.settings.limits.squeeze > 0.0 {
+            ((t - closed_at) / self.settings.limits.squeeze).clamp(0.0, 1.0)
         } else {
             1.0
         };
@@ -469,12 +479,12 @@ impl GraspSupervisor {
         let (target, _, _) = self.target.at(t);
         for k in 0..self.pads.len() {
             let at = target.compose(&self.grip[k]);
-            let back = at.rot * self.pads[k].normal * (-self.settings.release_distance);
+            let back = at.rot * self.pads[k].normal * (-self.settings.limits.release_distance);
             self.retreat[k] = Segment {
                 a: at,
                 b: Se3::new(at.rot, at.trans + back),
                 t0: t,
-                duration: self.settings.release_time,
+                duration: self.settings.limits.release_time,
             };
             self.commanded[k] = [0.0; 6];
         }

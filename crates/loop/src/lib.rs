@@ -49,7 +49,7 @@ pub mod scenario;
 pub mod trajectory;
 
 pub use closed_loop::{ClosedLoop, LoopSettings, LoopStats};
-pub use grasp::{GraspHand, GraspSettings, GraspState, GraspSupervisor};
+pub use grasp::{GraspHand, GraspLimits, GraspSettings, GraspState, GraspSupervisor};
 pub use integral::PoseIntegral;
 
 /// An error building a closed loop or running a scenario: names the key, file, link or joint.

@@ -7,7 +7,7 @@
 use gid_control::grasp::ObjectSpec;
 use gid_control::{Controller, ControllerBuilder, Objective, Space, Task};
 use gid_loop::trajectory::Segment;
-use gid_loop::{GraspHand, GraspSettings, GraspState, GraspSupervisor};
+use gid_loop::{GraspHand, GraspLimits, GraspSettings, GraspState, GraspSupervisor};
 use gid_rbd::{Inertia, JointKind, ModelBuilder, Se3};
 use nalgebra::Vector3;
 
@@ -48,17 +48,19 @@ fn settings(mass: f64) -> GraspSettings {
     GraspSettings {
         object: ObjectSpec::uniform_box(mass, [0.16, 0.3, 0.14]),
         pose: Se3::identity(),
-        friction: 0.5,
-        friction_margin: 0.8,
-        torsional_friction: 0.005,
         pad_half_side: 0.02,
-        min_normal_force: 2.0,
-        max_normal_force: 18.0,
-        stiffness: 50.0,
-        damping: 14.1,
-        squeeze: 1.0,
-        release_distance: 0.03,
-        release_time: 1.5,
+        limits: GraspLimits {
+            friction: 0.5,
+            friction_margin: 0.8,
+            torsional_friction: 0.005,
+            min_normal_force: 2.0,
+            max_normal_force: 18.0,
+            stiffness: 50.0,
+            damping: 14.1,
+            squeeze: 1.0,
+            release_distance: 0.03,
+            release_time: 1.5,
+        },
     }
 }
 
@@ -178,7 +180,7 @@ fn a_hand_task_off_the_pad_centre_is_refused_by_name() {
         .to_string();
     assert!(e.contains("l_pad") && e.contains("offset"), "{e}");
     let mut bad = settings(0.3);
-    bad.friction_margin = 1.5;
+    bad.limits.friction_margin = 1.5;
     let e = GraspSupervisor::new(&mut ctrl, &q_at(0.0), &hands[..0], bad)
         .unwrap_err()
         .to_string();

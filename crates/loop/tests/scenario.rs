@@ -152,3 +152,28 @@ fn the_grasp_file_chains_its_phases_and_refuses_a_phase_on_a_missing_task() {
     let e = load(t).unwrap_err();
     assert!(e.contains("grasp") && e.contains("[scene]"), "{e}");
 }
+
+#[test]
+fn the_grasp_table_refuses_an_unknown_key_and_names_a_wrong_type() {
+    // `[grasp]` takes its squeeze and release keys from a flattened table: both halves still
+    // refuse what neither knows, and a value of the wrong type names its key.
+    let mut t = grasp_table();
+    t["grasp"]
+        .as_table_mut()
+        .unwrap()
+        .insert("squeez".into(), toml::Value::Float(1.0));
+    let e = load(t).unwrap_err();
+    assert!(e.contains("grasp.toml") || e.contains("test.toml"), "{e}");
+    assert!(e.contains("squeez"), "{e}");
+    let mut t = grasp_table();
+    t["grasp"]
+        .as_table_mut()
+        .unwrap()
+        .insert("friction".into(), "high".into());
+    let e = load(t).unwrap_err();
+    assert!(e.contains("friction"), "{e}");
+    // The file as given loads, its limits read through the flattened table.
+    let sc = load(grasp_table()).unwrap();
+    let g = sc.grasp.as_ref().unwrap();
+    assert!(g.limits.friction > 0.0 && g.limits.max_normal_force > g.limits.min_normal_force);
+}

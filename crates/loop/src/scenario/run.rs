@@ -228,10 +228,13 @@ pub fn build(sc: &Scenario) -> Result<(RobotFile, Built), LoopError> {
         &q0,
         grasp.as_ref().map(|g| g.told()),
     )?;
-    let probe = sc
-        .scene
-        .as_ref()
-        .map(|s| Probe::new(s, sc.grasp.as_ref().map_or(1.0, |g| g.friction), to_world));
+    let probe = sc.scene.as_ref().map(|s| {
+        Probe::new(
+            s,
+            sc.grasp.as_ref().map_or(1.0, |g| g.limits.friction),
+            to_world,
+        )
+    });
     for (name, e) in &sc.events {
         lp.add_interaction(name, &e.interaction(name)?)
             .map_err(|err| LoopError::invalid(format!("events.{name}"), err))?;

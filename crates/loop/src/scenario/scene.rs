@@ -34,7 +34,7 @@ use gid_sim::scene::{BoxObject, ContactParams, Pad, Scene, Support};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use crate::grasp::{GraspHand, GraspSettings, GraspSupervisor};
+use crate::grasp::{GraspHand, GraspLimits, GraspSettings, GraspSupervisor};
 use crate::{ClosedLoop, LoopError};
 
 use super::checks::GraspSample;
@@ -183,12 +183,12 @@ pub struct HandSpec {
     pub pad: String,
 }
 
-/// `[grasp]`: the grasp supervisor ([`GraspSupervisor`]).
+/// `[grasp]`: the grasp supervisor ([`GraspSupervisor`]): the hands and what the robot is told
+/// of the object, with the [`GraspLimits`] keys beside them in the same table.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "toml::Table")]
 pub struct GraspSpec {
-    /// The hands.
-    #[serde(rename = "hand")]
+    /// The hands (`[[grasp.hand]]`).
     pub hands: Vec<HandSpec>,
     /// The object's mass the robot is told [kg] (default: the scene's).
     pub mass: Option<f64>,
@@ -196,26 +196,36 @@ pub struct GraspSpec {
     pub size: Option<[f64; 3]>,
     /// Where it rests, plant world [m] (default: the scene's).
     pub position: Option<[f64; 3]>,
-    /// Friction assumed between the pads and the object.
-    pub friction: f64,
-    /// Fraction of it the object's GID may use.
-    pub friction_margin: f64,
-    /// Torsional friction `μ_r` of eq. 10 [m].
-    pub torsional_friction: f64,
-    /// Smallest normal force per pad [N].
-    pub min_normal_force: f64,
-    /// Largest normal force per pad [N].
-    pub max_normal_force: f64,
-    /// Object impedance stiffness [1/s²].
-    pub stiffness: f64,
-    /// Object impedance damping [1/s].
-    pub damping: f64,
-    /// Ramp of the grasp wrenches after closing [s].
-    pub squeeze: f64,
-    /// How far the hands back off when a grasp is aborted [m].
-    pub release_distance: f64,
-    /// Over how long [s].
-    pub release_time: f64,
+    /// How it squeezes and lets go.
+    pub limits: GraspLimits,
+}
+
+// By hand rather than with `#[serde(flatten)]`: a flattened struct ignores keys nobody knows
+// and its type errors lose the key's name; here every error names its key.
+impl TryFrom<toml::Table> for GraspSpec {
+    type Error = String;
+
+    fn try_from(mut t: toml::Table) -> Result<Self, String> {
+        fn take<T: serde::de::DeserializeOwned>(
+            t: &mut toml::Table,
+            key: &str,
+        ) -> Result<Option<T>, String> {
+            t.remove(key)
+                .map(|v| v.try_into().map_err(|e| format!("{key}: {e}")))
+                .transpose()
+        }
+        Ok(GraspSpec {
+            hands: take(&mut t, "hand")?.ok_or("missing key `hand` ([[grasp.hand]] tables)")?,
+            mass: take(&mut t, "mass")?,
+            size: take(&mut t, "size")?,
+            position: take(&mut t, "position")?,
+            limits: serde_path_to_error::deserialize(toml::Value::Table(t)).map_err(
+                |e: serde_path_to_error::Error<toml::de::Error>| {
+                    format!("{}: {}", e.path(), e.inner())
+                },
+            )?,
+        })
+    }
 }
 
 impl GraspSpec {
@@ -256,17 +266,8 @@ impl GraspSpec {
         let settings = GraspSettings {
             object: ObjectSpec::uniform_box(self.mass.unwrap_or(o.mass), size),
             pose: to_world.inverse().compose(&Se3::from_translation(position)),
-            friction: self.friction,
-            friction_margin: self.friction_margin,
-            torsional_friction: self.torsional_friction,
             pad_half_side: half_side,
-            min_normal_force: self.min_normal_force,
-            max_normal_force: self.max_normal_force,
-            stiffness: self.stiffness,
-            damping: self.damping,
-            squeeze: self.squeeze,
-            release_distance: self.release_distance,
-            release_time: self.release_time,
+            limits: self.limits.clone(),
         };
         if size.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
             return Err(LoopError::invalid(
