@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Regenerate the reference-value fixtures crates/rbd/tests/fixtures/*.json with Pinocchio.
 
-    /work/pyenv/bin/python tools/pinocchio_fixtures.py    # a venv with `pip install pin==4.1.0`
+    python tools/pinocchio_fixtures.py [FIXTURE.json ...]   # in a venv with `pip install pin==4.1.0`
+
+(no argument: every fixture; names: only those, e.g. panda_fixed_dynamics.json).
 
 Pinocchio is the independent implementation the gid-rbd tests compare against (to 1e-9). The
 fixtures are committed, so the tests need neither Python nor the network; rerun this only when a
@@ -9,7 +11,8 @@ model in robots/ or the fixture format changes. Output is deterministic (seeded 
 
 For each case (URDF, base) it draws 8 seeded random states in gid's conventions, converts them
 to Pinocchio's, evaluates RNEA, CRBA, generalized gravity, ABA, centre of mass and every link's
-placement and Jacobian, converts the results back to gid's conventions and writes
+placement and Jacobian (the *_dynamics cases: with armature, viscosity and external forces, and
+the nonlinear effects), converts the results back to gid's conventions and writes
   {"urdf", "base", "generator", "notes", "gravity", "nq", "nv", "joints", "states", "results"}.
 gid's conventions (DESIGN.md section 2 and 5) versus Pinocchio's:
   * spatial vectors and Jacobian rows are [angular; linear] (Pinocchio: [linear; angular]);
@@ -46,6 +49,21 @@ CASES = [
     ("mobile21_free.json", "robots/mobile21.urdf", "free", 4),
 ]
 
+# The same evaluations with the terms of eq. 11 and external forces (issue 18): every 1-DOF joint
+# gets a seeded armature I_a (Pinocchio's model.armature, which its CRBA, RNEA and ABA use) and
+# viscosity nu_a; every state carries a wrench on every body (Pinocchio's fext, in the joint's
+# frame). Pinocchio's RNEA and ABA do not use model.damping, so the viscous torque nu_a v, the one
+# term written by hand, is added to rnea and nle and taken from tau before aba. The free root has
+# neither armature nor viscosity (nothing drives it).
+DYNAMICS_CASES = [
+    ("panda_fixed_dynamics.json", "robots/panda.urdf", "fixed", 5),
+    ("humanoid38_free_dynamics.json", "robots/humanoid38.urdf", "free", 6),
+]
+ARMATURE = (0.01, 0.5)  # kg m^2, uniform: the order of a geared motor's reflected rotor inertia
+DAMPING = (0.1, 2.0)  # N m s, uniform
+WRENCH = 5.0  # each wrench component uniform in [-WRENCH, WRENCH] (N m, N)
+
+RIGID_NOTE = "Rigid-body terms only: joint armature, damping and friction are zero (URDF <dynamics> ignored)."
 COMMON_NOTES = [
     "Reference values computed by Pinocchio (tools/pinocchio_fixtures.py), converted to gid's conventions.",
     "Joint order is Pinocchio's: depth-first, but sibling subtrees sorted by joint name (urdfdom keeps joints "
@@ -56,7 +74,7 @@ COMMON_NOTES = [
     "Continuous joints: nq = 1, the angle (Pinocchio's (cos, sin) converted).",
     "Free joint 'root_joint': q = [x, y, z, qx, qy, qz, qw] (base origin in the world, unit quaternion base to "
     "world); v = [omega; v], the base's spatial velocity in base coordinates, angular first; a and tau alike.",
-    "Rigid-body terms only: joint armature, damping and friction are zero (URDF <dynamics> ignored).",
+    RIGID_NOTE,
     "gravity: the world's gravitational acceleration used for rnea, gravity and aba.",
     "rnea: tau for (q, v, a); mass_matrix: H(q), rows; gravity: g(q) = rnea(q, 0, 0); aba: qdd for (q, v, tau).",
     "mass, com: the whole robot, every link including those welded to the world by a fixed base; "
@@ -152,16 +170,31 @@ def random_state(model, table, rng, nq_gid: int):
 # ------------------------------------------------------------------------------------------
 
 
-def evaluate(model, data, table, perm, body_frames, q_gid, v_gid, a_gid, tau_gid, checks):
+def pin_fext(model, table, wrenches) -> "pin.StdVec_Force":
+    """Pinocchio's fext (one force per joint, universe first) from gid wrenches [n; f], one per
+    entry of `table`, each in its joint's (body's) frame; None: no external force."""
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
+    if wrenches is not None:
+        for j, w in zip(table, wrenches):
+            fext[model.getJointId(j["name"])] = pin.Force(np.array(w[3:6]), np.array(w[0:3]))
+    return fext
+
+
+def evaluate(model, data, table, perm, body_frames, q_gid, v_gid, a_gid, tau_gid, checks, wrenches=None):
     inv = np.argsort(perm)  # x_pin = x_gid[inv]
     q = q_gid_to_pin(table, q_gid, model.nq)
     v, a, tau = v_gid[inv], a_gid[inv], tau_gid[inv]
+    fext = pin_fext(model, table, wrenches)
+    viscous = model.damping * v  # zero unless a *_dynamics case
 
-    rnea = pin.rnea(model, data, q, v, a).copy()
+    rnea = pin.rnea(model, data, q, v, a, fext).copy() + viscous
     mass_matrix = pin.crba(model, data, q).copy()
     mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T  # Pinocchio fills the upper triangle
     gravity = pin.computeGeneralizedGravity(model, data, q).copy()
-    aba = pin.aba(model, data, q, v, tau).copy()
+    nle = pin.nonLinearEffects(model, data, q, v).copy() + viscous
+    aba = pin.aba(model, data, q, v, tau - viscous, fext).copy()
 
     com_moving = pin.centerOfMass(model, data, q).copy()
     mass_moving = float(data.mass[0])
@@ -184,15 +217,24 @@ def evaluate(model, data, table, perm, body_frames, q_gid, v_gid, a_gid, tau_gid
         checks["jacobian_vs_velocity"] = max(checks["jacobian_vs_velocity"], np.abs(jac_gid @ v_gid - vel).max())
 
     # Self-checks, all in Pinocchio (the sanity of the reference) and through the conversion.
-    checks["aba_of_rnea"] = max(checks["aba_of_rnea"], np.abs(pin.aba(model, data, q, v, rnea) - a).max())
+    checks["aba_of_rnea"] = max(checks["aba_of_rnea"],
+                                np.abs(pin.aba(model, data, q, v, rnea - viscous, fext) - a).max())
     h_cols = np.column_stack([pin.rnea(model, data, q, np.zeros(model.nv), e) - gravity for e in np.eye(model.nv)])
     checks["crba_vs_rnea"] = max(checks["crba_vs_rnea"], np.abs(h_cols - mass_matrix).max())
     m_gid = mass_matrix[perm][:, perm]
-    ke = pin.computeKineticEnergy(model, data, q, v)
+    # The rigid bodies' energy from Pinocchio, the rotors' 1/2 I_a v^2 by hand: with armature set,
+    # Pinocchio 4.1's computeKineticEnergy disagrees with 1/2 v'Mv of its own CRBA on the humanoid.
+    armature = model.armature.copy()
+    model.armature[:] = 0.0
+    ke = pin.computeKineticEnergy(model, data, q, v) + 0.5 * armature @ (v * v)
+    model.armature[:] = armature
     checks["kinetic_energy"] = max(checks["kinetic_energy"], abs(0.5 * v_gid @ m_gid @ v_gid - ke))
     checks["angle_round_trip"] = max(checks["angle_round_trip"], np.abs(q_pin_to_gid(table, q) - q_gid).max())
     checks["aba_vs_crba"] = max(checks["aba_vs_crba"],
-                                np.abs(np.linalg.solve(mass_matrix, tau - (pin.rnea(model, data, q, v, np.zeros(model.nv)))) - aba).max())
+                                np.abs(np.linalg.solve(mass_matrix, tau - (pin.rnea(model, data, q, v, np.zeros(model.nv), fext)
+                                                                           + viscous)) - aba).max())
+    checks["nle_vs_rnea"] = max(checks["nle_vs_rnea"],
+                                np.abs(pin.rnea(model, data, q, v, np.zeros(model.nv)) + viscous - nle).max())
     for j in table:
         if j["kind"] == "free":  # the base's spatial velocity in base coordinates, gid order [omega; v]
             jid = model.getJointId(j["name"])
@@ -202,8 +244,10 @@ def evaluate(model, data, table, perm, body_frames, q_gid, v_gid, a_gid, tau_gid
             checks["free_joint_velocity"] = max(checks["free_joint_velocity"], max(
                 np.abs(body_v.angular - v_gid[i:i + 3]).max(), np.abs(body_v.linear - v_gid[i + 3:i + 6]).max()))
 
-    return {"rnea": rnea[perm], "mass_matrix": m_gid, "gravity": gravity[perm], "aba": aba[perm],
-            "com": com, "mass": mass, "com_moving": com_moving, "mass_moving": mass_moving, "frames": frames}
+    out = {"rnea": rnea[perm], "mass_matrix": m_gid, "gravity": gravity[perm], "aba": aba[perm]}
+    if wrenches is not None:
+        out["nle"] = nle[perm]
+    return out | {"com": com, "mass": mass, "com_moving": com_moving, "mass_moving": mass_moving, "frames": frames}
 
 
 # ------------------------------------------------------------------------------------------
@@ -292,7 +336,7 @@ def write_fixture(path: Path, header: dict, joints: list[dict], states: list[dic
 # ------------------------------------------------------------------------------------------
 
 
-def run_case(file_name: str, urdf: str, base: str, seed: int) -> dict:
+def run_case(file_name: str, urdf: str, base: str, seed: int, dynamics: bool = False) -> dict:
     path = ROOT / urdf
     if base == "free":
         model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())  # root named "root_joint"
@@ -317,13 +361,35 @@ def run_case(file_name: str, urdf: str, base: str, seed: int) -> dict:
                      "mimic=False): each has its own q and v.")
 
     rng = np.random.default_rng(seed)
-    checks = dict.fromkeys(["aba_of_rnea", "crba_vs_rnea", "aba_vs_crba", "jacobian_vs_velocity",
+    if dynamics:
+        for j in table:
+            if j["kind"] != "free":
+                j["armature"] = rng.uniform(*ARMATURE)
+                j["damping"] = rng.uniform(*DAMPING)
+                model.armature[j["v_index"]] = j["armature"]
+                model.damping[j["v_index"]] = j["damping"]
+        notes.remove(RIGID_NOTE)
+        notes.append("Friction is zero (URDF <dynamics> ignored). Each joint's 'armature' (I_a, Pinocchio's model.armature) and 'damping' (viscosity nu_a) are "
+                     "set; each state's 'fext' is a wrench [n; f] on the body of each entry of 'joints', in that "
+                     "order, in the body's frame. rnea, nle and aba include I_a, nu_a v and fext (Pinocchio's rnea "
+                     "and aba with fext; nu_a v added to rnea and nle and taken from tau before aba by hand); "
+                     "gravity has none of them; nle: b(q, v) = rnea(q, v, 0) without fext, viscosity included. No "
+                     "frames: the kinematics are those of the rigid-body fixtures.")
+    checks = dict.fromkeys(["aba_of_rnea", "crba_vs_rnea", "aba_vs_crba", "nle_vs_rnea", "jacobian_vs_velocity",
                             "kinetic_energy", "angle_round_trip", "free_joint_velocity"], 0.0)
     states, results = [], []
     for _ in range(N_STATES):
         q, v, a, tau = random_state(model, table, rng, nq_gid)
-        states.append({"q": q, "v": v, "a": a, "tau": tau})
-        results.append(evaluate(model, data, table, perm, body_frames, q, v, a, tau, checks))
+        state = {"q": q, "v": v, "a": a, "tau": tau}
+        wrenches = None
+        if dynamics:
+            wrenches = rng.uniform(-WRENCH, WRENCH, (len(table), 6))
+            state["fext"] = wrenches
+        states.append(state)
+        result = evaluate(model, data, table, perm, body_frames, q, v, a, tau, checks, wrenches)
+        if dynamics:
+            del result["frames"]  # kinematics: the same as the rigid-body fixture's
+        results.append(result)
 
     file_order = file_depth_first_order(path)
     if sorted(file_order) != sorted(j["name"] for j in table if j["kind"] != "free"):
@@ -331,7 +397,8 @@ def run_case(file_name: str, urdf: str, base: str, seed: int) -> dict:
     header = {"urdf": urdf, "base": base, "generator": f"pinocchio {pin.__version__}", "notes": notes,
               "gravity": [float(x) for x in model.gravity.linear], "nq": nq_gid, "nv": model.nv,
               "seed": seed, "file_depth_first_order": file_order}
-    joints = [{k: j[k] for k in ("name", "kind", "q_index", "nq", "v_index", "nv")} for j in table]
+    keys = ("name", "kind", "q_index", "nq", "v_index", "nv") + (("armature", "damping") if dynamics else ())
+    joints = [{k: j.get(k, 0.0) for k in keys} for j in table]
     out = OUT / file_name
     write_fixture(out, header, joints, states, results)
 
@@ -376,7 +443,12 @@ def main() -> int:
     if pin.__version__ != "4.1.0":
         print(f"warning: Pinocchio {pin.__version__}; the committed fixtures were made with 4.1.0", file=sys.stderr)
     OUT.mkdir(parents=True, exist_ok=True)
-    ok = all([run_case(*case)["ok"] for case in CASES])
+    only = set(sys.argv[1:])  # fixture file names to regenerate; none: all
+    cases = [(c, False) for c in CASES] + [(c, True) for c in DYNAMICS_CASES]
+    unknown = only - {c[0] for c, _ in cases}
+    if unknown:
+        raise SystemExit(f"unknown fixture(s) {sorted(unknown)}; known: {[c[0] for c, _ in cases]}")
+    ok = all([run_case(*c, dynamics=d)["ok"] for c, d in cases if not only or c[0] in only])
     print("all self-checks passed" if ok else "SELF-CHECK FAILED")
     return 0 if ok else 1
 

@@ -1,12 +1,21 @@
 //! Reference values from an independent implementation: Pinocchio 4.1, through the fixtures that
 //! `tools/pinocchio_fixtures.py` writes (converted to gid's conventions, in Pinocchio's joint
 //! order; mapped here by joint name). Everything agrees to 1e-9.
+//!
+//! The `*_dynamics` fixtures add the terms of eq. 11 and external forces: a seeded armature
+//! `I_a` (Pinocchio's own, in its CRBA, RNEA and ABA) and viscosity `ν_a` on every joint, and a
+//! wrench on every body in every state (Pinocchio's `fext`); there RNEA, ABA and the nonlinear
+//! effects carry them, so a sign or placement error in any of them, even one shared by all of
+//! gid's algorithms, fails here.
 
 use gid_rbd::*;
-use nalgebra::Matrix6xX;
+use nalgebra::{Matrix6xX, Vector3};
 use serde_json::Value;
 use std::path::Path;
 
+/// Relative agreement with Pinocchio: both evaluate the same float expressions in a different
+/// order, so they differ by round-off (the generator's self-checks reach 1e-11 on the largest
+/// mass matrices); 1e-9 leaves room for that and is far below any modelling error.
 const TOL: f64 = 1e-9;
 
 fn arr(v: &Value) -> Vec<f64> {
@@ -28,13 +37,23 @@ fn close(what: &str, got: f64, want: f64) {
     );
 }
 
+/// `got` (gid's order) against the fixture's vector `want` (its order, mapped by `vmap`), which
+/// must have one entry per DOF.
+fn close_vec(what: &str, got: &nalgebra::DVector<f64>, want: &Value, vmap: &[usize]) {
+    let want = arr(want);
+    assert_eq!(want.len(), vmap.len(), "{what}: one entry per DOF");
+    for (k, w) in want.iter().enumerate() {
+        close(what, got[vmap[k]], *w);
+    }
+}
+
 fn check(fixture: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let text =
         std::fs::read_to_string(root.join("crates/rbd/tests/fixtures").join(fixture)).unwrap();
     let fx: Value = serde_json::from_str(&text).unwrap();
     let base: BaseKind = fx["base"].as_str().unwrap().parse().unwrap();
-    let model = Model::from_urdf_file(
+    let mut model = Model::from_urdf_file(
         root.join(fx["urdf"].as_str().unwrap()),
         &UrdfOptions {
             base,
@@ -69,6 +88,27 @@ fn check(fixture: &str) {
         qmap.iter().chain(vmap.iter()).all(|&i| i != usize::MAX),
         "every DOF mapped"
     );
+    // The dynamics fixtures' armature and viscosity, joint by joint (absent: rigid bodies only).
+    let mut dynamics = false;
+    for j in fx["joints"].as_array().unwrap() {
+        if let (Some(ia), Some(nu)) = (j["armature"].as_f64(), j["damping"].as_f64()) {
+            model = model
+                .with_joint_dynamics(j["name"].as_str().unwrap(), ia, nu)
+                .unwrap();
+            dynamics |= ia > 0.0 && nu > 0.0;
+        }
+    }
+    assert_eq!(
+        dynamics,
+        fixture.contains("_dynamics"),
+        "{fixture}: a dynamics fixture sets armature and viscosity, the others do not"
+    );
+    let bodies: Vec<usize> = fx["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| model.joint_id(j["name"].as_str().unwrap()).unwrap())
+        .collect();
     let to_q = |x: &[f64]| {
         let mut out = vec![0.0; model.nq];
         x.iter()
@@ -76,6 +116,7 @@ fn check(fixture: &str) {
             .for_each(|(k, &val)| out[qmap[k]] = val);
         out
     };
+    let mut fext = vec![Force::zero(); model.nbodies()];
     let to_v = |x: &[f64]| {
         let mut out = vec![0.0; model.nv];
         x.iter()
@@ -88,37 +129,62 @@ fn check(fixture: &str) {
     let states = fx["states"].as_array().unwrap();
     let results = fx["results"].as_array().unwrap();
     assert!(!states.is_empty());
+    assert_eq!(states.len(), results.len(), "one result per state");
     for (s, r) in states.iter().zip(results) {
         let q = to_q(&arr(&s["q"]));
         let v = to_v(&arr(&s["v"]));
         let a = to_v(&arr(&s["a"]));
         let tau = to_v(&arr(&s["tau"]));
-        let t = rnea(&model, &mut data, &q, &v, &a).clone();
-        for (k, want) in arr(&r["rnea"]).iter().enumerate() {
-            close("rnea", t[vmap[k]], *want);
+        // The state's wrenches [n; f], one per entry of "joints", on that joint's body.
+        fext.fill(Force::zero());
+        if let Some(ws) = s.get("fext") {
+            let ws = mat(ws);
+            assert_eq!(ws.len(), bodies.len(), "one wrench per joint");
+            for (w, &b) in ws.iter().zip(&bodies) {
+                fext[b] = Force {
+                    ang: Vector3::new(w[0], w[1], w[2]),
+                    lin: Vector3::new(w[3], w[4], w[5]),
+                };
+            }
         }
+        assert_eq!(
+            s.get("fext").is_some(),
+            dynamics,
+            "fext exactly in the dynamics fixtures"
+        );
+        let t = rnea_with_forces(&model, &mut data, &q, &v, &a, &fext).clone();
+        close_vec("rnea", &t, &r["rnea"], &vmap);
         let gq = gravity(&model, &mut data, &q).clone();
-        for (k, want) in arr(&r["gravity"]).iter().enumerate() {
-            close("gravity", gq[vmap[k]], *want);
-        }
-        let qdd = aba(&model, &mut data, &q, &v, &tau, None).clone();
-        for (k, want) in arr(&r["aba"]).iter().enumerate() {
-            close("aba", qdd[vmap[k]], *want);
+        close_vec("gravity", &gq, &r["gravity"], &vmap);
+        let qdd = aba(&model, &mut data, &q, &v, &tau, Some(&fext)).clone();
+        close_vec("aba", &qdd, &r["aba"], &vmap);
+        if dynamics {
+            let b = nonlinear_effects(&model, &mut data, &q, &v).clone();
+            close_vec("nonlinear effects", &b, &r["nle"], &vmap);
         }
         let h = crba(&model, &mut data, &q).clone();
-        for (i, row) in mat(&r["mass_matrix"]).iter().enumerate() {
+        let rows = mat(&r["mass_matrix"]);
+        assert_eq!(rows.len(), model.nv, "mass matrix rows");
+        for (i, row) in rows.iter().enumerate() {
+            assert_eq!(row.len(), model.nv, "mass matrix row {i}");
             for (k, want) in row.iter().enumerate() {
                 close("mass matrix", h[(vmap[i], vmap[k])], *want);
             }
         }
         let com = center_of_mass(&model, &mut data, &q);
         close("mass", data.mass, r["mass_moving"].as_f64().unwrap());
-        for (k, want) in arr(&r["com_moving"]).iter().enumerate() {
+        let com_want = arr(&r["com_moving"]);
+        assert_eq!(com_want.len(), 3, "com");
+        for (k, want) in com_want.iter().enumerate() {
             close("com", com[k], *want);
         }
         compute_joint_jacobians(&model, &mut data, &q);
         update_frame_placements(&model, &mut data);
-        let frames = r["frames"].as_object().unwrap();
+        // The dynamics fixtures leave out the kinematics (the rigid-body fixtures check them).
+        let Some(frames) = r.get("frames").map(|f| f.as_object().unwrap()) else {
+            assert!(dynamics, "{fixture}: frames missing");
+            continue;
+        };
         for (name, f) in frames {
             let id = model
                 .frame_id(name)
@@ -166,4 +232,14 @@ fn mobile21_free_base_matches_pinocchio() {
 #[test]
 fn humanoid38_free_base_matches_pinocchio() {
     check("humanoid38_free.json");
+}
+
+#[test]
+fn panda_with_armature_viscosity_and_external_forces_matches_pinocchio() {
+    check("panda_fixed_dynamics.json");
+}
+
+#[test]
+fn humanoid38_with_armature_viscosity_and_external_forces_matches_pinocchio() {
+    check("humanoid38_free_dynamics.json");
 }
