@@ -1,50 +1,24 @@
 //! The per-cycle calls never touch the heap: a counting global allocator sees zero allocations
 //! across many cycles of the robot's section VI-B controller (with target, force and gain
 //! updates and an invalid state), the humanoid's QP path and the object GID of grasping.
-//! One test function, so no other test thread allocates meanwhile.
+//! Only the counting thread's allocations count (tests/common/counting_alloc.rs in gid-rbd).
 
 mod common;
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "../../rbd/tests/common/counting_alloc.rs"]
+mod counting_alloc;
 
 use common::mobile21::Robot;
 use common::*;
+use counting_alloc::{assert_counter_counts, count};
 use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
 use gid_control::{Contact, ContactModel, ControllerBuilder, JointSet, Objective, Space, Task};
 use gid_rbd::{BaseKind, Motion, Rng, Se3};
 use nalgebra::{Matrix3, Vector3};
 
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count<F: FnMut()>(mut f: F) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
-}
-
 #[test]
 fn per_cycle_calls_do_not_allocate() {
     // The counter sees allocations (so a zero below means something).
-    assert!(count(|| drop(std::hint::black_box(vec![1u8; 16]))) > 0);
+    assert_counter_counts();
     // The robot with the section VI-B task set.
     let r = Robot::load(robot_path("mobile21.urdf"), robot_path("mobile21.toml")).unwrap();
     let q0 = r.reaching_posture();

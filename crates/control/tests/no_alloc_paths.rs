@@ -5,14 +5,14 @@
 //! an infeasible contact set); and every safe output (`SafeReason`). Models come from the
 //! repository's URDFs. Each path first runs once outside the count (the warm-up a real loop
 //! has too) and asserts that it is the path meant, so a zero below is about that path.
-//! One test function, so no other test thread allocates while counting.
+//! Only the counting thread's allocations count (tests/common/counting_alloc.rs in gid-rbd).
 
 mod common;
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "../../rbd/tests/common/counting_alloc.rs"]
+mod counting_alloc;
 
 use common::*;
+use counting_alloc::{assert_counter_counts, count};
 use gid_control::{
     Compensation, Contact, ContactModel, Controller, ControllerBuilder, JointSet, Objective,
     RealForceMethod, SafeReason, Settings, Space, Status, Task, WheelConfig, WheelGeometry,
@@ -20,32 +20,6 @@ use gid_control::{
 use gid_rbd::{BaseKind, Inertia, Model, Rng, Se3, UrdfOptions};
 use gid_solve::{QpSettings, QpStatus};
 use nalgebra::Vector3;
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count<F: FnMut()>(mut f: F) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
-}
 
 /// Runs `cycle` once to warm up (and to let it assert which path it takes), then counts the
 /// allocations of 10 more runs.
@@ -113,7 +87,7 @@ fn standing(model: &Model) -> Vec<f64> {
 #[test]
 fn every_per_cycle_path_does_not_allocate() {
     // The counter sees allocations (so a zero below means something).
-    assert!(count(|| drop(std::hint::black_box(vec![1u8; 16]))) > 0);
+    assert_counter_counts();
     let mut rng = Rng::new(9);
 
     // --- Fixed base (Panda): every space kind, every setter, bounds that bind (the LCP),

@@ -4,52 +4,16 @@
 //! algorithm), and on the free-floating humanoid. Only the counting thread's allocations count
 //! (the test harness's own threads allocate when they like, more so on a loaded machine).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
+use counting_alloc::{assert_counter_counts, count};
 use gid_rbd::*;
 use nalgebra::{DMatrix, Matrix6xX};
 
-struct Counting;
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-thread_local! {
-    /// Whether this thread's allocations are counted.
-    static ON: Cell<bool> = const { Cell::new(false) };
-}
-
-fn counting() -> bool {
-    ON.try_with(Cell::get).unwrap_or(false)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if counting() {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if counting() {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
 #[test]
 fn algorithms_do_not_allocate() {
-    // The counter sees allocations (so a zero below means something).
-    ON.with(|on| on.set(true));
-    drop(std::hint::black_box(vec![1u8; 16]));
-    ON.with(|on| on.set(false));
-    assert_eq!(COUNT.swap(0, Ordering::SeqCst), 1, "the counter must count");
+    assert_counter_counts();
 
     let robots = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
     let cases = [
@@ -117,60 +81,58 @@ fn count_one_pass(model: &Model, frame_names: &[&str]) -> usize {
     let mut q_out = vec![0.0; model.nq];
     let mut dq = vec![0.0; model.nv];
 
-    COUNT.store(0, Ordering::SeqCst);
-    ON.with(|on| on.set(true));
-    rnea(model, &mut data, &q, &v, &a);
-    rnea_with_forces(model, &mut data, &q, &v, &a, &fext);
-    gravity(model, &mut data, &q);
-    nonlinear_effects(model, &mut data, &q, &v);
-    aba(model, &mut data, &q, &v, &a, Some(&fext));
-    aba(model, &mut data, &q, &v, &a, None);
-    crba(model, &mut data, &q);
-    factorize_mass_matrix(model, &mut data);
-    solve_mass_matrix(model, &data, &mut x);
-    forward_kinematics(model, &mut data, &q);
-    forward_kinematics_velocity(model, &mut data, &q, &v);
-    forward_kinematics_with(model, &mut data, &q, &v, &zero);
-    update_frame_placements(model, &mut data);
-    compute_joint_jacobians(model, &mut data, &q);
-    fill_joint_jacobians(model, &mut data);
-    for (n, &f) in frames.iter().enumerate() {
-        frame_jacobian(
-            model,
-            &data,
-            f,
-            ReferenceFrame::LocalWorldAligned,
-            &mut jac.fixed_rows_mut::<6>(6 * n),
-        );
-        frame_jacobian(model, &data, f, ReferenceFrame::Local, &mut j6);
-        let fr = &model.frames[f];
-        body_point_jacobian(
-            model,
-            &data,
-            fr.body,
-            &fr.placement,
-            ReferenceFrame::LocalWorldAligned,
-            &mut j6,
-        );
-        body_point_velocity(&data, fr.body, &fr.placement, ReferenceFrame::Local);
-        body_point_bias_acceleration(
-            &data,
-            fr.body,
-            &fr.placement,
-            ReferenceFrame::LocalWorldAligned,
-        );
-    }
-    os.compute_inverse_inertia(model, &data, &jac);
-    os.compute_bias(model, &data, &jac, &a, &jdqd);
-    center_of_mass(model, &mut data, &q);
-    jacobian_center_of_mass(model, &mut data, &q);
-    centroidal_momentum_matrix(model, &mut data, &q);
-    centroidal_momentum_bias(model, &mut data, &q, &v);
-    centroidal_momentum(model, &mut data, &q, &v);
-    kinetic_energy(model, &data);
-    potential_energy(model, &data);
-    integrate(model, &q, &v, &mut q_out);
-    difference(model, &q, &q_out, &mut dq);
-    ON.with(|on| on.set(false));
-    COUNT.load(Ordering::SeqCst)
+    count(|| {
+        rnea(model, &mut data, &q, &v, &a);
+        rnea_with_forces(model, &mut data, &q, &v, &a, &fext);
+        gravity(model, &mut data, &q);
+        nonlinear_effects(model, &mut data, &q, &v);
+        aba(model, &mut data, &q, &v, &a, Some(&fext));
+        aba(model, &mut data, &q, &v, &a, None);
+        crba(model, &mut data, &q);
+        factorize_mass_matrix(model, &mut data);
+        solve_mass_matrix(model, &data, &mut x);
+        forward_kinematics(model, &mut data, &q);
+        forward_kinematics_velocity(model, &mut data, &q, &v);
+        forward_kinematics_with(model, &mut data, &q, &v, &zero);
+        update_frame_placements(model, &mut data);
+        compute_joint_jacobians(model, &mut data, &q);
+        fill_joint_jacobians(model, &mut data);
+        for (n, &f) in frames.iter().enumerate() {
+            frame_jacobian(
+                model,
+                &data,
+                f,
+                ReferenceFrame::LocalWorldAligned,
+                &mut jac.fixed_rows_mut::<6>(6 * n),
+            );
+            frame_jacobian(model, &data, f, ReferenceFrame::Local, &mut j6);
+            let fr = &model.frames[f];
+            body_point_jacobian(
+                model,
+                &data,
+                fr.body,
+                &fr.placement,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j6,
+            );
+            body_point_velocity(&data, fr.body, &fr.placement, ReferenceFrame::Local);
+            body_point_bias_acceleration(
+                &data,
+                fr.body,
+                &fr.placement,
+                ReferenceFrame::LocalWorldAligned,
+            );
+        }
+        os.compute_inverse_inertia(model, &data, &jac);
+        os.compute_bias(model, &data, &jac, &a, &jdqd);
+        center_of_mass(model, &mut data, &q);
+        jacobian_center_of_mass(model, &mut data, &q);
+        centroidal_momentum_matrix(model, &mut data, &q);
+        centroidal_momentum_bias(model, &mut data, &q, &v);
+        centroidal_momentum(model, &mut data, &q, &v);
+        kinetic_energy(model, &data);
+        potential_energy(model, &data);
+        integrate(model, &q, &v, &mut q_out);
+        difference(model, &q, &q_out, &mut dq);
+    })
 }

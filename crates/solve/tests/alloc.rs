@@ -1,49 +1,21 @@
 //! `BoxLcp::solve` and `DenseQp::solve` never touch the heap once the solvers are built.
 //!
-//! A global allocator wraps the system one and counts every allocation and reallocation. The
-//! count is global, so this file holds a single test function: the harness then runs nothing
-//! else in this process while it counts. All problem data is built before counting; inside the
-//! counted regions there are only `solve` calls and reads of their borrowed answers, over every
-//! code path: cold and warm starts, binding bounds, the primal fallback on a rank-deficient
-//! matrix, regularization, NotConvex, iteration limit, input errors; for the QP, equalities,
-//! inequalities with drops, warm start, infeasibility, semidefinite and indefinite `G`.
+//! A global allocator wraps the system one and counts every allocation and reallocation of the
+//! counting thread (gid-rbd's tests/common/counting_alloc.rs). All problem data is built before
+//! counting; inside the counted regions there are only `solve` calls and reads of their borrowed
+//! answers, over every code path: cold and warm starts, binding bounds, the primal fallback on a
+//! rank-deficient matrix, regularization, NotConvex, iteration limit, input errors; for the QP,
+//! equalities, inequalities with drops, warm start, infeasibility, semidefinite and indefinite
+//! `G`.
 
 mod common;
+#[path = "../../rbd/tests/common/counting_alloc.rs"]
+mod counting_alloc;
 
 use common::Rng;
+use counting_alloc::{assert_counter_counts, count};
 use gid_solve::{BoxLcp, DenseQp, LcpProblem, LcpSettings, QpProblem, QpSettings};
 use nalgebra::{dmatrix, dvector, DMatrix, DVector};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.load(Ordering::SeqCst)
-}
 
 struct LcpCase {
     a: DMatrix<f64>,
@@ -180,59 +152,56 @@ fn solve_does_not_allocate() {
     .expect("valid settings");
 
     // The counter sees allocations (else the zero below would prove nothing).
-    let probe = allocations();
-    let boxed = std::hint::black_box(vec![1u8; 16]);
-    assert!(allocations() > probe);
-    drop(boxed);
+    assert_counter_counts();
 
     // ---- Counted region.
-    let before = allocations();
     let mut checksum = 0.0;
     let mut statuses = [0usize; 8];
-    for _round in 0..3 {
-        for case in &lcp_cases {
-            let problem =
-                LcpProblem::new(&case.a, &case.c, &case.xdd).with_bounds(&case.lower, &case.upper);
-            for solver in [&mut lcp, &mut lcp_limited] {
-                let sol = solver.solve(&problem).expect("valid");
-                checksum += sol.f.sum() + sol.w.sum() + sol.iterations as f64;
-                statuses[match sol.status {
-                    gid_solve::LcpStatus::Solved => 0,
-                    gid_solve::LcpStatus::SolvedRegularized { .. } => 1,
-                    gid_solve::LcpStatus::MaxIterations => 2,
-                    gid_solve::LcpStatus::NotConvex | gid_solve::LcpStatus::NumericalError => 3,
-                }] += 1;
+    let counted = count(|| {
+        for _round in 0..3 {
+            for case in &lcp_cases {
+                let problem = LcpProblem::new(&case.a, &case.c, &case.xdd)
+                    .with_bounds(&case.lower, &case.upper);
+                for solver in [&mut lcp, &mut lcp_limited] {
+                    let sol = solver.solve(&problem).expect("valid");
+                    checksum += sol.f.sum() + sol.w.sum() + sol.iterations as f64;
+                    statuses[match sol.status {
+                        gid_solve::LcpStatus::Solved => 0,
+                        gid_solve::LcpStatus::SolvedRegularized { .. } => 1,
+                        gid_solve::LcpStatus::MaxIterations => 2,
+                        gid_solve::LcpStatus::NotConvex | gid_solve::LcpStatus::NumericalError => 3,
+                    }] += 1;
+                }
             }
-        }
-        lcp.reset_warm_start();
-        let a2 = &lcp_cases[lcp_cases.len() - 1].a;
-        let c2 = &lcp_cases[lcp_cases.len() - 1].c;
-        assert!(lcp.solve(&LcpProblem::new(a2, c2, &bad_xdd)).is_err());
-        assert!(lcp.solve(&LcpProblem::new(a2, c2, &wrong_len)).is_err());
+            lcp.reset_warm_start();
+            let a2 = &lcp_cases[lcp_cases.len() - 1].a;
+            let c2 = &lcp_cases[lcp_cases.len() - 1].c;
+            assert!(lcp.solve(&LcpProblem::new(a2, c2, &bad_xdd)).is_err());
+            assert!(lcp.solve(&LcpProblem::new(a2, c2, &wrong_len)).is_err());
 
-        for case in &qp_cases {
-            let problem = QpProblem::new(&case.g, &case.a)
-                .with_equalities(&case.c_eq, &case.d_eq)
-                .with_inequalities(&case.c_in, &case.d_in);
-            // `qp` twice in a row: the second solve takes the warm-start path.
-            for k in 0..3 {
-                let solver = if k == 1 { &mut qp_limited } else { &mut qp };
-                let sol = solver.solve(&problem).expect("valid");
-                checksum += sol.x.sum() + sol.objective + sol.lambda_in.sum();
-                statuses[4 + match sol.status {
-                    gid_solve::QpStatus::Solved => 0,
-                    gid_solve::QpStatus::Infeasible => 1,
-                    gid_solve::QpStatus::MaxIterations => 2,
-                    _ => 3,
-                }] += 1;
+            for case in &qp_cases {
+                let problem = QpProblem::new(&case.g, &case.a)
+                    .with_equalities(&case.c_eq, &case.d_eq)
+                    .with_inequalities(&case.c_in, &case.d_in);
+                // `qp` twice in a row: the second solve takes the warm-start path.
+                for k in 0..3 {
+                    let solver = if k == 1 { &mut qp_limited } else { &mut qp };
+                    let sol = solver.solve(&problem).expect("valid");
+                    checksum += sol.x.sum() + sol.objective + sol.lambda_in.sum();
+                    statuses[4 + match sol.status {
+                        gid_solve::QpStatus::Solved => 0,
+                        gid_solve::QpStatus::Infeasible => 1,
+                        gid_solve::QpStatus::MaxIterations => 2,
+                        _ => 3,
+                    }] += 1;
+                }
             }
+            let case = &qp_cases[0];
+            assert!(qp
+                .solve(&QpProblem::new(&case.g, &case.a).with_inequalities(&case.c_eq, &case.d_in))
+                .is_err());
         }
-        let case = &qp_cases[0];
-        assert!(qp
-            .solve(&QpProblem::new(&case.g, &case.a).with_inequalities(&case.c_eq, &case.d_in))
-            .is_err());
-    }
-    let counted = allocations() - before;
+    });
 
     assert!(checksum.is_finite());
     assert_eq!(counted, 0, "solve() allocated {counted} times");
