@@ -35,6 +35,7 @@ use gid_rbd::{
 use gid_solve::ActiveBound;
 use nalgebra::{DMatrix, DVector, Matrix6xX, Rotation3, UnitQuaternion, Vector3, Vector6};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 #[derive(Clone, Copy, Debug)]
 enum Kind {
@@ -673,7 +674,12 @@ fn check_priority(kind: Kind, n_levels: usize, seed: u64) -> Result<(), TestCase
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    // Seeded: the same 128 cases every run, so a failure reproduces (both properties: 0.6 s).
+    #![proptest_config(ProptestConfig {
+        cases: 128,
+        rng_seed: RngSeed::Fixed(18),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn a_higher_level_does_not_move_when_lower_targets_change(
@@ -819,7 +825,12 @@ fn check_bounds(kind: Kind, seed: u64) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    // Seeded, as above.
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: RngSeed::Fixed(18),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn a_binding_bound_holds_complementarity_and_is_reported(

@@ -214,7 +214,13 @@ fn base_and_checks() -> impl Strategy<Value = (BaseKind, UrdfChecks)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1000, max_shrink_iters: 200, ..ProptestConfig::default() })]
+    // Seeded: the same 1000 mutations every run, so a failure reproduces.
+    #![proptest_config(ProptestConfig {
+        cases: 1000,
+        max_shrink_iters: 200,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(18),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn mutated_robots_never_panic_or_hang(
