@@ -163,6 +163,8 @@ fn bad_states_give_an_error_and_a_safe_finite_output() {
     // Back to a valid state: back to normal.
     let again = ctrl.compute(&q0, &v).unwrap();
     assert_eq!(again.report.status, Status::Ok);
+    // The same state as before the bad one, the same solve: bit-for-bit in practice; a rounding
+    // allowed.
     assert!((&again.tau - &good).amax() < 1e-12);
 }
 
@@ -194,6 +196,7 @@ fn non_finite_results_fall_back_to_the_safe_output() {
         if let Some(e) = model.joints[model.dof_body[k]].effort {
             want = want.clamp(-e, e);
         }
+        // The same formula on the same numbers as the controller's safe output: a rounding at most.
         assert!(
             (out.tau[k] - want).abs() < 1e-12,
             "dof {k}: {} vs {want}",

@@ -37,12 +37,15 @@ fn every_dof_level_meets_its_accelerations() {
         let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
         for k in 0..model.nv {
             let want = 30.0 * (target[k] - q[k]) - 11.0 * v[k];
+            // Through ABA: exact up to the round-off of the controller's factorizations and ABA
+            // (~1e-11 on accelerations O(10)); 1e-8 relative leaves margin.
             assert!(
                 (qdd[k] - want).abs() <= 1e-8 * (1.0 + want.abs()),
                 "dof {k}: {} vs {want}",
                 qdd[k]
             );
         }
+        // The LCP's residual on a feasible, unbounded level: its solve's round-off only.
         assert!(ctrl.output().report.levels[0].max_residual < 1e-9);
     }
 }
@@ -66,9 +69,13 @@ fn subset_level_agrees_with_the_general_path() {
         let a = fast.compute(&q, &v).unwrap().virtual_tau.clone();
         let b = general.compute(&q, &v).unwrap().virtual_tau.clone();
         let scale = b.amax().max(1.0);
+        // Two exact ways to the same torque (Schur complement vs dense Λ⁻¹ and LCP): round-off of
+        // two factorizations, ~1e-12 relative; 1e-9 bounds it.
         assert!((&a - &b).amax() <= 1e-9 * scale, "{a} vs {b}");
         assert_eq!(fast.output().report.levels[0].iterations, 0);
         assert!(general.output().report.levels[0].iterations > 0);
+        // The fast path reports its residual from the same round-off: 1e-6 of the scale is loose
+        // but still fails a wrong force (O(scale)).
         assert!(fast.output().report.levels[0].max_residual < 1e-6 * scale);
     }
 }

@@ -60,6 +60,8 @@ fn single_acceleration_objective_is_met_exactly() {
             ReferenceFrame::LocalWorldAligned,
         );
         let err = (xdd - Vector6::from_column_slice(&target)).amax();
+        // Through ABA: the controller's Λ⁻¹ and LCP and ABA agree to round-off (~1e-12 on O(1..10)
+        // accelerations); 1e-9 leaves margin.
         assert!(err < 1e-9, "trial {trial}: |ẍ − target| = {err:e}");
     }
 }
@@ -96,6 +98,7 @@ fn local_axes_acceleration_objective_is_met() {
     let pose = ctrl.task_pose(id, &q).unwrap();
     let rt = pose.rot.transpose();
     let local = [rt * world.fixed_rows::<3>(0), rt * world.fixed_rows::<3>(3)];
+    // As above, through a rotation: round-off.
     for i in 0..3 {
         assert!((local[0][i] - target[i]).abs() < 1e-9);
         assert!((local[1][i] - target[3 + i]).abs() < 1e-9);
@@ -149,6 +152,8 @@ fn binding_force_bound_holds_complementarity() {
         // Free rows met; the bound row falls short in the direction of the target (w·sign < 0).
         assert!((xdd[3] - target[0]).abs() < 1e-9 && (xdd[4] - target[1]).abs() < 1e-9);
         let w = xdd[5] - target[2];
+        // The bound row falls short by the bound's excess over the force needed (O(1) m/s²): 1e-3
+        // is far above round-off.
         assert!(w * sign < -1e-3, "w = {w}");
         // Reconstruct f: the torque beyond gravity compensation is Jᵀ f; its z part is ±f_max.
         let mut c2 = Controller::new(model.clone(), vec![]).unwrap();
@@ -166,7 +171,11 @@ fn binding_force_bound_holds_complementarity() {
         );
         let jl = j.fixed_rows::<3>(3).into_owned();
         let f = (&jl * jl.transpose()).try_inverse().unwrap() * (&jl * (&out.tau - &tau0));
+        // The force recovered by least squares from the torques: round-off of the controller and of
+        // the 3x3 solve, on forces O(10) N.
         assert!((f[2] - sign * f_max).abs() < 1e-8, "f = {f}");
+        // A bound that binds leaves a residual of the order of the unmet acceleration (O(1)); 1e-3
+        // is far above round-off.
         assert!(out.report.levels[0].max_residual > 1e-3);
     }
 }
@@ -203,9 +212,11 @@ fn higher_level_wins_conflict() {
         ReferenceFrame::LocalWorldAligned,
     );
     let high = [-1.0, 0.5, 0.2];
+    // Through ABA, as above: round-off.
     for i in 0..3 {
         assert!((xdd[3 + i] - high[i]).abs() < 1e-9, "{xdd}");
     }
+    // The lower level's target differs from what the higher level imposes by more than 1 m/s².
     assert!((xdd[3] - 1.0).abs() > 1.0, "the lower level must yield");
     // The lower level was met on its own (its LCP residual is zero): it yielded to the higher.
     assert!(out.report.levels[0].max_residual < 1e-9);
@@ -227,10 +238,12 @@ fn gravity_compensation_holds_still() {
             let zero = vec![0.0; model.nv];
             let tau = ctrl.compute(&q, &zero).unwrap().tau.clone();
             let qdd = forward_dynamics(model, &q, &zero, tau.as_slice(), None);
+            // Gravity compensation at rest: q̈ is round-off of g(q) through ABA (~1e-13).
             assert!(qdd.amax() < 1e-9, "{}: q̈ = {}", model.name, qdd.amax());
             let v = rng.vector(model.nv, -1.0, 1.0);
             let tau = full.compute(&q, &v).unwrap().tau.clone();
             let qdd = forward_dynamics(model, &q, &v, tau.as_slice(), None);
+            // Full compensation while moving: round-off, as above.
             assert!(
                 qdd.amax() < 1e-9,
                 "{}: moving q̈ = {}",
@@ -283,13 +296,17 @@ fn singular_level_redundant_and_conflicting_rows() {
         let err_b = (0..3)
             .map(|i| (xdd[3 + i] - tb[i]).abs())
             .fold(0.0, f64::max);
+        // The higher-priority target is met to round-off (as above); a conflicting one misses by
+        // the difference of the targets (O(1), > 0.1).
         assert!(
             err_a.min(err_b) < 1e-9,
             "one of the two is met: {err_a:e} {err_b:e}"
         );
         if ta == tb {
+            // Equal targets: both met to round-off.
             assert!(err_a.max(err_b) < 1e-9);
         } else {
+            // Conflicting targets differ by O(1) m/s²: the lower one misses by more than 0.1.
             assert!(err_a.max(err_b) > 0.1);
             assert!(out.report.levels[0].max_residual > 0.1);
         }
@@ -333,6 +350,7 @@ fn orientation_error_is_the_so3_log() {
         let want = axis.into_inner() * (10.0 * theta);
         for i in 0..3 {
             assert!(
+                // Through ABA with targets O(10): round-off ~1e-11; 1e-8 leaves margin.
                 (xdd[i] - want[i]).abs() < 1e-8,
                 "θ = {theta}: {} vs {want}",
                 xdd.fixed_rows::<3>(0)
@@ -370,6 +388,7 @@ fn velocity_and_position_objectives() {
     let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
     let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
     for k in 0..model.nv {
+        // Through ABA, accelerations O(1..10): round-off; 1e-8 leaves margin.
         assert!((qdd[k] - 3.0 * (vbar[k] - v[k])).abs() < 1e-8, "dof {k}");
     }
     // Position objective, bandwidth 5 rad/s, with feed-forward.
@@ -388,6 +407,7 @@ fn velocity_and_position_objectives() {
     let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
     for k in 0..model.nv {
         let want = abar[k] + 25.0 * (qbar[k] - q[k]) + 10.0 * (vbar[k] - v[k]);
+        // As above.
         assert!(
             (qdd[k] - want).abs() < 1e-8,
             "dof {k}: {} vs {want}",

@@ -92,6 +92,7 @@ fn points_acceleration_objective_is_met_exactly() {
         let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
         let xdd = acceleration(&model, &q, &v, qdd.as_slice(), &pts);
         let err = (xdd - Vector3::from_column_slice(&target)).amax();
+        // Through ABA: round-off of the controller's solve and ABA (~1e-12); 1e-9 leaves margin.
         assert!(err < 1e-9, "trial {trial}: |ẍ − target| = {err:e}");
     }
 }
@@ -128,6 +129,7 @@ fn relative_position_error_and_velocity_match_kinematics() {
         let v = rng.vector(model.nv, -0.5, 0.5);
         let x = position(&model, &q, &pts);
         let pose = ctrl.task_pose(id, &q).unwrap();
+        // The same kinematics composed two ways: round-off only.
         assert!((pose.trans - x).amax() < 1e-12, "trial {trial}: task_pose");
         let h = 1e-6;
         let step = |s: f64| {
@@ -144,6 +146,8 @@ fn relative_position_error_and_velocity_match_kinematics() {
         let xdd = acceleration(&model, &q, &v, qdd.as_slice(), &pts);
         for i in 0..3 {
             let want = k[i] * (target[i] - x[i]) - d[i] * xd[i];
+            // The expected ẍ uses ẋ by central differences (h = 1e-6: error ~1e-16 / h ≈ 1e-10,
+            // times the damping gain): 1e-6 relative bounds it.
             assert!(
                 (xdd[i] - want).abs() < 1e-6 * (1.0 + want.abs()),
                 "trial {trial} row {i}: ẍ = {}, K e − D ẋ = {want}",
@@ -155,6 +159,7 @@ fn relative_position_error_and_velocity_match_kinematics() {
         let zero = vec![0.0; model.nv];
         let out = ctrl.compute(&q, &zero).unwrap();
         let qdd = forward_dynamics(&model, &q, &zero, out.tau.as_slice(), None);
+        // Holding still at the current state: ẍ is round-off (~1e-12).
         assert!(acceleration(&model, &q, &zero, qdd.as_slice(), &pts).amax() < 1e-9);
     }
 }
@@ -195,6 +200,8 @@ fn relative_and_mean_rows_share_a_level() {
         )
     };
     let (r, l) = (p(hands[0]), p(hands[1]));
+    // Both rows met through ABA: the controller's and ABA's round-off (~1e-12); 1e-9 leaves
+    // margin.
     assert!((r - l - Vector3::from_column_slice(&ta)).amax() < 1e-9);
     assert!(((r + l) * 0.5 - Vector3::from_column_slice(&tm)).amax() < 1e-9);
 }
@@ -291,6 +298,8 @@ fn pair_rows_with_equal_gains_are_the_individual_rows_in_other_coordinates() {
         let a = single.compute(&q, &v).unwrap().tau.clone();
         let b = pair.compute(&q, &v).unwrap().tau.clone();
         let diff = (&a - &b).amax();
+        // One weighted point vs the same point as a pair: the same solve in another row order,
+        // round-off ~1e-12 relative.
         assert!(
             diff < 1e-8 * (1.0 + a.amax()),
             "trial {trial}: |τ_single − τ_pair| = {diff:e} (|τ| = {})",

@@ -84,10 +84,13 @@ fn humanoid_on_two_feet() {
     assert!(out.tau.rows(0, 6).iter().all(|&x| x == 0.0));
     for w in &out.contact_wrenches {
         let wv = w.to_vector();
+        // The QP's constraints hold to its solve's round-off (forces O(100) N): 1e-9 N.
         assert!(
             contact_violation(&FOOT, 0.0, None, wv.as_slice()) < 1e-9,
             "{wv}"
         );
+        // Each foot carries a large share of the 890 N weight (standing evenly: ~445 N); 100 N
+        // fails a foot unloaded.
         assert!(w.lin.z > 100.0, "each foot carries weight: {}", w.lin.z);
     }
     // Forward dynamics with the real forces = forward dynamics with the virtual ones.
@@ -125,6 +128,8 @@ fn humanoid_on_two_feet() {
     // The CoM target 1 cm below asks for a drop: the feet carry less than the weight.
     assert!(c_dd.z < 0.0 && total.z < weight, "Σ F_z = {}", total.z);
     let qdd_virtual = forward_dynamics(&model, &q, &v, out.virtual_tau.as_slice(), None);
+    // Realized exactly (eq. 5-6): the QP's round-off on forces O(100) N, through ABA on the 91 kg
+    // robot, ~1e-10 m/s²; 1e-7 bounds it.
     assert!(
         (&qdd_real - &qdd_virtual).amax() < 1e-7,
         "{}",
@@ -145,6 +150,8 @@ fn humanoid_on_two_feet() {
     gid_rbd::forward_kinematics_velocity(&model, &mut data, &q, &v);
     let vel = gid_rbd::body_point_velocity(&data, body, &pl, ReferenceFrame::LocalWorldAligned)
         .to_vector();
+    // ẍ = −20 ẋ through the QP's forces and ABA: as for the virtual and real q̈ above, the QP's
+    // round-off on forces O(100) N over the 91 kg robot; 1e-7 m/s² bounds it.
     assert!(
         (xdd + 20.0 * vel).amax() < 1e-7,
         "{}",
@@ -186,8 +193,10 @@ fn humanoid_adjusts_virtual_forces_when_contacts_cannot_realize_them() {
     let out = ctrl.compute(&q, &v).unwrap();
     assert_eq!(out.report.status, Status::Ok);
     assert_eq!(out.report.real_force.method, RealForceMethod::QpAdjusted);
+    // The adjustment moves forces by O(10..100) N when friction binds; 1 N is far above round-off.
     assert!(out.report.real_force.adjustment_norm > 1.0);
     for w in &out.contact_wrenches {
+        // As above: the adjusted forces satisfy the cones to the QP's round-off.
         assert!(contact_violation(&slippery, 0.0, None, w.to_vector().as_slice()) < 1e-9);
     }
     let fy: f64 = out.contact_wrenches_world.iter().map(|w| w.lin.y).sum();
@@ -258,6 +267,7 @@ fn grasp_wrenches_satisfy_eq10_and_sum_to_the_required_wrench() {
         let mut total = Force::zero();
         for c in 0..2 {
             let w = out.contact_wrenches[c].to_vector();
+            // As above.
             assert!(
                 contact_violation(&hand, 0.0, Some(20.0), w.as_slice()) < 1e-9,
                 "{label}: {w}"
@@ -268,11 +278,13 @@ fn grasp_wrenches_satisfy_eq10_and_sum_to_the_required_wrench() {
         }
         let m = 0.3;
         let want = Vector3::new(m * 20.0 * dx, 0.0, m * 9.81);
+        // Newton's law on a 0.3 kg object: the QP's equality holds to round-off (~1e-12 N).
         assert!(
             (total.lin - want).norm() < 1e-9,
             "{label}: Σ F = {}",
             total.lin
         );
+        // As above, moments about the object's centre.
         assert!(total.ang.norm() < 1e-9, "{label}: Σ M = {}", total.ang);
         // Each palm squeezes at least enough for friction to carry half the weight.
         for c in 0..2 {
@@ -327,5 +339,6 @@ fn hand_force_objective_adds_jacobian_transpose_wrench() {
         &mut j,
     );
     let expect = j.transpose() * w.to_vector();
+    // Jᵀ w added to the torques: the same product, round-off only.
     assert!((after - before - expect).amax() < 1e-12);
 }

@@ -30,8 +30,11 @@ fn loader_sets_joint_dynamics_from_the_toml() {
         let a = &t["actuators"][class];
         a["gear_ratio"].as_float().unwrap().powi(2) * a["rotor_inertia"].as_float().unwrap()
     };
+    // N² J_m from the same two TOML numbers: one product's rounding.
     assert!((m.armature[dof("waist_pitch")] - reflected("waist_drive")).abs() < 1e-12);
     assert_eq!(m.damping[dof("waist_pitch")], 0.0);
+    // As above, on a prismatic drive whose reflected mass is O(10) kg: 1e-9 of it allows a few
+    // roundings.
     assert!((m.armature[dof("l_gripper")] - reflected("gripper_drive")).abs() < 1e-9);
     // Base: both wheels' spin inertia through eq. 9; ratio ω/v_x armature is W².
     let (aw, ax) = (m.armature[0], m.armature[1]);
@@ -39,6 +42,7 @@ fn loader_sets_joint_dynamics_from_the_toml() {
         ax > 2.0 * reflected("wheel_drive") / 0.07f64.powi(2),
         "v_x armature {ax}"
     );
+    // The ratio of two entries built from the same numbers: a few roundings.
     assert!((aw / ax - 0.12f64.powi(2)).abs() < 1e-12);
     assert_eq!(
         r.wheels.geometry,
@@ -109,6 +113,8 @@ fn interaction_task_set_handles_the_singular_top_level() {
                 want[3 + i] = 50.0 * e_pos[i] - 14.0 * vel[3 + i];
             }
             let err = (xdd - want).amax();
+            // Through ABA on 21 DOF with gains 50 and 14: round-off ~1e-11 on O(1..10)
+            // accelerations; 1e-8 leaves margin.
             assert!(err < 1e-8, "{frame_name}: {err:e}");
         }
     }
@@ -152,6 +158,9 @@ fn com_acceleration_target_is_met() {
     };
     let cdd = (com_vel(h) - com_vel(-h)) / (2.0 * h);
     for i in 0..3 {
+        // Central differences with h = 1e-5 of ċ (O(1) m/s): truncation h² · c⃛ ≈ 1e-10, round-off
+        // 1e-16 / h ≈ 1e-11, the integration of q(t) ~1e-9; 1e-5 is loose but far below a missed
+        // target (O(0.1)).
         assert!((cdd[i] - target[i]).abs() < 1e-5, "c̈ = {cdd}");
     }
     // And the linear momentum rate equals M c̈ through the centroidal bias (momentum space).
@@ -184,6 +193,7 @@ fn com_acceleration_target_is_met() {
     let hb = gid_rbd::centroidal_momentum_bias(&m, &mut data, &q, &v);
     let cdd2 = j * qdd2 + hb.lin / mass;
     for i in 0..3 {
+        // The same c̈ from J_c q̈ + the momentum bias: round-off only.
         assert!(
             (cdd2[i] - target[i]).abs() < 1e-9,
             "momentum space c̈ = {cdd2}"
@@ -217,6 +227,7 @@ fn torque_limits_clamp_and_report() {
     }
     for j in m.joints.iter().skip(1) {
         if let Some(e) = j.effort {
+            // The clamp's output at its bound, and a rounding.
             assert!(
                 out.tau[j.v_index].abs() <= e + 1e-12,
                 "{}: {}",
@@ -226,6 +237,7 @@ fn torque_limits_clamp_and_report() {
         }
     }
     let [tl, tr] = out.wheel_torques.unwrap();
+    // As above: the wheel torques are clamped at 5 N·m.
     assert!(tl.abs() <= 5.0 + 1e-12 && tr.abs() <= 5.0 + 1e-12);
     let _ = Saturation::LEFT_WHEEL;
 }
@@ -291,6 +303,8 @@ fn direct_solve_equals_the_lcp() {
         let b = lcp.compute(&q, &v).unwrap().clone();
         bound_seen |= b.report.levels[1].bound_rows > 0;
         let scale = 1.0 + b.tau.amax();
+        // The same level solved by two LCP settings that reach the same active set: round-off,
+        // relative.
         assert!(
             (&a.tau - &b.tau).amax() < 1e-9 * scale,
             "state {k}: {}",
@@ -303,7 +317,7 @@ fn direct_solve_equals_the_lcp() {
 /// Closed loop on the controller's own model (ABA at 1 kHz, semi-implicit Euler): the section
 /// VI-B controller with a 20 N push on the base for 0.3 s. The base gives way while the hands
 /// stay near their world targets, and once released everything settles back: bounded, finite,
-/// hands within a few millimetres of their targets after 3 s.
+/// hands within a micrometre of their targets after 3 s.
 #[test]
 fn interaction_closed_loop_on_the_model_is_stable() {
     let r = robot();
@@ -348,16 +362,28 @@ fn interaction_closed_loop_on_the_model_is_stable() {
     println!(
         "base moved {base_moved:.4} m, hand error max {max_hand_err:.4} m, final {e_end:.2e} m"
     );
+    // A free body of the robot's M = 19.2 kg would travel ½ (F/M) t² = 4.7 cm during the push;
+    // the weak base objective lets the base go, a base held stiff would not move: 5 mm is a
+    // tenth of the free travel.
     assert!(
         base_moved > 0.005,
         "the base gives way to the push: {base_moved}"
     );
+    // The hands are the top level: the push reaches them only as an acceleration the
+    // controller does not know, of the order of the whole robot's F/M = 1.04 m/s², which their
+    // k = 50 /s² spring holds at F/(M k) = 2.1 cm (measured: ~5 mm); a hand carried along with
+    // the base would be off by the base's travel, 2.5 cm.
     assert!(
-        max_hand_err < 0.05,
+        max_hand_err < 0.021,
         "hands held softly during the push: {max_hand_err}"
     );
+    // After the push the hand's error decays on its own (strict priority: the lower levels do
+    // not reach it), critically damped at ω = √50 = 7.1 /s: by (1 + ωt) e^{−ωt} ≈ 2e-7 in the
+    // 2.6 s left, from at most 2.1 cm to ~4 nm; 1 µm leaves margin.
     let e = (ctrl.task_pose(ids.left_hand, &q).unwrap().trans - hand_target).norm();
-    assert!(e < 0.005, "hand back on target: {e}");
+    assert!(e < 1e-6, "hand back on target: {e}");
+    // The slowest level, the posture (k = d = 4: critically damped at ω = 2 /s), decays by
+    // (1 + ωt) e^{−ωt} ≈ 0.03 in 2.6 s: joint speeds O(1) during the push fall below 0.05.
     assert!(v.iter().all(|x| x.abs() < 0.05), "settled: {v:?}");
 }
 
@@ -412,16 +438,20 @@ fn a_disabled_task_is_as_if_it_were_not_there() {
     let off = with.compute(&q, &v).unwrap().tau.clone();
     let reference = without.compute(&q, &v).unwrap().tau.clone();
     let diff = (&off - &reference).amax();
+    // A disabled task contributes exactly nothing: what differs is the rows' order in the solve,
+    // round-off.
     assert!(
         diff < 1e-9 * reference.amax().max(1.0),
         "disabled differs by {diff}"
     );
     assert!(
+        // Enabled, the base task changes torques by O(1) N·m: 1e-3 is far above round-off.
         (&on - &reference).amax() > 1e-3,
         "the base task did nothing when enabled"
     );
     with.set_enabled(base, true).unwrap();
     let again = with.compute(&q, &v).unwrap().tau.clone();
+    // Re-enabled: the same solve as before, round-off.
     assert!((&again - &on).amax() < 1e-9 * on.amax().max(1.0));
     // A disabled task's force objective is dropped too.
     let lh = with.task("l_hand").unwrap();
@@ -429,5 +459,6 @@ fn a_disabled_task_is_as_if_it_were_not_there() {
     let no_hand = with.compute(&q, &v).unwrap().tau.clone();
     with.set_force(lh, &[0.0, 0.0, 0.0, 0.0, 5.0, 5.0]).unwrap();
     let no_hand2 = with.compute(&q, &v).unwrap().tau.clone();
+    // A disabled task's force objective is ignored: only round-off could differ.
     assert!((&no_hand - &no_hand2).amax() < 1e-12);
 }

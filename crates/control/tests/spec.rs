@@ -63,6 +63,7 @@ fn panda_spec_builds_and_meets_its_top_task() {
         &pl,
         ReferenceFrame::LocalWorldAligned,
     );
+    // Through ABA: round-off (~1e-12); 1e-9 leaves margin.
     assert!((xdd - Vector6::from_column_slice(&target)).amax() < 1e-9);
 }
 

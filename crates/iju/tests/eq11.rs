@@ -37,6 +37,10 @@ fn step_in_external_torque_gives_the_eq11_acceleration() {
         let t_since = (k as f64 - k0 as f64) * p.dt;
         if t_since >= 10.0 / p.observer_cutoff {
             let jump = step / p.inertia;
+            // 1 % of the step's acceleration: ten observer time constants after the step its
+            // residual is e^-10 of it; what is left, the estimate's one-period lag and the
+            // encoder's quantization of q̇, stays well below 1 %, while a unit without the observer
+            // is off by the hidden joint's 10 % inertia error.
             assert!(
                 (accel - predicted).abs() < 0.01 * jump,
                 "at {t_since} s after the step: q̈ = {accel}, eq. 11 gives {predicted}"
@@ -84,6 +88,9 @@ fn free_motion_follows_the_analytic_solution_only_with_the_observer() {
     let with = rms_error(Mode::Iju);
     let without = rms_error(Mode::ObserverOff);
     let plain = rms_error(Mode::FeedForward);
+    // 1 % with the observer (what it leaves: lag and quantization, as above) against > 20 % without
+    // it (the hidden joint is 10 % heavier and has friction the unit does not model): the bounds
+    // separate the two by a factor 20.
     assert!(
         with < 0.01,
         "relative RMS angle error with the observer: {with}"

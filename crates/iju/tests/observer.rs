@@ -51,6 +51,8 @@ fn constant_disturbance_estimate_has_time_constant_one_over_g() {
         // The disturbance acts from t = 0; the first period's mean velocity sees half of it, so
         // the discrete response is the continuous one delayed by half a period.
         let t63 = crossing(&err, (-1.0f64).exp());
+        // A quarter period: the crossing is found by linear interpolation between periods, and the
+        // half-period delay is exact.
         assert!(
             (t63 - (1.0 / G + 0.5 * DT)).abs() < 0.25 * DT,
             "63 % point at {t63} s, expected 1/g + dt/2 = {} s",
@@ -58,12 +60,15 @@ fn constant_disturbance_estimate_has_time_constant_one_over_g() {
         );
         // First order: the error decays by exactly exp(-g dt) per period after the first.
         for k in 3..40 {
+            // The decay is geometric in exact arithmetic; the ratio of two small errors loses a few
+            // digits: 1e-9.
             let ratio = err[k + 1] / err[k];
             assert!(
                 (ratio - (-G * DT).exp()).abs() < 1e-9,
                 "decay ratio {ratio} at period {k}"
             );
         }
+        // After 400 periods the exact exponential decay has converged to round-off.
         assert!(
             (est[399] - d).abs() < 1e-9 * d,
             "final estimate {}",
@@ -105,6 +110,7 @@ fn closed_loop_estimate_converges_to_injected_disturbance() {
         (t63 - (1.0 / G + 0.5 * DT)).abs() < 0.25 * DT,
         "63 % point {t63} s"
     );
+    // In closed loop the encoder's quantization enters the estimate: 0.1 % of d bounds it.
     assert!((est.last().unwrap() - d).abs() < 1e-3 * d);
     assert_eq!(iju.mode(), Mode::Iju);
 }

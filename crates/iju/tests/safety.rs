@@ -134,6 +134,9 @@ fn velocity_limit_brakes_and_holds_the_joint_at_the_limit() {
         }
     }
     assert!(limited > 1000);
+    // 3 % of the limit: the limiter caps q̈ at 100/s · (v_lim − q̇), a 10 ms first-order approach
+    // without overshoot in eq. 11; 3 % covers the observer's lag behind it, while without the
+    // limit the joint would settle at 20 rad/s, 235 % of it.
     assert!(vmax < 1.03 * p.velocity_limit, "peak velocity {vmax}");
     assert!(
         (joint.v - p.velocity_limit).abs() < 0.03 * p.velocity_limit,
@@ -163,12 +166,14 @@ fn nan_torque_reading_latches_damping_safe_state_until_reset() {
         "damping opposes the motion: {}",
         out.torque
     );
+    // The safe torque is −d q̇ from the same two numbers: a rounding at most.
     assert!((out.torque + p.safe_damping * out.qd).abs() < 1e-12);
     // Latched: good readings do not clear it.
     for _ in 0..10 {
         counts += per_period;
         let out = iju.step(&input(0.2, counts, 0.0));
         assert_eq!(out.fault, Some(Fault::TorqueSensorNotFinite));
+        // As above.
         assert!((out.torque + p.safe_damping * out.qd).abs() < 1e-12);
     }
     iju.reset();

@@ -187,6 +187,7 @@ fn two_link_arm_matches_its_closed_form_with_armature_viscosity_and_a_tip_force(
         forward_kinematics(&model, &mut data, &q);
         update_frame_placements(&model, &mut data);
         let p = data.o_m_f[model.frame_id("tip").unwrap()].trans;
+        // Two compositions of the same placements: round-off only.
         assert!((p - tip).amax() < 1e-14, "tip {p} vs {tip}");
 
         let h = crba(&model, &mut data, &q).clone();
@@ -225,6 +226,7 @@ fn two_link_arm_matches_its_closed_form_with_armature_viscosity_and_a_tip_force(
         );
         let qdd0 = aba(&model, &mut data, &q, &v, &tau, None).clone();
         let want0 = m.try_inverse().unwrap() * (Vector2::from(tau) - c - g - visc);
+        // As above: closed form vs ABA, round-off only.
         assert!((qdd0[0] - want0[0]).abs() < 1e-10 && (qdd0[1] - want0[1]).abs() < 1e-10);
     }
 }
@@ -299,6 +301,7 @@ fn power_balance_with_armature_viscosity_and_external_forces() {
                     .sum();
                 kinetic_energy(&model, data) + potential_energy(&model, data) + arm
             };
+            // Step 1e-5: truncation eps² · E''' ≈ 1e-9, round-off 1e-16 · E / eps ≈ 1e-10.
             let eps = 1e-5;
             let rate = (energy(&mut data, eps) - energy(&mut data, -eps)) / (2.0 * eps);
             let p_plus = points_at(&model, &step(&model, &q, &v, eps), &forces);
@@ -319,7 +322,8 @@ fn power_balance_with_armature_viscosity_and_external_forces() {
                 (rate - power).abs() < 1e-7 * scale,
                 "root {root:?} seed {seed}: dE/dt {rate} vs power {power} (joints {joints}, external {ext})"
             );
-            // The terms are not negligible (else the balance would test nothing).
+            // The terms are not negligible (else the balance would test nothing): each is far
+            // above the balance's 1e-7 tolerance (powers in W).
             let visc: f64 = (0..model.nv).map(|k| model.damping[k] * v[k] * v[k]).sum();
             let arm_rate: f64 = (0..model.nv)
                 .map(|k| model.armature[k] * v[k] * qdd[k])
@@ -350,6 +354,7 @@ fn free_tree_momentum_rate_is_the_external_wrench() {
             let vs: Vec<f64> = (0..model.nv).map(|k| v[k] + s * qdd[k]).collect();
             centroidal_momentum(&model, data, &qs, &vs).to_vector()
         };
+        // Step as in the power balance.
         let eps = 1e-5;
         let rate = (h_at(&mut data, eps) - h_at(&mut data, -eps)) / (2.0 * eps);
         let mass = model.moving_mass();
@@ -375,6 +380,7 @@ fn free_tree_momentum_rate_is_the_external_wrench() {
         );
         // The joint torques, armature and viscosity really act (q̈ differs without them).
         let qdd0 = aba(&model, &mut data, &q, &v, &vec![0.0; model.nv], Some(&fext)).clone();
+        // Torques O(10) N·m on inertias O(1) change q̈ by O(1..10): 1e-2 is far above round-off.
         assert!((&qdd - &qdd0).amax() > 1e-2);
     }
 }

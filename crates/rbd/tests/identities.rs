@@ -19,6 +19,8 @@ fn aba_inverts_rnea_and_back() {
                 let fext = random_forces(&model, &mut rng);
                 let t = rnea_with_forces(&model, &mut data, &q, &v, &a, &fext).clone();
                 let back = aba(&model, &mut data, &q, &v, t.as_slice(), Some(&fext)).clone();
+                // Two O(n) recursions on ~10 bodies with O(1..10) inputs agree to round-off
+                // (~1e-13): 1e-10.
                 assert!(
                     max_abs(back.as_slice(), &a) < 1e-10,
                     "ABA(RNEA(a)) != a: {}",
@@ -26,6 +28,7 @@ fn aba_inverts_rnea_and_back() {
                 );
                 let qdd = aba(&model, &mut data, &q, &v, &tau, None).clone();
                 let t2 = rnea(&model, &mut data, &q, &v, qdd.as_slice()).clone();
+                // As above.
                 assert!(
                     max_abs(t2.as_slice(), &tau) < 1e-10,
                     "RNEA(ABA(tau)) != tau"
@@ -43,6 +46,7 @@ fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {
         let mut rng = Rng::new(3);
         let (q, v, _, _) = random_state(&model, &mut rng);
         let h = crba(&model, &mut data, &q).clone();
+        // Symmetric by construction up to summation order: a few ulps of O(1) entries.
         assert!((&h - h.transpose()).abs().max() < 1e-14);
         assert!(h.clone().cholesky().is_some(), "H not positive definite");
         // Column k of H is RNEA(q, v, e_k) − RNEA(q, v, 0): linear in a.
@@ -53,6 +57,8 @@ fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {
             e[k] = 1.0;
             let t = rnea(&model, &mut data, &q, &v, &e).clone();
             let col = t - &b;
+            // A difference of two RNEA passes (torques O(10)): round-off ~1e-14 per entry, 1e-11
+            // bounds it.
             assert!((col - h.column(k)).abs().max() < 1e-11, "column {k}");
         }
         // b = nonlinear effects, g = gravity.
@@ -60,6 +66,7 @@ fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {
         assert!((nle - &b).abs().max() < 1e-12);
         let g = gravity(&model, &mut data, &q).clone();
         let g2 = rnea(&model, &mut data, &q, &zero, &zero).clone();
+        // The same pass, another entry point: round-off only (entries O(10)).
         assert!((g - g2).abs().max() < 1e-12);
     }
 }
@@ -78,6 +85,7 @@ fn frame_jacobians_match_finite_differences_through_integrate() {
         let mut data = Data::new(&model);
         let mut rng = Rng::new(5);
         let (q, _, _, _) = random_state(&model, &mut rng);
+        // Central differences: truncation ~eps² ≈ 1e-12, round-off ~1e-16 / eps ≈ 1e-10.
         let eps = 1e-6;
         for frame in 0..model.frames.len() {
             compute_joint_jacobians(&model, &mut data, &q);
@@ -108,6 +116,8 @@ fn frame_jacobians_match_finite_differences_through_integrate() {
                     dr[(1, 0)] - dr[(0, 1)],
                 ) / (4.0 * eps);
                 let col = j.column(k);
+                // Central differences (eps = 1e-6, positions O(1)): error ~1e-10; 1e-7 is far below
+                // a wrong column (O(0.1)).
                 assert!(
                     (Vector3::new(col[3], col[4], col[5]) - dp).norm() < 1e-7,
                     "frame {frame} dof {k} linear"
@@ -120,6 +130,7 @@ fn frame_jacobians_match_finite_differences_through_integrate() {
                 let wl = m0.rot.transpose() * Vector3::new(col[0], col[1], col[2]);
                 let vl = m0.rot.transpose() * Vector3::new(col[3], col[4], col[5]);
                 let cl = jl.column(k);
+                // A rotation of the same numbers: round-off only.
                 assert!((Vector3::new(cl[0], cl[1], cl[2]) - wl).norm() < 1e-12);
                 assert!((Vector3::new(cl[3], cl[4], cl[5]) - vl).norm() < 1e-12);
                 // World = velocity of the point at the world origin.
@@ -140,6 +151,7 @@ fn bias_acceleration_matches_finite_differences() {
         let mut rng = Rng::new(11);
         let (q, v, _, _) = random_state(&model, &mut rng);
         let zero = vec![0.0; model.nv];
+        // Central differences: truncation ~eps² ≈ 1e-12, round-off ~1e-16 / eps ≈ 1e-10.
         let eps = 1e-6;
         let jv = |data: &mut Data, q: &[f64], frame: usize| {
             compute_joint_jacobians(&model, data, q);
@@ -165,6 +177,8 @@ fn bias_acceleration_matches_finite_differences() {
             let plus = jv(&mut data, &step(&model, &q, &v, eps), frame);
             let minus = jv(&mut data, &step(&model, &q, &v, -eps), frame);
             let fd = (plus - minus) / (2.0 * eps);
+            // Central differences of J q̇ (O(1..10)): round-off ~1e-16 · 10 / eps ≈ 1e-9; 1e-6
+            // bounds it.
             assert!(
                 (fd - bias.to_vector()).norm() < 1e-6,
                 "frame {frame}: {} vs {:?}",
@@ -195,6 +209,8 @@ fn power_balance_kinetic_energy_rate_is_v_dot_tau_minus_g() {
             kinetic_energy(&model, data)
         };
         let rate = (ke(&mut data, eps) - ke(&mut data, -eps)) / (2.0 * eps);
+        // Central differences of ½ vᵀHv (O(10) J): round-off ~1e-16 · 10 / eps ≈ 1e-9, plus eps²
+        // truncation.
         assert!(
             (rate - power).abs() < 1e-6 * (1.0 + power.abs()),
             "dKE/dt {rate} vs power {power}"
@@ -203,6 +219,7 @@ fn power_balance_kinetic_energy_rate_is_v_dot_tau_minus_g() {
         let h = crba(&model, &mut data, &q).clone();
         forward_kinematics_velocity(&model, &mut data, &q, &v);
         let vv = nalgebra::DVector::from_column_slice(&v);
+        // The same quadratic form summed two ways: round-off only.
         assert!((kinetic_energy(&model, &data) - 0.5 * vv.dot(&(&h * &vv))).abs() < 1e-12);
     }
 }
@@ -261,10 +278,12 @@ fn centroidal_quantities_are_consistent() {
         let ag = centroidal_momentum_matrix(&model, &mut data, &q).clone();
         let vv = nalgebra::DVector::from_column_slice(&v);
         let h = centroidal_momentum(&model, &mut data, &q, &v);
+        // A_G v and h_G are the same sums in another order: round-off only.
         assert!((&ag * &vv - h.to_vector()).norm() < 1e-12);
         // Linear momentum = M · J_com v.
         let jc = jacobian_center_of_mass(&model, &mut data, &q).clone();
         let lin = (&jc * &vv) * data.mass;
+        // As above: the same sums in another order.
         assert!((lin - h.lin).norm() < 1e-12);
         // Centre-of-mass Jacobian against finite differences.
         let eps = 1e-6;
@@ -273,6 +292,7 @@ fn centroidal_quantities_are_consistent() {
             e[k] = 1.0;
             let cp = center_of_mass(&model, &mut data, &step(&model, &q, &e, eps));
             let cm = center_of_mass(&model, &mut data, &step(&model, &q, &e, -eps));
+            // Central differences of positions O(1): round-off ~1e-16 / eps ≈ 1e-10.
             assert!(((cp - cm) / (2.0 * eps) - jc.column(k)).norm() < 1e-8);
         }
         // Bias: d/dt h_G along q ⊕ t v with q̈ = 0.
@@ -281,6 +301,7 @@ fn centroidal_quantities_are_consistent() {
         let hp = centroidal_momentum(&model, &mut data, &step(&model, &q, &v, eps), &v);
         let hm = centroidal_momentum(&model, &mut data, &step(&model, &q, &v, -eps), &v);
         let fd = (hp.to_vector() - hm.to_vector()) / (2.0 * eps);
+        // Central differences of momenta O(10): round-off ~1e-9 (see the bias test above).
         assert!((fd - bias.to_vector()).norm() < 1e-6, "{fd} vs {bias:?}");
     }
 }
@@ -328,15 +349,18 @@ fn operational_space_matches_dense_inverse() {
         os.compute_bias(&model, &data, &jac, &f, &jdqd);
         let hinv = h.clone().try_inverse().unwrap();
         let dense = &jac * &hinv * jac.transpose();
+        // Recursion vs dense J H⁻¹ Jᵀ: round-off times H's condition number (~1e3 on random trees).
         assert!((&os.lambda_inv - &dense).abs().max() < 1e-9 * (1.0 + dense.abs().max()));
         // c = J q̈_free + J̇q̇ with q̈_free from ABA.
         let qdd = aba(&model, &mut data, &q, &v, &tau, None).clone();
         let c = &jac * qdd + nalgebra::DVector::from_column_slice(&jdqd);
+        // As Λ⁻¹ above: round-off of H's factorization times its condition number.
         assert!((&os.bias - c).abs().max() < 1e-9);
         // Solving H through the factorization.
         let mut x = tau.clone();
         solve_mass_matrix(&model, &data, &mut x);
         let hx = &h * nalgebra::DVector::from_column_slice(&x);
+        // H's sparse factorization and its product: round-off (~1e-13) on O(10) torques.
         assert!(max_abs(hx.as_slice(), &tau) < 1e-10);
     }
 }
@@ -355,6 +379,7 @@ fn wheel_equivalent_joint_has_the_motion_subspace_of_eq_8() {
     let mut s0 = Matrix6xX::zeros(model.nv);
     s0[(2, 0)] = 1.0;
     s0[(3, 1)] = 1.0;
+    // Exact zeros and ones, up to the base's rotation by its own angle: a rounding.
     assert!((jl - s0).abs().max() < 1e-14);
     // World-aligned: forward velocity along the heading θ.
     let mut jw = Matrix6xX::zeros(model.nv);
@@ -366,6 +391,7 @@ fn wheel_equivalent_joint_has_the_motion_subspace_of_eq_8() {
         &mut jw,
     );
     let th = q[2];
+    // cos and sin of the joint angle, copied into J: one rounding at most.
     assert!((jw[(3, 1)] - th.cos()).abs() < 1e-14 && (jw[(4, 1)] - th.sin()).abs() < 1e-14);
     assert!(jw[(2, 0)] == 1.0);
 }
@@ -413,6 +439,7 @@ fn a_model_extended_with_a_free_object_keeps_both_dynamics() {
     let (q, v, a, _) = random_state(&m, &mut rng);
     let tau = rnea(&m, &mut data, &q, &v, &a).clone();
     let back = aba(&m, &mut data, &q, &v, tau.as_slice(), None).clone();
+    // ABA(RNEA(a)) on 21 DOF: round-off ~1e-13, as on the random trees.
     assert!(max_abs(back.as_slice(), &a) < 1e-10);
     let h = crba(&m, &mut data, &q).clone();
     for r in 0..nv0 {

@@ -62,6 +62,7 @@ fn check(fixture: &str) {
     )
     .unwrap();
     let g = arr(&fx["gravity"]);
+    // The same constant (−9.81) written twice: exact.
     assert!((model.gravity - nalgebra::Vector3::new(g[0], g[1], g[2])).norm() < 1e-15);
     assert_eq!(model.nv, fx["nv"].as_u64().unwrap() as usize);
     // Index maps: the fixture's q/v index → ours.

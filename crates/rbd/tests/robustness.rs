@@ -75,6 +75,7 @@ fn a_massless_leaf_is_named_not_nan() {
         assert!(e.to_string().contains("joint 'wrist'"), "{e}");
         // The mass matrix agrees that the wrist's row is empty: H is singular.
         let h = crba(&m, &mut d, &q).clone();
+        // A massless wrist: the entry is a sum of exact zeros.
         assert!(h[(1, 1)].abs() < 1e-15, "{h}");
     }
 }
@@ -89,6 +90,7 @@ fn armature_or_an_off_axis_mass_makes_the_same_leaf_regular() {
     let mut d = Data::new(&m);
     let qdd = aba_checked(&m, &mut d, &q, &v, &tau, None).unwrap().clone();
     let want = forward_by_crba(&m, &q, &v, &tau);
+    // Two exact methods on a 2-DOF arm: round-off only (~1e-14).
     assert!((qdd - &want).norm() < 1e-10, "{want}");
     // A point mass off the wrist axis: a real moment of inertia about it.
     let m = arm(
@@ -98,6 +100,8 @@ fn armature_or_an_off_axis_mass_makes_the_same_leaf_regular() {
     let mut d = Data::new(&m);
     let qdd = aba_checked(&m, &mut d, &q, &v, &tau, None).unwrap().clone();
     let want = forward_by_crba(&m, &q, &v, &tau);
+    // A point mass, no rotational inertia: D = m r² = 5e-3 is small, so ABA's round-off grows
+    // by 1/D; 1e-9 relative still bounds it with margin.
     assert!(
         (&qdd - &want).norm() < 1e-9 * (1.0 + want.norm()),
         "{qdd} vs {want}"
@@ -218,6 +222,7 @@ fn a_free_joint_quaternion_must_be_unit() {
             StateError::Quaternion { joint, index, norm } => {
                 assert_eq!((joint.as_str(), *index), ("root_joint", 3));
                 if let Some(n) = norm_is {
+                    // The reported norm is the one computed from the same four numbers: a few ulps.
                     assert!((norm - n).abs() <= 1e-12 * n.max(1.0), "{norm} vs {n}");
                 }
             }

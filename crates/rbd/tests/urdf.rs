@@ -36,6 +36,7 @@ fn a_small_arm_loads_with_meshes_that_do_not_exist() {
     // The fixed child is a frame on l1's body, 0.3 m up.
     let tool = m.frame_id("tool").unwrap();
     assert_eq!(m.frames[tool].body, 1);
+    // Decimal values from the URDF, parsed and added once: a rounding.
     assert!((m.frames[tool].placement.trans.z - 0.3).abs() < 1e-15);
     assert!((m.total_mass() - 1.5).abs() < 1e-15);
 }
@@ -289,10 +290,13 @@ fn inertia_repair_makes_the_nearest_consistent_inertia_and_says_so() {
     let r = &um.inertia_repairs[0];
     assert_eq!(r.link, "base");
     for (a, b) in r.before.iter().zip([-0.002, 0.01, 0.02]) {
+        // The principal moments of a 2x2 block, exact in decimal: an eigen solver's round-off
+        // (~1e-17).
         assert!((a - b).abs() < 1e-12, "{:?}", r.before);
     }
     // The result is physically consistent...
     let [a, b, c] = r.after;
+    // The triangle inequalities, up to one rounding of the sum.
     assert!(
         a >= 0.0 && a + b >= c - 1e-15 && a + c >= b && b + c >= a,
         "{:?}",
@@ -312,6 +316,8 @@ fn inertia_repair_makes_the_nearest_consistent_inertia_and_says_so() {
             for k in 0..=steps {
                 let m = [i, j, k].map(|s| 0.03 * s as f64 / steps as f64);
                 if is_physically_consistent(&m) {
+                    // The repair is a minimizer: nothing on the grid is nearer by more than
+                    // round-off.
                     assert!(dist(m) >= d - 1e-12, "{m:?} is nearer than {:?}", r.after);
                 }
             }
@@ -325,6 +331,8 @@ fn inertia_repair_makes_the_nearest_consistent_inertia_and_says_so() {
     }
     for k in 0..3 {
         let cos = axes.column(k).dot(&r.axes.column(k)).abs();
+        // Only the moments were repaired: axes unchanged to the eigen solver's round-off (cos²
+        // error ~1e-16).
         assert!((cos - 1.0).abs() < 1e-9, "axis {k} moved");
     }
     let text = r.to_string();
@@ -352,6 +360,7 @@ fn nearest_consistent_moments_is_a_projection() {
         assert!(is_physically_consistent(&p), "{l:?} -> {p:?}");
         let p2 = nearest_consistent_moments(&p);
         for k in 0..3 {
+            // A projection is idempotent: a consistent input comes back to round-off.
             assert!((p[k] - p2[k]).abs() < 1e-12);
         }
         // The residual is normal to the cone: no random consistent point is nearer.
@@ -363,6 +372,7 @@ fn nearest_consistent_moments_is_a_projection() {
                 rng.uniform(0.0, 1.0),
             ];
             let m = [s[1] + s[2], s[0] + s[2], s[0] + s[1]];
+            // The projection is the nearest consistent point: no sample nearer beyond round-off.
             assert!(d(&m) >= d(&p) - 1e-12, "{m:?} nearer {l:?} than {p:?}");
         }
     }

@@ -63,8 +63,10 @@ fn diagonal_problem_is_clipped_per_axis() {
     );
     assert_eq!(f[0], 2.0);
     assert_eq!(f[1], -2.0);
+    // A 3x3 problem with small-integer data: the answer is exact up to a rounding or two.
     assert!((f[2] - 1.0).abs() < 1e-15);
-    // w = A f + c − ẍ: short of the target on the saturated axes, in the right direction.
+    // w = A f + c − ẍ: short of the target on the saturated axes, in the right direction; all
+    // small-integer data, so each is exact up to a rounding or two.
     assert!((w[0] - (4.0 + 1.0 - 7.0)).abs() < 1e-15); // −2 < 0 at the upper bound
     assert!((w[1] - (-1.0 + 3.0)).abs() < 1e-15); // 2 > 0 at the lower bound
     assert!(w[2].abs() < 1e-15);
@@ -85,6 +87,7 @@ fn coupled_problem_with_one_binding_bound() {
     assert_eq!(status, LcpStatus::Solved);
     assert_eq!(iterations, 2, "all free first, then f0 at its bound");
     assert_eq!(active, [ActiveBound::Upper, ActiveBound::Free]);
+    // Small-integer data as above: a rounding or two.
     assert!((f[0] - 1.0).abs() < 1e-15 && (f[1] + 0.5).abs() < 1e-15);
     assert!((w[0] + 1.5).abs() < 1e-15 && w[1].abs() < 1e-15);
 }
@@ -105,7 +108,9 @@ fn unconstrained_equals_the_linear_solve() {
         assert!(sol.active.iter().all(|s| *s == ActiveBound::Free));
         let expected = a.clone().cholesky().expect("SPD").solve(&(&xdd - &c));
         let err = (sol.f - &expected).amax() / (1.0 + expected.amax());
+        // Both are one Cholesky solve of a well-conditioned SPD matrix: round-off (~1e-14) only.
         assert!(err < 1e-12, "trial {trial}: relative error {err}");
+        // w is A f + c − ẍ at the solution: the same round-off as f.
         assert!(sol.w.amax() < 1e-12 * (1.0 + expected.amax()));
     }
 }
@@ -149,12 +154,16 @@ fn random_spd_problems_satisfy_complementarity_and_match_clarabel() {
         let (status, _, f, w, active) = run(&mut lcp, &a, &c, &xdd, &lower, &upper);
         assert_eq!(status, LcpStatus::Solved, "trial {trial}");
         let b = &c - &xdd;
+        // Complementarity to 1e-9 of the problem's scale: the pivoting solver's round-off on random
+        // SPD matrices of condition up to ~1e4 is ~1e-12.
         check_lcp(&a, &b, &lower, &upper, &f, &w, 0.0, 1e-9)
             .unwrap_or_else(|e| panic!("trial {trial}: {e}"));
         bound_hits += active.iter().filter(|s| **s != ActiveBound::Free).count();
         if trial % 3 == 0 {
             let reference = clarabel_box(&a, &b, &lower, &upper);
             let err = (&f - &reference.x).amax() / (1.0 + f.amax());
+            // Clarabel (an interior point method, stopped at 1e-11 gaps) is good to ~1e-9; 1e-6
+            // leaves room for its ill-conditioned trials.
             assert!(err < 1e-6, "trial {trial}: differs from Clarabel by {err}");
         }
     }
@@ -198,14 +207,18 @@ fn random_psd_problems_satisfy_complementarity_and_match_clarabel() {
         }
         if delta > 0.0 {
             regularized += 1;
+            // The regularization is exactly 1e-9 times the largest diagonal entry: one product's
+            // rounding (1e-24 on entries O(1e-15..1e-14)).
             assert!((delta - 1e-9 * a.diagonal().max()).abs() < 1e-24);
         }
+        // As above, for the regularized problem (A + δI).
         check_lcp(&a, &b, &lower, &upper, &f, &w, delta, 1e-9)
             .unwrap_or_else(|e| panic!("trial {trial} ({status:?}): {e}"));
         if trial % 3 == 0 {
             let reference = clarabel_box(&a, &b, &lower, &upper);
             let objective = 0.5 * f.dot(&(&a * &f)) + b.dot(&f);
             let gap = (objective - reference.objective) / (1.0 + reference.objective.abs());
+            // Against Clarabel's objective, as above: 1e-6 relative.
             assert!(
                 gap < 1e-6,
                 "trial {trial}: objective above Clarabel's by {gap}"
@@ -251,6 +264,7 @@ fn warm_start_gives_the_same_answer_with_fewer_iterations() {
     let (s1, it_again, f_again, _, _) = run(&mut warm, &a, &c, &xdd, &lower, &upper);
     assert_eq!(s1, LcpStatus::Solved);
     assert_eq!(it_again, 1);
+    // The warm start repeats the same final factorization: a rounding or two.
     assert!((&f_first - &f_again).amax() < 1e-14);
 
     // After a reset the first solve is cold again.
@@ -267,6 +281,8 @@ fn warm_start_gives_the_same_answer_with_fewer_iterations() {
         let (sc, ic, fc, _, _) = run(&mut cold, &a, &c, &xdd, &lower, &upper);
         assert_eq!(sw, LcpStatus::Solved);
         assert_eq!(sc, LcpStatus::Solved);
+        // Warm and cold reach the same active set, then solve the same system: round-off (~1e-14)
+        // only.
         assert!((&fw - &fc).amax() < 1e-12, "step {step}");
         total_warm += iw;
         total_cold += ic;
@@ -290,6 +306,7 @@ fn size_change_between_calls_is_handled() {
         let (lower, upper) = random_bounds(&mut rng, n);
         let (status, _, f, w, _) = run(&mut lcp, &a, &c, &xdd, &lower, &upper);
         assert_eq!(status, LcpStatus::Solved);
+        // As above.
         check_lcp(&a, &(&c - &xdd), &lower, &upper, &f, &w, 0.0, 1e-9).expect("eq. 2");
     }
 }
@@ -324,6 +341,7 @@ fn redundant_tasks_share_the_force_under_regularization() {
     let mut lcp = BoxLcp::new(2);
     let sol = lcp.solve(&LcpProblem::new(&a, &c, &xdd)).expect("valid");
     assert_eq!(sol.status, LcpStatus::SolvedRegularized { delta: 1e-9 });
+    // Regularized by δ = 1e-9: the answer moves by O(δ) from the least-norm one, (0.5, 0.5).
     assert!((sol.f[0] - 0.5).abs() < 1e-8 && (sol.f[1] - 0.5).abs() < 1e-8);
     // The target is met up to the regularization: w = −δ f.
     assert!(sol.w.amax() < 1e-9);
@@ -344,7 +362,10 @@ fn conflicting_tasks_without_bounds_give_the_least_squares_compromise() {
         panic!("expected a regularized status, got {:?}", sol.status);
     };
     assert!(sol.f.iter().all(|v| v.is_finite()));
+    // f = ±1/δ exactly, computed through a matrix of condition ~1/δ = 1e9: round-off 1e-16 · 1e9 ≈
+    // 1e-7 relative, bounded by 1e-6.
     assert!((sol.f[0] * delta - 1.0).abs() < 1e-6 && (sol.f[1] * delta + 1.0).abs() < 1e-6);
+    // As f above: round-off through a condition number 1/δ.
     assert!((sol.w[0] + 1.0).abs() < 1e-6 && (sol.w[1] - 1.0).abs() < 1e-6);
 }
 
@@ -362,6 +383,7 @@ fn fixed_variables_stay_put() {
     assert_eq!(status, LcpStatus::Solved);
     assert_eq!(active, [ActiveBound::Fixed, ActiveBound::Free]);
     assert_eq!(f[0], 0.5);
+    // Small-integer data: a rounding or two.
     assert!((f[1] + 0.25).abs() < 1e-15 && w[1].abs() < 1e-15);
     assert!((w[0] - (1.0 - 0.25 - 3.0)).abs() < 1e-15);
 }
@@ -412,6 +434,7 @@ fn iteration_limit_is_reported_with_a_safe_answer() {
         .iter()
         .zip(lower.iter().zip(upper.iter()))
         .all(|(f, (l, u))| l <= f && f <= u));
+    // w as reported vs recomputed from the same products: round-off only.
     assert!(((&a * &f + &c - &xdd) - w).amax() < 1e-14);
 }
 
@@ -587,6 +610,7 @@ fn views_into_larger_buffers_are_accepted() {
         .cholesky()
         .expect("SPD")
         .solve(&(buffer_x.rows(0, n) - buffer_c.rows(0, n)));
+    // Both are one Cholesky solve of the same SPD matrix: round-off only.
     assert!((sol.f - expected).amax() < 1e-12);
 }
 

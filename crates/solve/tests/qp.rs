@@ -67,6 +67,7 @@ fn unconstrained_minimum_solves_the_linear_system() {
     assert_eq!(sol.status, QpStatus::Solved);
     // G⁻¹ = [[3, −1], [−1, 4]] / 11, so x = −(1, 7)/11.
     assert!((sol.x[0] + 1.0 / 11.0).abs() < 1e-15 && (sol.x[1] + 7.0 / 11.0).abs() < 1e-15);
+    // Small-integer data: a rounding or two.
     assert!((sol.objective - 0.5 * (-1.0 - 14.0) / 11.0).abs() < 1e-15);
     assert_eq!(sol.iterations, 0);
 }
@@ -82,6 +83,7 @@ fn equality_constrained_projection() {
     let mut qp = DenseQp::new(2, 1, 0);
     let ans = run(&mut qp, &g, &a, &c_eq, &d_eq, &c_in, &d_in);
     assert_eq!(ans.status, QpStatus::Solved);
+    // Small-integer data, answers exact in binary: a rounding or two.
     assert!((ans.x[0] - 0.5).abs() < 1e-15 && (ans.x[1] - 0.5).abs() < 1e-15);
     assert!((ans.lambda_eq[0] - 0.5).abs() < 1e-15);
 }
@@ -98,6 +100,7 @@ fn one_binding_inequality_among_two() {
     let mut qp = DenseQp::new(1, 0, 2);
     let ans = run(&mut qp, &g, &a, &c_eq, &d_eq, &c_in, &d_in);
     assert_eq!(ans.status, QpStatus::Solved);
+    // As above.
     assert!((ans.x[0] - 1.0).abs() < 1e-15);
     assert!((ans.lambda_in[0] - 2.0).abs() < 1e-15 && ans.lambda_in[1] == 0.0);
     assert_eq!(ans.active, [0]);
@@ -117,6 +120,7 @@ fn two_inequalities_one_active_at_the_end() {
     let mut qp = DenseQp::new(2, 0, 2);
     let ans = run(&mut qp, &g, &a, &c_eq, &d_eq, &c_in, &d_in);
     assert_eq!(ans.status, QpStatus::Solved);
+    // As above.
     assert!((ans.x[0] - 0.5).abs() < 1e-15 && (ans.x[1] - 0.5).abs() < 1e-15);
     assert_eq!(ans.active, [1]);
     assert!((ans.lambda_in[1] - 1.5).abs() < 1e-15 && ans.lambda_in[0] == 0.0);
@@ -194,8 +198,10 @@ fn redundant_consistent_equalities_are_solved() {
         &ans.lambda_eq,
         &ans.lambda_in,
     );
+    // KKT residuals of a well-conditioned problem solved by factorization: round-off (~1e-14).
     assert!(res.iter().all(|r| *r < 1e-12), "KKT residuals {res:?}");
     let reference = clarabel_qp(&g, &a, &c_eq, &d_eq, &c_in, &d_in);
+    // Clarabel (stopped at 1e-11 gaps) is good to ~1e-9 here; 1e-7 bounds it.
     assert!((&ans.x - &reference.x).amax() < 1e-7);
 }
 
@@ -264,6 +270,8 @@ fn random_feasible_problems_match_clarabel_and_satisfy_kkt() {
             &ans.lambda_eq,
             &ans.lambda_in,
         );
+        // Random problems (n up to ~20, G's condition up to ~1e4): residuals ~1e-16 · cond · scale
+        // ≈ 1e-11; 1e-9 bounds them.
         assert!(
             res.iter().all(|r| *r < 1e-9),
             "trial {trial}: KKT residuals {res:?}"
@@ -283,7 +291,9 @@ fn random_feasible_problems_match_clarabel_and_satisfy_kkt() {
         let scale = 1.0 + reference.x.amax();
         let dx = (&ans.x - &reference.x).amax() / scale;
         let dobj = (ans.objective - reference.objective).abs() / (1.0 + reference.objective.abs());
+        // Clarabel is good to ~1e-9; 1e-6 leaves room for its ill-conditioned trials.
         assert!(dx < 1e-6, "trial {trial}: x differs from Clarabel by {dx}");
+        // Clarabel's objective is good to ~1e-9 relative: 1e-6 leaves room.
         assert!(dobj < 1e-6, "trial {trial}: objective differs by {dobj}");
     }
     assert!(active_rows > 500, "rows must bind often: {active_rows}");
@@ -366,11 +376,16 @@ fn semidefinite_hessian_is_regularized_and_reported() {
         let d_eq = &c_eq * &x0;
         let ans = run(&mut qp, &g, &a, &c_eq, &d_eq, &c_in, &d_in);
         assert_eq!(ans.status, QpStatus::Solved, "trial {trial}");
+        // The regularization is exactly 1e-9 times the largest diagonal entry: one product's
+        // rounding.
         assert!((ans.regularization - 1e-9 * g.diagonal().max()).abs() < 1e-24);
         let reference = clarabel_qp(&g, &a, &c_eq, &d_eq, &c_in, &d_in);
         let gap = (ans.objective - reference.objective) / (1.0 + reference.objective.abs());
+        // Regularized by 1e-9 of G's scale: the objective moves by O(1e-9) relative; Clarabel adds
+        // ~1e-9: 1e-6 bounds both.
         assert!(gap.abs() < 1e-6, "trial {trial}: objective gap {gap}");
         let feas = (&c_in * &ans.x - &d_in).min();
+        // Constraint residuals: round-off of the regularized KKT solve (~1e-12); 1e-9 bounds it.
         assert!(feas > -1e-9 && (&c_eq * &ans.x - &d_eq).amax() < 1e-9);
     }
 }
@@ -402,6 +417,8 @@ fn warm_start_gives_the_same_answer_with_fewer_iterations() {
         let c = run(&mut cold, &g, &a, &c_eq, &d_eq, &c_in, &d_in);
         assert_eq!(w.status, QpStatus::Solved, "step {step}");
         assert_eq!(c.status, QpStatus::Solved, "step {step}");
+        // Warm and cold reach the same active set, then the same KKT system; a different factor
+        // order gives round-off ~1e-12.
         assert!((&w.x - &c.x).amax() < 1e-9, "step {step}");
         assert_eq!(w.active, c.active, "step {step}");
         total_warm += w.iterations;
@@ -423,6 +440,7 @@ fn warm_start_gives_the_same_answer_with_fewer_iterations() {
     let w = run(&mut warm, &g2, &a2, &ce2, &de2, &ci2, &di2);
     let c = run(&mut cold, &g2, &a2, &ce2, &de2, &ci2, &di2);
     assert_eq!(w.iterations, c.iterations);
+    // The same path and iteration count: identical arithmetic up to a rounding or two.
     assert!((&w.x - &c.x).amax() < 1e-12);
 }
 

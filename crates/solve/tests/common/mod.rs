@@ -120,6 +120,9 @@ pub fn clarabel_qp(
     }
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
+        // Clarabel's stopping tolerances: tighter than its default 1e-8 so that the reference is
+        // good to ~1e-9, far below the 1e-6 the comparisons allow (an interior point method stops
+        // short of the exact optimum).
         .tol_gap_abs(1e-11)
         .tol_gap_rel(1e-11)
         .tol_feas(1e-11)
@@ -201,6 +204,8 @@ pub fn check_lcp(
                 f[i], lower[i], upper[i]
             ));
         }
+        // w as reported vs recomputed from A f + b: the same products, round-off only (relative to
+        // the data's scale).
         if (w[i] - w_true[i]).abs() > 1e-12 * scale {
             return Err(format!(
                 "reported w[{i}] = {} but A f + b = {}",
