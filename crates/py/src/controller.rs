@@ -311,12 +311,9 @@ impl Controller {
         v: Vector<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
         self.with(py, |c| {
-            with_slice(&q, |q| {
-                with_slice(&v, |v| {
-                    let out = c.compute(q, v).map_err(value_error)?;
-                    output_dict(py, out)
-                })
-            })
+            // The state is read in place while the cycle runs, then the dict is built.
+            with_slice(&q, |q| with_slice(&v, |v| c.compute(q, v).map(|_| ()))).map_err(value_error)?;
+            output_dict(py, c.output())
         })
     }
 

@@ -4,13 +4,35 @@ use std::fmt::Display;
 
 use gid_rbd::{Force, Se3};
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayMethods};
+use numpy::{npyffi, AllowTypeChange, PyArray1, PyArrayLike1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 /// A 1-D array argument: any sequence of numbers, converted to `float64` if it is not already.
-pub type Vector<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
+///
+/// An aligned, contiguous `float64` numpy array (the common case) is read in place: no copy, no
+/// allocation and none of `numpy`'s borrow bookkeeping (which allocates a map entry per array
+/// and call). Anything else (a list, another dtype, a strided view) is converted once.
+pub enum Vector<'py> {
+    /// A behaved `float64` array, read in place.
+    Array(Bound<'py, PyArray1<f64>>),
+    /// Anything else, converted by `numpy`.
+    Converted(PyArrayLike1<'py, f64, AllowTypeChange>),
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Vector<'py> {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if let Ok(a) = ob.cast::<PyArray1<f64>>() {
+            if behaved(&a, 0) {
+                return Ok(Vector::Array(a.to_owned()));
+            }
+        }
+        Ok(Vector::Converted(ob.extract()?))
+    }
+}
 
 /// `ValueError` with the error's message: bad input.
 pub fn value_error(e: impl Display) -> PyErr {
@@ -30,14 +52,30 @@ pub fn model_error(e: gid_rbd::ModelError) -> PyErr {
     }
 }
 
+/// Whether the array is contiguous, aligned and has all of `flags` (e.g. writeable): whether its
+/// data may be read (or written) as a slice.
+fn behaved(a: &Bound<'_, PyArray1<f64>>, flags: std::os::raw::c_int) -> bool {
+    // SAFETY: a live array object; only its flags field is read.
+    let f = unsafe { (*a.as_array_ptr()).flags };
+    let need = npyffi::NPY_ARRAY_ALIGNED | flags;
+    f & need == need && a.is_contiguous()
+}
+
 /// Runs `f` on the array's data, without a copy when it is contiguous.
 pub fn with_slice<R>(a: &Vector<'_>, f: impl FnOnce(&[f64]) -> R) -> R {
-    match a.as_slice() {
-        Ok(s) => f(s),
-        Err(_) => {
-            let v: Vec<f64> = a.as_array().iter().copied().collect();
-            f(&v)
-        }
+    match a {
+        // SAFETY: the array is aligned and contiguous (checked on extraction, and numpy never
+        // changes an existing array's layout); the GIL is held and `f` runs no Python code (no
+        // callers pass one that does), so nothing writes to the data while `f` reads it — the
+        // guarantee numpy's own C loops rely on.
+        Vector::Array(x) => f(unsafe { x.as_slice() }.unwrap_or(&[])),
+        Vector::Converted(x) => match x.as_slice() {
+            Ok(s) => f(s),
+            Err(_) => {
+                let v: Vec<f64> = x.as_array().iter().copied().collect();
+                f(&v)
+            }
+        },
     }
 }
 
@@ -56,6 +94,34 @@ pub fn to_array<const N: usize>(a: &Vector<'_>, what: &str) -> PyResult<[f64; N]
 /// A 1-D numpy array.
 pub fn array1<'py>(py: Python<'py>, x: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, x)
+}
+
+/// `x` as a new numpy array, or written into `out` (a writeable, aligned, contiguous `float64`
+/// array of `x.len()` entries), which is returned.
+pub fn output<'py>(
+    py: Python<'py>,
+    x: &[f64],
+    out: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let Some(out) = out else {
+        return Ok(array1(py, x));
+    };
+    let wrong = || {
+        value_error(format!(
+            "out must be a writeable contiguous float64 array of {} entries",
+            x.len()
+        ))
+    };
+    let a = out.cast_into::<PyArray1<f64>>().map_err(|_| wrong())?;
+    if !behaved(&a, npyffi::NPY_ARRAY_WRITEABLE) || a.len() != x.len() {
+        return Err(wrong());
+    }
+    // SAFETY: aligned, contiguous, writeable and `x.len()` long (checked above); the GIL is held,
+    // no Python code runs during the copy, and `x` is the model's own buffer, never numpy's.
+    unsafe { a.as_slice_mut() }
+        .map_err(|_| wrong())?
+        .copy_from_slice(x);
+    Ok(a)
 }
 
 /// A C-ordered 2-D numpy array from a (column-major) matrix.

@@ -11,7 +11,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 
 use crate::convert::{
-    array1, array2, model_error, pose, rows_array, value_error, with_slice, Vector,
+    array1, array2, model_error, output, pose, rows_array, value_error, with_slice, Vector,
 };
 
 /// A rigid-body model (from a URDF) with its own buffers: every call reuses them.
@@ -26,6 +26,7 @@ pub struct Model {
     data: Data,
     jac: Matrix6xX<f64>,
     qbuf: Vec<f64>,
+    vbuf: Vec<f64>,
     /// The moving mass as the centre-of-mass pass sums it (subtrees, leaves first).
     mass: f64,
 }
@@ -42,6 +43,7 @@ impl Model {
             data,
             jac: Matrix6xX::zeros(model.nv),
             qbuf: vec![0.0; model.nq],
+            vbuf: vec![0.0; model.nv],
             model,
         }
     }
@@ -54,15 +56,17 @@ impl Model {
         check_vector(what, x, self.model.nv).map_err(value_error)
     }
 
-    /// Runs `f` on a checked state `q` (nq), `v` and `x` (nv each; `x` is called `what`).
-    fn with_state<R>(
+    /// Runs `f` on a checked state `q` (nq), `v` and `x` (nv each; `x` is called `what`). `f`
+    /// computes into the model's buffers and makes no Python object: the inputs are read in place
+    /// while it runs (see [`with_slice`]).
+    fn with_state(
         &mut self,
         q: &Vector<'_>,
         v: &Vector<'_>,
         x: &Vector<'_>,
         what: &'static str,
-        f: impl FnOnce(&mut Self, &[f64], &[f64], &[f64]) -> PyResult<R>,
-    ) -> PyResult<R> {
+        f: impl FnOnce(&mut Self, &[f64], &[f64], &[f64]) -> PyResult<()>,
+    ) -> PyResult<()> {
         with_slice(q, |q| {
             with_slice(v, |v| {
                 with_slice(x, |x| {
@@ -72,6 +76,18 @@ impl Model {
                     f(self, q, v, x)
                 })
             })
+        })
+    }
+
+    /// Runs `f` on a checked configuration `q` (as [`Model::with_state`]).
+    fn with_q(
+        &mut self,
+        q: &Vector<'_>,
+        f: impl FnOnce(&mut Self, &[f64]) -> PyResult<()>,
+    ) -> PyResult<()> {
+        with_slice(q, |q| {
+            self.check_q(q)?;
+            f(self, q)
         })
     }
 
@@ -174,65 +190,110 @@ impl Model {
     }
 
     /// Inverse dynamics ``τ = H(q) a + b(q, v)`` (RNEA), armature and viscosity included.
+    ///
+    /// ``out``: a writeable contiguous ``float64`` array of ``nv`` entries to write ``τ`` into
+    /// (and return), instead of a new array.
+    #[pyo3(signature = (q, v, a, out = None))]
     fn rnea<'py>(
         &mut self,
         py: Python<'py>,
         q: Vector<'py>,
         v: Vector<'py>,
         a: Vector<'py>,
+        out: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.with_state(&q, &v, &a, "a", |m, q, v, a| {
-            Ok(array1(py, rnea(&m.model, &mut m.data, q, v, a).as_slice()))
-        })
+            rnea(&m.model, &mut m.data, q, v, a);
+            Ok(())
+        })?;
+        output(py, self.data.tau.as_slice(), out)
+    }
+
+    /// The Rust cost of :meth:`rnea` without Python, for measuring the binding's overhead: runs
+    /// ``rnea`` on each state (row) of ``qs`` (``n × nq``), ``vs`` and ``accs`` (``n × nv``)
+    /// in turn, ``rounds`` times, and returns the mean wall time per call [ns].
+    #[pyo3(signature = (qs, vs, accs, rounds = 1000))]
+    fn rnea_rust_ns(
+        &mut self,
+        qs: Vec<Vec<f64>>,
+        vs: Vec<Vec<f64>>,
+        accs: Vec<Vec<f64>>,
+        rounds: u32,
+    ) -> PyResult<f64> {
+        if qs.is_empty() || qs.len() != vs.len() || qs.len() != accs.len() {
+            return Err(value_error(format!(
+                "rnea_rust_ns: qs, vs and accs need the same number (> 0) of states; got {}, \
+                 {} and {}",
+                qs.len(),
+                vs.len(),
+                accs.len()
+            )));
+        }
+        for ((q, v), a) in qs.iter().zip(&vs).zip(&accs) {
+            self.check_q(q)?;
+            self.check_nv("v", v)?;
+            self.check_nv("a", a)?;
+        }
+        let start = std::time::Instant::now();
+        for _ in 0..rounds {
+            for ((q, v), a) in qs.iter().zip(&vs).zip(&accs) {
+                std::hint::black_box(rnea(&self.model, &mut self.data, q, v, a));
+            }
+        }
+        let calls = f64::from(rounds) * qs.len() as f64;
+        Ok(start.elapsed().as_nanos() as f64 / calls.max(1.0))
     }
 
     /// The joint-space inertia matrix ``H(q)`` (CRBA), ``nv × nv``, armature included.
     fn crba<'py>(&mut self, py: Python<'py>, q: Vector<'py>) -> PyResult<Bound<'py, PyAny>> {
-        with_slice(&q, |q| {
-            self.check_q(q)?;
-            array2(py, crba(&self.model, &mut self.data, q))
-        })
+        self.with_q(&q, |m, q| {
+            crba(&m.model, &mut m.data, q);
+            Ok(())
+        })?;
+        array2(py, &self.data.mass_matrix)
     }
 
     /// Forward dynamics ``q̈ = H⁻¹ (τ − b)`` (ABA). Raises ``ValueError`` naming the joint when
-    /// its articulated inertia is singular (a massless leaf link without armature).
+    /// its articulated inertia is singular (a massless leaf link without armature). ``out`` as
+    /// for :meth:`rnea`.
+    #[pyo3(signature = (q, v, tau, out = None))]
     fn aba<'py>(
         &mut self,
         py: Python<'py>,
         q: Vector<'py>,
         v: Vector<'py>,
         tau: Vector<'py>,
+        out: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.with_state(&q, &v, &tau, "tau", |m, q, v, tau| {
-            let qdd = aba_checked(&m.model, &mut m.data, q, v, tau, None).map_err(value_error)?;
-            Ok(array1(py, qdd.as_slice()))
-        })
+            aba_checked(&m.model, &mut m.data, q, v, tau, None).map_err(value_error)?;
+            Ok(())
+        })?;
+        output(py, self.data.ddq.as_slice(), out)
     }
 
-    /// The generalized gravity ``g(q)``.
+    /// The generalized gravity ``g(q)``. ``out`` as for :meth:`rnea`.
+    #[pyo3(signature = (q, out = None))]
     fn gravity<'py>(
         &mut self,
         py: Python<'py>,
         q: Vector<'py>,
+        out: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        with_slice(&q, |q| {
-            self.check_q(q)?;
-            Ok(array1(
-                py,
-                gravity(&self.model, &mut self.data, q).as_slice(),
-            ))
-        })
+        self.with_q(&q, |m, q| {
+            gravity(&m.model, &mut m.data, q);
+            Ok(())
+        })?;
+        output(py, self.data.g.as_slice(), out)
     }
 
     /// The centre of mass of the moving bodies in the world [m].
     fn com<'py>(&mut self, py: Python<'py>, q: Vector<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        with_slice(&q, |q| {
-            self.check_q(q)?;
-            Ok(array1(
-                py,
-                center_of_mass(&self.model, &mut self.data, q).as_slice(),
-            ))
-        })
+        self.with_q(&q, |m, q| {
+            center_of_mass(&m.model, &mut m.data, q);
+            Ok(())
+        })?;
+        Ok(array1(py, self.data.com.as_slice()))
     }
 
     /// The world pose of link (frame) ``name`` at ``q``: ``(rotation 3×3, translation 3)``.
@@ -243,12 +304,12 @@ impl Model {
         q: Vector<'py>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let k = self.frame(name)?;
-        with_slice(&q, |q| {
-            self.check_q(q)?;
-            forward_kinematics(&self.model, &mut self.data, q);
-            let f = &self.model.frames[k];
-            pose(py, &self.data.o_m_i[f.body].compose(&f.placement))
-        })
+        self.with_q(&q, |m, q| {
+            forward_kinematics(&m.model, &mut m.data, q);
+            Ok(())
+        })?;
+        let f = &self.model.frames[k];
+        pose(py, &self.data.o_m_i[f.body].compose(&f.placement))
     }
 
     /// The ``6 × nv`` Jacobian ``[angular; linear]`` of link (frame) ``name`` at ``q``.
@@ -275,13 +336,13 @@ impl Model {
             }
         };
         let k = self.frame(name)?;
-        with_slice(&q, |q| {
-            self.check_q(q)?;
-            compute_joint_jacobians(&self.model, &mut self.data, q);
-            frame_jacobian(&self.model, &self.data, k, rf, &mut self.jac);
-            let jac = &self.jac;
-            rows_array(py, 6, self.model.nv, |r, c| jac[(r, c)])
-        })
+        self.with_q(&q, |m, q| {
+            compute_joint_jacobians(&m.model, &mut m.data, q);
+            frame_jacobian(&m.model, &m.data, k, rf, &mut m.jac);
+            Ok(())
+        })?;
+        let jac = &self.jac;
+        rows_array(py, 6, self.model.nv, |r, c| jac[(r, c)])
     }
 
     /// ``q ⊕ v``: the configuration reached from ``q`` with velocity ``v`` in unit time (scale
@@ -297,9 +358,10 @@ impl Model {
                 self.check_q(q)?;
                 self.check_nv("v", v)?;
                 integrate(&self.model, q, v, &mut self.qbuf);
-                Ok(array1(py, &self.qbuf))
+                PyResult::Ok(())
             })
-        })
+        })?;
+        Ok(array1(py, &self.qbuf))
     }
 
     /// ``q1 ⊖ q0``: the velocity that takes ``q0`` to ``q1`` in unit time.
@@ -313,11 +375,11 @@ impl Model {
             with_slice(&q1, |q1| {
                 self.check_q(q0)?;
                 self.check_q(q1)?;
-                let mut out = vec![0.0; self.model.nv];
-                difference(&self.model, q0, q1, &mut out);
-                Ok(PyArray1::from_vec(py, out))
+                difference(&self.model, q0, q1, &mut self.vbuf);
+                PyResult::Ok(())
             })
-        })
+        })?;
+        Ok(array1(py, &self.vbuf))
     }
 
     /// The neutral configuration: zeros, identity quaternions.
