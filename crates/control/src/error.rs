@@ -1,8 +1,9 @@
 //! Errors: [`ConfigError`] when a controller is built (may allocate, names what is at fault),
-//! [`CycleError`] from the per-cycle calls (holds only numbers and `'static` strings: never
-//! allocates).
+//! [`CycleError`] from the per-cycle calls (holds only numbers, `'static` strings and the task's
+//! shared name, an [`Arc<str>`] clone: never allocates).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use gid_rbd::{ModelError, StateError};
 use gid_solve::SolveError;
@@ -91,7 +92,7 @@ pub enum CycleError {
     #[error("sensed state: {0}")]
     State(#[from] StateError),
     /// A task handle from another controller.
-    #[error("task handle {0:?} does not belong to this controller")]
+    #[error("task handle #{} does not belong to this controller", .0.index())]
     UnknownTask(TaskId),
     /// A contact handle from another controller.
     #[error("contact handle {0} does not belong to this controller")]
@@ -100,10 +101,10 @@ pub enum CycleError {
     #[error("contact {0}: placement is not finite")]
     ContactNotFinite(usize),
     /// A target or force vector of the wrong length for its task.
-    #[error("task {task:?}: {what} has {found} entries; expected {expected}")]
+    #[error("task '{task}': {what} has {found} entries; expected {expected}")]
     Size {
-        /// The task.
-        task: TaskId,
+        /// The task's name.
+        task: Arc<str>,
         /// Which value.
         what: &'static str,
         /// Expected length.
@@ -112,10 +113,10 @@ pub enum CycleError {
         found: usize,
     },
     /// A target, gain or force with a NaN or infinite entry; the previous value is kept.
-    #[error("task {task:?}: {what}[{index}] = {value} is not finite")]
+    #[error("task '{task}': {what}[{index}] = {value} is not finite")]
     NotFinite {
-        /// The task.
-        task: TaskId,
+        /// The task's name.
+        task: Arc<str>,
         /// Which value.
         what: &'static str,
         /// The entry.
@@ -124,18 +125,18 @@ pub enum CycleError {
         value: f64,
     },
     /// The target does not fit the task's space (e.g. a pose target on a joint-space task).
-    #[error("task {task:?}: a {what} target does not fit this task's space")]
+    #[error("task '{task}': a {what} target does not fit this task's space")]
     WrongKind {
-        /// The task.
-        task: TaskId,
+        /// The task's name.
+        task: Arc<str>,
         /// The kind of target given.
         what: &'static str,
     },
     /// A negative gain.
-    #[error("task {task:?}: {what}[{index}] = {value} must be non-negative")]
+    #[error("task '{task}': {what}[{index}] = {value} must be non-negative")]
     Negative {
-        /// The task.
-        task: TaskId,
+        /// The task's name.
+        task: Arc<str>,
         /// Which gain.
         what: &'static str,
         /// The entry.
@@ -147,14 +148,14 @@ pub enum CycleError {
 
 /// Checks `x` for length and finite entries, as a [`CycleError`] naming `task` and `what`.
 pub(crate) fn check_task_vector(
-    task: TaskId,
+    task: &Arc<str>,
     what: &'static str,
     x: &[f64],
     expected: usize,
 ) -> Result<(), CycleError> {
     if x.len() != expected {
         return Err(CycleError::Size {
-            task,
+            task: task.clone(),
             what,
             expected,
             found: x.len(),
@@ -162,7 +163,7 @@ pub(crate) fn check_task_vector(
     }
     if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(CycleError::NotFinite {
-            task,
+            task: task.clone(),
             what,
             index,
             value,

@@ -38,7 +38,8 @@ pub(crate) enum ObjKind {
 /// A task, resolved, with its targets and per-cycle values (all in the full dimension).
 #[derive(Clone, Debug)]
 pub(crate) struct TaskState {
-    pub(crate) name: String,
+    /// Shared, so that a per-cycle error can name the task without allocating.
+    pub(crate) name: std::sync::Arc<str>,
     pub(crate) level: usize,
     pub(crate) row0: usize,
     pub(crate) select: Vec<usize>,

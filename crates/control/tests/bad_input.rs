@@ -120,6 +120,17 @@ fn bad_targets_are_rejected_and_the_old_ones_kept() {
         ctrl.set_gains(id, &[-1.0; 6], &[1.0; 6]),
         Err(CycleError::Negative { .. })
     ));
+    // The messages name the task as the spec does, not by its handle.
+    assert_eq!(
+        ctrl.set_acceleration_target(id, &[1.0, 2.0])
+            .unwrap_err()
+            .to_string(),
+        "task 't': acceleration target has 2 entries; expected 6"
+    );
+    assert_eq!(
+        ctrl.set_joint_target(id, &[0.0]).unwrap_err().to_string(),
+        "task 't': a joint target does not fit this task's space"
+    );
     // The previous (zero) target is still in force: the output is finite.
     let q = gid_rbd::neutral(&model);
     let out = ctrl.compute(&q, &vec![0.0; model.nv]).unwrap();

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use gid_control::spec::ControllerSpec;
-use gid_control::{CycleError, Output, RealForceMethod, Status, TaskId};
+use gid_control::{Output, RealForceMethod, Status, TaskId};
 use gid_loop::scenario::Scenario;
 use gid_robot::RobotFile;
 use numpy::PyArray1;
@@ -89,28 +89,6 @@ fn task(c: &gid_control::Controller, name: &str) -> PyResult<TaskId> {
             "unknown task '{name}' (the controller's tasks: {})",
             names.join(", ")
         ))
-    })
-}
-
-/// A per-cycle error with the task named as the user named it.
-fn cycle_error(name: &str, e: CycleError) -> PyErr {
-    value_error(match e {
-        CycleError::Size {
-            what,
-            expected,
-            found,
-            ..
-        } => format!("task '{name}': {what} has {found} entries; expected {expected}"),
-        CycleError::NotFinite {
-            what, index, value, ..
-        } => format!("task '{name}': {what}[{index}] = {value} is not finite"),
-        CycleError::WrongKind { what, .. } => {
-            format!("task '{name}': a {what} target does not fit this task's space")
-        }
-        CycleError::Negative {
-            what, index, value, ..
-        } => format!("task '{name}': {what}[{index}] = {value} must be non-negative"),
-        other => other.to_string(),
     })
 }
 
@@ -312,7 +290,8 @@ impl Controller {
     ) -> PyResult<Bound<'py, PyDict>> {
         self.with(py, |c| {
             // The state is read in place while the cycle runs, then the dict is built.
-            with_slice(&q, |q| with_slice(&v, |v| c.compute(q, v).map(|_| ()))).map_err(value_error)?;
+            with_slice(&q, |q| with_slice(&v, |v| c.compute(q, v).map(|_| ())))
+                .map_err(value_error)?;
             output_dict(py, c.output())
         })
     }
@@ -334,7 +313,7 @@ impl Controller {
     fn task_dim(&mut self, py: Python<'_>, name: &str) -> PyResult<usize> {
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.task_dim(id).map_err(|e| cycle_error(name, e))
+            c.task_dim(id).map_err(value_error)
         })
     }
 
@@ -348,7 +327,7 @@ impl Controller {
     ) -> PyResult<Bound<'py, PyAny>> {
         self.with(py, |c| {
             let id = task(c, name)?;
-            let m = with_slice(&q, |q| c.task_pose(id, q)).map_err(|e| cycle_error(name, e))?;
+            let m = with_slice(&q, |q| c.task_pose(id, q)).map_err(value_error)?;
             pose(py, &m)
         })
     }
@@ -364,7 +343,7 @@ impl Controller {
         let m = se3_from(rotation, &translation)?;
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.set_pose_target(id, &m).map_err(|e| cycle_error(name, e))
+            c.set_pose_target(id, &m).map_err(value_error)
         })
     }
 
@@ -373,8 +352,7 @@ impl Controller {
         let p = nalgebra::Vector3::from(to_array::<3>(&p, "position")?);
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.set_position_target(id, &p)
-                .map_err(|e| cycle_error(name, e))
+            c.set_position_target(id, &p).map_err(value_error)
         })
     }
 
@@ -383,7 +361,7 @@ impl Controller {
         let q = to_vec(&q);
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.set_joint_target(id, &q).map_err(|e| cycle_error(name, e))
+            c.set_joint_target(id, &q).map_err(value_error)
         })
     }
 
@@ -392,8 +370,7 @@ impl Controller {
         let v = to_vec(&v);
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.set_velocity_target(id, &v)
-                .map_err(|e| cycle_error(name, e))
+            c.set_velocity_target(id, &v).map_err(value_error)
         })
     }
 
@@ -407,8 +384,7 @@ impl Controller {
         let a = to_vec(&a);
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.set_acceleration_target(id, &a)
-                .map_err(|e| cycle_error(name, e))
+            c.set_acceleration_target(id, &a).map_err(value_error)
         })
     }
 
@@ -418,7 +394,7 @@ impl Controller {
         let f = to_vec(&f);
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.set_force(id, &f).map_err(|e| cycle_error(name, e))
+            c.set_force(id, &f).map_err(value_error)
         })
     }
 
@@ -433,10 +409,10 @@ impl Controller {
     ) -> PyResult<()> {
         self.with(py, |c| {
             let id = task(c, name)?;
-            let dim = c.task_dim(id).map_err(|e| cycle_error(name, e))?;
+            let dim = c.task_dim(id).map_err(value_error)?;
             let k = per_axis(stiffness, dim, name, "stiffness")?;
             let d = per_axis(damping, dim, name, "damping")?;
-            c.set_gains(id, &k, &d).map_err(|e| cycle_error(name, e))
+            c.set_gains(id, &k, &d).map_err(value_error)
         })
     }
 
@@ -444,7 +420,7 @@ impl Controller {
     fn set_enabled(&mut self, py: Python<'_>, name: &str, enabled: bool) -> PyResult<()> {
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.set_enabled(id, enabled).map_err(|e| cycle_error(name, e))
+            c.set_enabled(id, enabled).map_err(value_error)
         })
     }
 
@@ -452,7 +428,7 @@ impl Controller {
     fn enabled(&mut self, py: Python<'_>, name: &str) -> PyResult<bool> {
         self.with(py, |c| {
             let id = task(c, name)?;
-            c.enabled(id).map_err(|e| cycle_error(name, e))
+            c.enabled(id).map_err(value_error)
         })
     }
 

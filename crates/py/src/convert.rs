@@ -4,7 +4,9 @@ use std::fmt::Display;
 
 use gid_rbd::{Force, Se3};
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use numpy::{npyffi, AllowTypeChange, PyArray1, PyArrayLike1, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    npyffi, AllowTypeChange, PyArray1, PyArrayLike1, PyArrayMethods, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};

@@ -564,7 +564,7 @@ fn resolve_task(
         }
     }
     Ok(TaskState {
-        name: t.name.clone(),
+        name: t.name.as_str().into(),
         level,
         row0,
         dim,

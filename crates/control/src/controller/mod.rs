@@ -106,7 +106,7 @@ impl Controller {
     }
     /// The handle of the task called `name`.
     pub fn task(&self, name: &str) -> Option<TaskId> {
-        self.tasks.iter().position(|t| t.name == name).map(TaskId)
+        self.tasks.iter().position(|t| &*t.name == name).map(TaskId)
     }
     /// The handle of the contact called `name`.
     pub fn contact(&self, name: &str) -> Option<usize> {
@@ -118,7 +118,7 @@ impl Controller {
     }
     /// The task names, in handle order.
     pub fn task_names(&self) -> impl Iterator<Item = &str> {
-        self.tasks.iter().map(|t| t.name.as_str())
+        self.tasks.iter().map(|t| &*t.name)
     }
     /// Whether each DOF is actuated.
     pub fn actuated(&self) -> &[bool] {

@@ -17,12 +17,12 @@ impl Controller {
         let t = self.task_mut(id)?;
         if !matches!(t.space, Resolved::Frame { .. }) {
             return Err(CycleError::WrongKind {
-                task: id,
+                task: t.name.clone(),
                 what: "pose",
             });
         }
-        check_task_vector(id, "pose translation", pose.trans.as_slice(), 3)?;
-        check_task_vector(id, "pose rotation", pose.rot.as_slice(), 9)?;
+        check_task_vector(&t.name, "pose translation", pose.trans.as_slice(), 3)?;
+        check_task_vector(&t.name, "pose rotation", pose.rot.as_slice(), 9)?;
         t.target_pos = pose.trans;
         // Re-orthonormalize so that the log map sees a rotation.
         let q = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
@@ -40,11 +40,11 @@ impl Controller {
             Resolved::Frame { .. } | Resolved::Points(_) | Resolved::Com
         ) {
             return Err(CycleError::WrongKind {
-                task: id,
+                task: t.name.clone(),
                 what: "position",
             });
         }
-        check_task_vector(id, "position", p.as_slice(), 3)?;
+        check_task_vector(&t.name, "position", p.as_slice(), 3)?;
         t.target_pos = *p;
         Ok(())
     }
@@ -54,25 +54,25 @@ impl Controller {
         let t = self.task_mut(id)?;
         if !matches!(t.space, Resolved::Joints { .. }) {
             return Err(CycleError::WrongKind {
-                task: id,
+                task: t.name.clone(),
                 what: "joint",
             });
         }
-        check_task_vector(id, "joint target", q, t.target_q.len())?;
+        check_task_vector(&t.name, "joint target", q, t.target_q.len())?;
         t.target_q.copy_from_slice(q);
         Ok(())
     }
     /// Sets the velocity target `v̄` (full dimension of the space).
     pub fn set_velocity_target(&mut self, id: TaskId, v: &[f64]) -> Result<(), CycleError> {
         let t = self.task_mut(id)?;
-        check_task_vector(id, "velocity target", v, t.dim)?;
+        check_task_vector(&t.name, "velocity target", v, t.dim)?;
         t.target_vel.copy_from_slice(v);
         Ok(())
     }
     /// Sets the acceleration target `ā` (full dimension of the space).
     pub fn set_acceleration_target(&mut self, id: TaskId, a: &[f64]) -> Result<(), CycleError> {
         let t = self.task_mut(id)?;
-        check_task_vector(id, "acceleration target", a, t.dim)?;
+        check_task_vector(&t.name, "acceleration target", a, t.dim)?;
         t.target_acc.copy_from_slice(a);
         Ok(())
     }
@@ -80,7 +80,7 @@ impl Controller {
     /// dimension; `[moment; force]` for a pose, in the task's axes, about the task point).
     pub fn set_force(&mut self, id: TaskId, f: &[f64]) -> Result<(), CycleError> {
         let t = self.task_mut(id)?;
-        check_task_vector(id, "force", f, t.dim)?;
+        check_task_vector(&t.name, "force", f, t.dim)?;
         t.force.copy_from_slice(f);
         Ok(())
     }
@@ -93,12 +93,12 @@ impl Controller {
         damping: &[f64],
     ) -> Result<(), CycleError> {
         let t = self.task_mut(id)?;
-        check_task_vector(id, "stiffness", stiffness, t.dim)?;
-        check_task_vector(id, "damping", damping, t.dim)?;
+        check_task_vector(&t.name, "stiffness", stiffness, t.dim)?;
+        check_task_vector(&t.name, "damping", damping, t.dim)?;
         for (what, x) in [("stiffness", stiffness), ("damping", damping)] {
             if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| **v < 0.0) {
                 return Err(CycleError::Negative {
-                    task: id,
+                    task: t.name.clone(),
                     what,
                     index,
                     value,
@@ -171,7 +171,7 @@ impl Controller {
                 Ok(Se3::from_translation(c))
             }
             _ => Err(CycleError::WrongKind {
-                task: id,
+                task: t.name.clone(),
                 what: "pose",
             }),
         }
