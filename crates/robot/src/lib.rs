@@ -43,12 +43,16 @@
 //! armature and no viscosity (its friction is unknown to the controller), unless the entry
 //! gives `inertia` / `viscosity` itself.
 
+mod contacts;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use gid_rbd::{BaseKind, JointKind, Model, ModelError, Shape, UrdfModel, UrdfOptions};
 use nalgebra::Vector3;
 use serde::Deserialize;
+
+pub use contacts::{Imu, Sole};
 
 /// An error reading or checking a robot file. Every message names the file.
 #[derive(Debug, thiserror::Error)]
@@ -105,10 +109,16 @@ pub enum Base {
 #[serde(deny_unknown_fields)]
 pub struct FixedBase {}
 
-/// `[base] kind = "free"`: no other key (ground contacts are the scenario's).
+/// `[base] kind = "free"`: the frames the base estimate takes as standing still on the ground
+/// (its feet: `[[sole]]` frames), if any.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FreeBase {}
+pub struct FreeBase {
+    /// Frames in contact with the ground and at rest: the controller's base estimate derives
+    /// the base position and velocity from their kinematics.
+    #[serde(default)]
+    pub stance: Vec<String>,
+}
 
 /// `[base] kind = "wheeled"`: the two wheels of eq. 9 and the casters that keep the base level.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -273,6 +283,9 @@ struct RawRobotFile {
     joints: BTreeMap<String, JointEntry>,
     #[serde(default)]
     actuators: BTreeMap<String, ActuatorClass>,
+    #[serde(default)]
+    sole: Vec<Sole>,
+    imu: Option<Imu>,
 }
 
 /// A robot file, read and checked against its URDF.
@@ -296,6 +309,10 @@ pub struct RobotFile {
     pub joints: BTreeMap<String, JointEntry>,
     /// The actuator classes.
     pub actuators: BTreeMap<String, ActuatorClass>,
+    /// Contact faces that stand on the floor (`[[sole]]`).
+    pub soles: Vec<Sole>,
+    /// The inertial unit (`[imu]`).
+    pub imu: Option<Imu>,
 }
 
 /// What the controller's model gave one joint.
@@ -378,6 +395,8 @@ impl RobotFile {
             estimator: raw.estimator,
             joints: raw.joints,
             actuators: raw.actuators,
+            soles: raw.sole,
+            imu: raw.imu,
         };
         rf.validate()?;
         Ok(rf)
@@ -539,6 +558,7 @@ impl RobotFile {
                 "[actuators.{unused}] is used by no joint: remove it"
             )));
         }
+        self.validate_contacts(model)?;
         if let Base::Wheeled(w) = &self.base {
             if !(in_range(w.radius, 0.0) && in_range(w.half_track, 0.0)) {
                 return Err(self.invalid(format!(
@@ -575,6 +595,51 @@ impl RobotFile {
                     )));
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// `[[sole]]`, `[imu]` and a free base's `stance`: values physical, frames in the URDF.
+    fn validate_contacts(&self, model: &Model) -> Result<(), RobotError> {
+        let urdf = self.urdf.display();
+        let mut names = BTreeSet::new();
+        for s in &self.soles {
+            s.check().map_err(|w| self.invalid(w))?;
+            if !names.insert(s.name.as_str()) {
+                return Err(self.invalid(format!("[[sole]] '{}' is named twice", s.name)));
+            }
+            if model.frame_id(&s.link).is_none() {
+                return Err(self.invalid(format!(
+                    "[[sole]] '{}': link '{}' is not a link of {urdf}",
+                    s.name, s.link
+                )));
+            }
+        }
+        if let Some(imu) = &self.imu {
+            imu.check().map_err(|w| self.invalid(w))?;
+            if model.frame_id(&imu.link).is_none() {
+                return Err(
+                    self.invalid(format!("[imu] link '{}' is not a link of {urdf}", imu.link))
+                );
+            }
+        }
+        if let Base::Free(f) = &self.base {
+            for s in &f.stance {
+                if model.frame_id(s).is_none() {
+                    return Err(
+                        self.invalid(format!("[base] stance frame '{s}' is not a link of {urdf}"))
+                    );
+                }
+            }
+            if !f.stance.is_empty() && self.imu.is_none() {
+                return Err(self.invalid(
+                    "[base] stance: a base estimate from leg kinematics needs an [imu] for the base orientation",
+                ));
+            }
+        } else if !self.soles.is_empty() {
+            return Err(self.invalid(
+                "[[sole]]: soles stand a free base on the floor; this base is not kind = \"free\"",
+            ));
         }
         Ok(())
     }

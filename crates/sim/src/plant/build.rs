@@ -4,10 +4,10 @@ use gid_rbd::{BaseKind, Data, Force, Inertia, JointKind, ModelBuilder, Se3, Shap
 use gid_solve::DenseQp;
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 
-use super::ground::{rows_of, Contact};
+use super::ground::{rows_of, Contact, SoleGeom};
 use super::scene_contacts::{ObjectGeom, PadForce, PadGeom};
-use super::{Drive, PlantError, PlantSettings, RobotPlant, Sensors};
-use crate::actuator::{Actuator, TorqueSensor};
+use super::{Drive, ImuGeom, PlantError, PlantSettings, RobotPlant, Sensors};
+use crate::actuator::{Actuator, Rng, TorqueSensor};
 use crate::robot::actuator_params;
 use crate::scene::ContactParams;
 use gid_robot::{Base, RobotFile};
@@ -16,7 +16,9 @@ impl RobotPlant {
     /// Builds the plant from the robot file (read once by the caller, e.g. the closed loop), at
     /// the posture `initial` (joint name, value; others zero). A wheeled base stands on the
     /// floor at the origin, on its wheels and casters; a fixed base is bolted to the world at
-    /// its URDF root. A free base is refused: the plant has no ground contacts for feet yet.
+    /// its URDF root; a free base starts with its root link above the origin, level, at the
+    /// height that puts the lowest corner of its `[[sole]]`s on the floor (at the origin
+    /// without soles).
     pub fn new(
         rf: &RobotFile,
         settings: PlantSettings,
@@ -26,11 +28,7 @@ impl RobotPlant {
         let base = match &rf.base {
             Base::Wheeled(_) => BaseKind::Free,
             Base::Fixed(_) => BaseKind::Fixed,
-            Base::Free(_) => {
-                return Err(PlantError::Setup(format!(
-                    "{file}: [base] kind = \"free\": the plant models no ground contacts for a free base yet"
-                )))
-            }
+            Base::Free(_) => BaseKind::Free,
         };
         let um = rf.urdf_model(&UrdfOptions {
             base,
@@ -212,7 +210,9 @@ impl RobotPlant {
                 half: o.size * 0.5,
             });
         }
-        let max_points = 4 * pads.len()
+        let (soles, imu) = resolve_soles_and_imu(rf, &model, settings.seed)?;
+        let max_points = 4 * soles.len()
+            + 4 * pads.len()
             + if object.is_some() {
                 8 * supports.len()
             } else {
@@ -229,6 +229,15 @@ impl RobotPlant {
             let j = model.require_joint(name)?;
             q[model.joints[j].q_index] = *angle;
         }
+        if matches!(rf.base, Base::Free(_)) && !soles.is_empty() {
+            let mut data = Data::new(&model);
+            gid_rbd::forward_kinematics(&model, &mut data, &q);
+            let lowest = soles
+                .iter()
+                .flat_map(|s| s.corners.iter().map(|c| data.o_m_i[s.body].act_point(c).z))
+                .fold(f64::INFINITY, f64::min);
+            q[2] -= lowest;
+        }
         if let (Some(o), Some(scene)) = (&object, &settings.scene) {
             let pose = &scene.object.pose;
             let quat = gid_rbd::quaternion_from_rotation(&pose.rot);
@@ -237,6 +246,7 @@ impl RobotPlant {
         }
         let nv = model.nv;
         let nb = model.nbodies();
+        let casters_n = casters.len();
         let mut plant = RobotPlant {
             data,
             settings,
@@ -274,6 +284,12 @@ impl RobotPlant {
             v_prev: vec![0.0; nv],
             acc: vec![0.0; nv],
             contact_forces: vec![Vector3::zeros(); 4],
+            contact_list: Vec::with_capacity(wheel_rows / 3 + casters_n + max_points),
+            wheel_geom: vec![(0, Vector3::zeros(), [Vector3::zeros(); 3]); wheel_rows / 3],
+            caster_points: vec![(0, Vector3::zeros(), Vector3::zeros()); casters_n],
+            sole_names: rf.soles.iter().map(|s| s.name.clone()).collect(),
+            soles,
+            imu,
             contact_failures: 0,
             sensors: Sensors::default(),
             model,
@@ -296,4 +312,50 @@ impl RobotPlant {
                 .set_state(q + g[d.v_index] / k, 0.0, g[d.v_index]);
         }
     }
+}
+
+/// The robot file's soles and IMU on the plant's model (their frames resolved on bodies); the
+/// IMU's gyro bias drawn from `seed`.
+fn resolve_soles_and_imu(
+    rf: &RobotFile,
+    model: &gid_rbd::Model,
+    seed: u64,
+) -> Result<(Vec<SoleGeom>, Option<ImuGeom>), PlantError> {
+    let mut soles = Vec::new();
+    for s in &rf.soles {
+        let f = model.frame_id(&s.link).ok_or_else(|| {
+            PlantError::Setup(format!("[[sole]] '{}': no link '{}'", s.name, s.link))
+        })?;
+        let frame = &model.frames[f];
+        soles.push(SoleGeom {
+            body: frame.body,
+            corners: s.corners().map(|c| frame.placement.act_point(&c)),
+            mu: s.friction,
+            stiffness: s.stiffness,
+            damping: s.damping,
+        });
+    }
+    let imu = match &rf.imu {
+        None => None,
+        Some(i) => {
+            let f = model
+                .frame_id(&i.link)
+                .ok_or_else(|| PlantError::Setup(format!("[imu]: no link '{}'", i.link)))?;
+            let frame = &model.frames[f];
+            let mut rng = Rng::new(seed.wrapping_mul(104_729).wrapping_add(17));
+            let mut bias = Vector3::zeros();
+            for b in bias.iter_mut() {
+                *b = i.gyro_bias * (2.0 * rng.uniform() - 1.0);
+            }
+            Some(ImuGeom {
+                body: frame.body,
+                rot: frame.placement.rot,
+                gyro_noise: i.gyro_noise,
+                orientation_noise: i.orientation_noise,
+                bias,
+                rng,
+            })
+        }
+    };
+    Ok((soles, imu))
 }

@@ -1,10 +1,34 @@
-//! The robot's own ground contacts: rolling wheels (rows of the contact QP) and sprung ball
-//! casters (known forces of the smooth step).
+//! The robot's own ground contacts: rolling wheels (rows of the contact QP), sprung ball
+//! casters (known forces of the smooth step), and the soles of `[[sole]]` on the floor.
+//!
+//! # Soles
+//! Each sole is a rectangle on a link sampled at its four corners, and the floor is the plane
+//! z = 0. A corner below it by `δ` gets the scene's point-contact model (`crate::scene`): the
+//! normal force `f_n = max(0, k δ + c δ̇)` of a spring-damper (the compliance of a rubber sole
+//! and the floor; `k`, `c` per corner from the robot file) as a known force of the smooth step,
+//! and Coulomb friction with that `f_n` solved implicitly in the contact QP with the other
+//! points (sticking where the octagonal cone of radius `μ f_n` holds the corner, sliding on its
+//! edge otherwise).
 
 use gid_rbd::{body_point_jacobian, body_point_velocity, Force, ReferenceFrame, Se3};
 use nalgebra::Vector3;
 
-use super::RobotPlant;
+use super::scene_contacts::{ActivePoint, Owner};
+use super::{ContactForce, ContactKind, RobotPlant};
+use crate::scene::{normal_force, tangents};
+
+/// A sole resolved on its body.
+pub(super) struct SoleGeom {
+    /// The body it belongs to.
+    pub(super) body: usize,
+    /// Its four corners in the body frame.
+    pub(super) corners: [Vector3<f64>; 4],
+    /// Coulomb friction against the floor.
+    pub(super) mu: f64,
+    /// Normal stiffness and damping per corner.
+    pub(super) stiffness: f64,
+    pub(super) damping: f64,
+}
 
 /// A ground contact of the plant.
 #[derive(Clone, Copy)]
@@ -65,6 +89,7 @@ impl RobotPlant {
             if let Some(slot) = self.contact_forces.get_mut(self.contacts.len() + n) {
                 *slot = Vector3::new(fz, 0.0, 0.0);
             }
+            self.caster_points[n] = (f.body, p, force);
         }
     }
 
@@ -74,6 +99,7 @@ impl RobotPlant {
         let h = self.settings.dt;
         let m = &self.model;
         let mut row = 0;
+        let mut wheel = 0;
         for c in &self.contacts {
             match *c {
                 Contact::Wheel { body, radius } => {
@@ -114,6 +140,8 @@ impl RobotPlant {
                                 + dir.z * self.j6[(5, col)];
                         }
                     }
+                    self.wheel_geom[wheel] = (body, p, [z, t1, t2]);
+                    wheel += 1;
                     let gap = p.z;
                     self.b[row] = gap_term(gap, h, self.settings.baumgarte);
                     self.b[row + 1] = 0.0;
@@ -139,9 +167,66 @@ impl RobotPlant {
             if i < self.contact_forces.len() {
                 self.contact_forces[i] = f;
             }
+            let (body, point, dirs) = self.wheel_geom[i];
+            self.contact_list.push(ContactForce {
+                kind: ContactKind::Wheel,
+                index: i,
+                body,
+                point,
+                force: dirs[0] * f[0] + dirs[1] * f[1] + dirs[2] * f[2],
+            });
             r += nr;
         }
+        for (k, &(body, point, force)) in self.caster_points.iter().enumerate() {
+            self.contact_list.push(ContactForce {
+                kind: ContactKind::Caster,
+                index: k,
+                body,
+                point,
+                force,
+            });
+        }
         r
+    }
+
+    /// The soles' corners below the floor at the step's start (kinematics with velocities up to
+    /// date, after [`scene_contacts`](Self::scene_contacts) started `active`): their normal
+    /// forces into `fext`, the corners into `active` for their friction rows.
+    pub(super) fn sole_contacts(&mut self) {
+        let z = Vector3::z();
+        let (t1, t2) = tangents(&z);
+        for (k, s) in self.soles.iter().enumerate() {
+            let x = self.data.o_m_i[s.body];
+            for local in &s.corners {
+                let p = x.act_point(local);
+                let depth = -p.z;
+                if depth <= 0.0 {
+                    continue;
+                }
+                let at = Se3::from_translation(*local);
+                let vz =
+                    body_point_velocity(&self.data, s.body, &at, ReferenceFrame::LocalWorldAligned)
+                        .lin
+                        .z;
+                let f_n = normal_force(depth, -vz, s.stiffness, s.damping);
+                if f_n <= 0.0 {
+                    continue;
+                }
+                let force = z * f_n;
+                self.fext[s.body] += x.inv_act_force(&Force::new(p.cross(&force), force));
+                self.active.push(ActivePoint {
+                    a: s.body,
+                    b: None,
+                    p,
+                    n: z,
+                    t1,
+                    t2,
+                    f_n,
+                    mu: s.mu,
+                    owner: Owner::Sole(k),
+                });
+            }
+        }
     }
 
     /// Ground contact forces of the last step [N], in contact axes (normal, longitudinal,

@@ -35,13 +35,16 @@ mod step;
 pub use interaction::{Interaction, Profile, Push};
 pub use scene_contacts::PadForce;
 
+use ground::SoleGeom;
+
 use gid_rbd::{
-    forward_kinematics_velocity, rnea_with_forces, Data, Force, Model, OperationalSpace, Se3,
+    body_point_velocity, forward_kinematics_velocity, rnea_with_forces, Data, Force, Model,
+    OperationalSpace, ReferenceFrame, Se3,
 };
 use gid_solve::DenseQp;
-use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Rotation3, Vector3};
 
-use crate::actuator::{Actuator, TorqueSensor};
+use crate::actuator::{Actuator, Rng, TorqueSensor};
 use crate::scene::{ContactParams, Scene};
 use ground::Contact;
 use interaction::ResolvedInteraction;
@@ -129,6 +132,61 @@ pub struct Sensors {
     pub encoder_counts: Vec<i32>,
     /// Joint torque sensor readings [N·m], NaN for drives without one.
     pub joint_torque: Vec<f64>,
+    /// The inertial unit's reading, if the robot file has an `[imu]`.
+    pub imu: Option<ImuReading>,
+}
+
+/// What an inertial unit on a link reads: its orientation (as its onboard attitude filter
+/// gives it, gravity-aligned with the world's yaw) and its gyro, both with noise; the gyro
+/// with a constant bias.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuReading {
+    /// Orientation of the link's frame in the world (link axes to world axes).
+    pub orientation: Matrix3<f64>,
+    /// Angular velocity of the link in its own axes [rad/s].
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// The plant's inertial unit.
+struct ImuGeom {
+    body: usize,
+    /// The IMU frame's axes in the body frame.
+    rot: Matrix3<f64>,
+    gyro_noise: f64,
+    orientation_noise: f64,
+    bias: Vector3<f64>,
+    rng: Rng,
+}
+
+/// What touches what in a [`ContactForce`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactKind {
+    /// A driven wheel rolling on the floor (index 0: left, 1: right).
+    Wheel,
+    /// A sprung ball caster on the floor (index: its place in the robot file's `casters`).
+    Caster,
+    /// A corner of a robot file's `[[sole]]` on the floor (index: the sole's place there).
+    Sole,
+    /// A corner of one of the scene's pads on the object (index: the pad's place in the scene).
+    Pad,
+    /// A corner of the scene's object on a support (index: the support's place in the scene).
+    Support,
+}
+
+/// The force one contact point transmitted in the last step, as the plant applied it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactForce {
+    /// What kind of contact it is.
+    pub kind: ContactKind,
+    /// Which one of its kind.
+    pub index: usize,
+    /// The body the force acts on (its link: [`RobotPlant::contact_link`]): the wheel, the
+    /// caster's or sole's link, the pad's link, or the object for a support.
+    pub body: usize,
+    /// Where it acts (world) [m].
+    pub point: Vector3<f64>,
+    /// The force on `body` (world axes) [N]: normal and friction.
+    pub force: Vector3<f64>,
 }
 
 /// The whole robot with its wheels on the ground.
@@ -176,6 +234,16 @@ pub struct RobotPlant {
     v_prev: Vec<f64>,
     acc: Vec<f64>,
     contact_forces: Vec<Vector3<f64>>,
+    /// Every contact point's force of the last step.
+    contact_list: Vec<ContactForce>,
+    /// Per wheel: its body, contact point and axes (normal, longitudinal, lateral) this step.
+    wheel_geom: Vec<(usize, Vector3<f64>, [Vector3<f64>; 3])>,
+    /// Per caster: its body, contact point and force this step.
+    caster_points: Vec<(usize, Vector3<f64>, Vector3<f64>)>,
+    /// The soles, and their names.
+    soles: Vec<SoleGeom>,
+    sole_names: Vec<String>,
+    imu: Option<ImuGeom>,
     contact_failures: u64,
     sensors: Sensors,
 }
@@ -272,6 +340,30 @@ impl RobotPlant {
         gid_rbd::kinetic_energy(&self.model, &self.data)
     }
 
+    /// Every contact point's force in the last step: wheels, casters, sole corners, pad
+    /// corners, the object's corners on supports (truth, for evaluation, logs and the replay).
+    pub fn contacts(&self) -> &[ContactForce] {
+        &self.contact_list
+    }
+
+    /// The link a contact's force acts on.
+    pub fn contact_link(&self, c: &ContactForce) -> &str {
+        &self.model.body_names[c.body]
+    }
+
+    /// A contact's name: the sole's for a sole corner, its link's otherwise.
+    pub fn contact_name(&self, c: &ContactForce) -> &str {
+        match c.kind {
+            ContactKind::Sole => &self.sole_names[c.index],
+            _ => self.contact_link(c),
+        }
+    }
+
+    /// The soles' names, in the robot file's order.
+    pub fn sole_names(&self) -> &[String] {
+        &self.sole_names
+    }
+
     /// Steps whose contact problem failed to solve (impulses then zero).
     pub fn contact_failures(&self) -> u64 {
         self.contact_failures
@@ -294,6 +386,29 @@ impl RobotPlant {
                 None => f64::NAN,
             };
             self.sensors.joint_torque.push(t);
+        }
+        if let Some(imu) = &mut self.imu {
+            forward_kinematics_velocity(&self.model, &mut self.data, &self.q, &self.v);
+            let w = body_point_velocity(
+                &self.data,
+                imu.body,
+                &Se3::identity(),
+                ReferenceFrame::Local,
+            )
+            .ang;
+            let mut noise = |s: f64| {
+                Vector3::new(
+                    s * imu.rng.normal(),
+                    s * imu.rng.normal(),
+                    s * imu.rng.normal(),
+                )
+            };
+            let gyro = imu.rot.transpose() * w + imu.bias + noise(imu.gyro_noise);
+            let tilt = Rotation3::new(noise(imu.orientation_noise));
+            self.sensors.imu = Some(ImuReading {
+                orientation: self.data.o_m_i[imu.body].rot * imu.rot * tilt.matrix(),
+                angular_velocity: gyro,
+            });
         }
     }
 }

@@ -5,7 +5,7 @@
 use gid_rbd::{body_point_jacobian, body_point_velocity, Data, Force, Motion, ReferenceFrame, Se3};
 use nalgebra::Vector3;
 
-use super::RobotPlant;
+use super::{ContactForce, ContactKind, RobotPlant};
 use crate::scene::{box_corners, normal_force, penetration, tangents, OCTAGON_APOTHEM};
 
 /// The object on its free joint.
@@ -41,8 +41,34 @@ pub(super) struct ActivePoint {
     pub(super) t2: Vector3<f64>,
     pub(super) f_n: f64,
     pub(super) mu: f64,
-    /// The pad it belongs to, if any.
-    pub(super) pad: Option<usize>,
+    /// What it belongs to.
+    pub(super) owner: Owner,
+}
+
+/// What a point contact of [`ActivePoint`] belongs to (its index in its kind's list).
+#[derive(Clone, Copy)]
+pub(super) enum Owner {
+    /// A scene pad (its corners on the object).
+    Pad(usize),
+    /// A scene support (the object's corners on it).
+    Support(usize),
+    /// A robot file's sole (its corners on the floor).
+    Sole(usize),
+}
+
+impl Owner {
+    fn kind(self) -> ContactKind {
+        match self {
+            Owner::Pad(_) => ContactKind::Pad,
+            Owner::Support(_) => ContactKind::Support,
+            Owner::Sole(_) => ContactKind::Sole,
+        }
+    }
+    fn index(self) -> usize {
+        match self {
+            Owner::Pad(k) | Owner::Support(k) | Owner::Sole(k) => k,
+        }
+    }
 }
 
 /// The force a pad exerts on the object, summed over its points [N], world axes.
@@ -99,7 +125,7 @@ impl RobotPlant {
                         t2,
                         f_n,
                         mu: cp.pad_friction,
-                        pad: Some(k),
+                        owner: Owner::Pad(k),
                     });
                 }
             }
@@ -107,7 +133,7 @@ impl RobotPlant {
         // The object's corners on the supports: the support's face normal pushes the object.
         for corner in box_corners(&obj.half) {
             let p = xo.act_point(&corner);
-            for (centre, half) in &self.supports {
+            for (s, (centre, half)) in self.supports.iter().enumerate() {
                 let Some((depth, n)) = penetration(&(p - centre), half) else {
                     continue;
                 };
@@ -129,7 +155,7 @@ impl RobotPlant {
                         t2,
                         f_n,
                         mu: cp.support_friction,
-                        pad: None,
+                        owner: Owner::Support(s),
                     });
                 }
             }
@@ -202,8 +228,15 @@ impl RobotPlant {
             // On `a`: normal + friction; the object receives the opposite from a pad.
             let on_a = c.n * c.f_n + c.t1 * l1 + c.t2 * l2;
             let sliding = (l1 * l1 + l2 * l2).sqrt() >= 0.999 * c.mu * c.f_n * OCTAGON_APOTHEM;
-            match c.pad {
-                Some(k) => {
+            self.contact_list.push(ContactForce {
+                kind: c.owner.kind(),
+                index: c.owner.index(),
+                body: c.a,
+                point: c.p,
+                force: on_a,
+            });
+            match c.owner {
+                Owner::Pad(k) => {
                     let pf = &mut self.pad_forces[k];
                     let centre = self.data.o_m_i[self.pads[k].body].act_point(&self.pads[k].centre);
                     pf.normal += c.f_n;
@@ -213,7 +246,8 @@ impl RobotPlant {
                     pf.points += 1;
                     pf.sliding_points += usize::from(sliding);
                 }
-                None => self.support_force += on_a,
+                Owner::Support(_) => self.support_force += on_a,
+                Owner::Sole(_) => {}
             }
         }
     }

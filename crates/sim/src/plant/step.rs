@@ -30,6 +30,7 @@ impl RobotPlant {
         self.apply_interactions();
         self.caster_forces();
         self.scene_contacts();
+        self.sole_contacts();
         let m = &self.model;
         self.v_prev.copy_from_slice(&self.v);
         // 2. Smooth dynamics. Each drive's spring-damper acts on its link implicitly in the
@@ -76,6 +77,7 @@ impl RobotPlant {
 
     fn solve_contacts(&mut self) {
         let h = self.settings.dt;
+        self.contact_list.clear();
         gid_rbd::fill_joint_jacobians(&self.model, &mut self.data);
         update_frame_placements(&self.model, &mut self.data);
         let row = self.wheel_rows();
