@@ -1,6 +1,7 @@
 //! [`ClosedLoop`]: the plant underneath and, on top of it, what a real robot runs: per joint an
 //! Idealized Joint Unit or a plain current drive at the board rate, state estimation from the
-//! encoders and the wheel odometry, and GID at its own rate.
+//! encoders and the wheel odometry (or, for a free base, the IMU and the leg kinematics), and
+//! GID at its own rate.
 //!
 //! Only [`Sensors`] readings go up and only torque commands go down: nothing on the controller
 //! side reads the plant's state. The plant's truth is offered separately ([`ClosedLoop::plant`])
@@ -15,6 +16,7 @@ use gid_robot::RobotFile;
 use gid_sim::plant::{Interaction, PlantSettings, RobotPlant, Sensors};
 use nalgebra::Vector3;
 
+use crate::base_estimate::{is_free, BaseEstimate};
 use crate::boards::{friction_feedforward, Board, Odometry};
 use crate::LoopError;
 
@@ -68,6 +70,8 @@ pub struct ClosedLoop {
     settings: LoopSettings,
     boards: Vec<Board>,
     odometry: Option<Odometry>,
+    /// A free base's estimate (IMU, leg kinematics).
+    base: Option<BaseEstimate>,
     /// Filter coefficients per board period: joints, wheels.
     alpha: [f64; 2],
     board_dt: f64,
@@ -86,7 +90,9 @@ pub struct ClosedLoop {
 
 impl ClosedLoop {
     /// Builds plant, boards and estimator for `robot`, starting at the controller configuration
-    /// `q0` (the plant at the same joint values, its base at the origin), with the controller
+    /// `q0` (the plant at the same joint values, its base at the origin; a free base on its
+    /// soles, the estimate's stance frames standing where `q0` puts them, so give `q0` on the
+    /// floor with [`crate::stand_on_floor`]), with the controller
     /// `ctrl` (built on `robot.controller_model()`; its targets are the caller's).
     pub fn new(
         robot: &RobotFile,
@@ -244,12 +250,16 @@ impl ClosedLoop {
             }
             None => (None, Se3::identity()),
         };
-        if cm.joints.iter().any(|j| matches!(j.kind, JointKind::Free)) {
+        let base = if is_free(cm) {
+            Some(BaseEstimate::new(robot, cm, q0)?)
+        } else if cm.joints.iter().any(|j| matches!(j.kind, JointKind::Free)) {
             return Err(LoopError::invalid(
                 "robot",
-                "a free base needs a base estimate (IMU, leg kinematics) that the loop does not have yet",
+                "a free joint below the root has no estimate from the sensors",
             ));
-        }
+        } else {
+            None
+        };
         let nd = boards.len();
         let rates = robot.rates;
         let mut lp = ClosedLoop {
@@ -261,6 +271,7 @@ impl ClosedLoop {
             settings,
             boards,
             odometry,
+            base,
             board_dt,
             gid_every: rates.boards_per_cycle() as u64,
             plant_steps: steps.round() as usize,
@@ -288,7 +299,8 @@ impl ClosedLoop {
         Ok(lp)
     }
 
-    /// The controller's estimate of its configuration (encoders and odometry).
+    /// The controller's estimate of its configuration (encoders, and the wheel odometry or a
+    /// free base's IMU and leg kinematics).
     pub fn estimated_q(&self) -> &[f64] {
         &self.q
     }
@@ -468,6 +480,9 @@ impl ClosedLoop {
             self.q[2] = o.theta;
             self.v[0] = o.w;
             self.v[1] = o.v;
+        }
+        if let Some(b) = &mut self.base {
+            b.update(sensors.imu.as_ref(), &mut self.q, &mut self.v);
         }
     }
 

@@ -41,6 +41,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod base_estimate;
 mod boards;
 mod closed_loop;
 pub mod grasp;
@@ -48,6 +49,7 @@ mod integral;
 pub mod scenario;
 pub mod trajectory;
 
+pub use base_estimate::stand_on_floor;
 pub use closed_loop::{ClosedLoop, LoopSettings, LoopStats};
 pub use grasp::{GraspHand, GraspSettings, GraspState, GraspSupervisor};
 pub use integral::PoseIntegral;

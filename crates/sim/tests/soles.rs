@@ -175,3 +175,16 @@ fn the_imu_reads_the_link_with_its_bias_and_noise() {
     assert!((spread - 0.002).abs() < 0.0003, "gyro noise {spread}");
     assert!(tilt < 6.0 * 0.001 * 2f64.sqrt(), "tilt {tilt}");
 }
+
+#[test]
+fn the_centre_of_mass_of_the_box_is_its_centre() {
+    let mut p = box_plant("");
+    run(&mut p, 0.2);
+    let c = p.center_of_mass();
+    let q = p.q().to_vec();
+    assert!(
+        (c - Vector3::new(q[0], q[1], q[2])).norm() < 1e-12,
+        "{c:?} vs {:?}",
+        &q[..3]
+    );
+}

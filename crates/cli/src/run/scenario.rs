@@ -45,6 +45,10 @@ pub const BUILTINS: &[Builtin] = &[
         name: "grasp",
         text: include_str!("../../../../scenarios/grasp.toml"),
     },
+    Builtin {
+        name: "humanoid-stand",
+        text: include_str!("../../../../scenarios/humanoid-stand.toml"),
+    },
 ];
 
 /// A scenario as read, before defaults and overrides.

@@ -42,11 +42,22 @@ pub enum Metric {
     FrictionUse,
     /// Time in the window with some pad not touching the object [s] (needs `[grasp]`).
     ContactLost,
+    /// The smallest distance of the robot's centre of mass, projected on the floor, inside
+    /// the support polygon (the convex hull of the `[[sole]]` corners carrying load) in the
+    /// window [m]; negative outside, and a sample with no loaded corner counts as −∞ (the
+    /// robot is off the floor). Needs soles.
+    SupportMargin,
+    /// Time in the window with some corner of some `[[sole]]` carrying no load (lifted off
+    /// the floor) [s]. Needs soles.
+    SoleLift,
 }
 
 impl Metric {
     fn needs_link(self) -> bool {
-        !matches!(self, Metric::EnergyRatio) && !self.needs_grasp()
+        !matches!(
+            self,
+            Metric::EnergyRatio | Metric::SupportMargin | Metric::SoleLift
+        ) && !self.needs_grasp()
     }
     fn needs_grasp(self) -> bool {
         matches!(
@@ -179,6 +190,11 @@ impl CheckSpec {
                 self.metric
             ));
         }
+        if self.metric == Metric::SupportMargin && self.link.is_some() {
+            return bad(
+                "support_margin reads the centre of mass and the soles, not a `link`".into(),
+            );
+        }
         if self.metric.needs_grasp() && self.link.is_some() {
             return bad(format!(
                 "{:?} reads the grasp's object and pads, not a `link`",
@@ -277,6 +293,10 @@ pub(crate) struct Samples {
     /// Per sample, the true pose of each frame at the start of the run.
     pub start: Vec<Se3>,
     pub kinetic: Vec<f64>,
+    /// Per sample, the support margin of the centre of mass (see [`Metric::SupportMargin`]).
+    pub support: Vec<Option<f64>>,
+    /// Per sample, whether a sole corner carried no load (see [`Metric::SoleLift`]).
+    pub lifted: Vec<bool>,
 }
 
 /// What the grasp's metrics read at a sample.
@@ -447,6 +467,20 @@ pub(crate) fn evaluate(
             Some(&k0) => slip(s, k0, &in_window),
             None => None,
         },
+        Metric::SupportMargin => in_window
+            .iter()
+            .filter_map(|&k| s.support.get(k))
+            .map(|m| m.unwrap_or(f64::NEG_INFINITY))
+            .reduce(f64::min)
+            .map(|m| if m == f64::NEG_INFINITY { f64::MIN } else { m }),
+        Metric::SoleLift => {
+            let k: Vec<usize> = in_window
+                .iter()
+                .copied()
+                .filter(|&k| k < s.lifted.len())
+                .collect();
+            (!k.is_empty()).then(|| k.iter().filter(|&&k| s.lifted[k]).count() as f64 * s.dt)
+        }
         Metric::ContactLost => {
             let lost = in_window
                 .iter()
@@ -530,6 +564,8 @@ mod tests {
             poses: vec![vec![]; 5],
             start: vec![],
             kinetic: vec![0.0; 5],
+            support: vec![],
+            lifted: vec![],
             t,
         }
     }
@@ -544,6 +580,46 @@ mod tests {
         let c = spec(text);
         c.validate("c", &cx, "f", true).unwrap();
         evaluate("c", &c, &cx, 2.0, s)
+    }
+
+    #[test]
+    fn sole_metrics_measure_their_window_and_fail_without_soles() {
+        let mut s = samples([false; 5], [None; 5]);
+        let mut phases = BTreeMap::new();
+        phases.insert("all".to_string(), [1.0, 1.04]);
+        phases.insert("early".to_string(), [1.0, 1.015]);
+        let none = run("metric = \"sole_lift\"\nat_most = 0.0", &s, &phases);
+        assert!(none.value.is_none() && !none.pass, "{none:?}");
+        let none = run("metric = \"support_margin\"\nat_least = 0.0", &s, &phases);
+        assert!(none.value.is_none() && !none.pass, "{none:?}");
+        s.support = vec![Some(0.1), Some(0.05), Some(0.08), None, Some(0.1)];
+        s.lifted = vec![false, false, true, true, false];
+        let m = run(
+            "metric = \"support_margin\"\nphase = \"early\"\nat_least = 0.0",
+            &s,
+            &phases,
+        );
+        assert_eq!(m.value, Some(0.05));
+        assert!(m.pass);
+        // A sample off the floor has no support at all.
+        let m = run(
+            "metric = \"support_margin\"\nphase = \"all\"\nat_least = 0.0",
+            &s,
+            &phases,
+        );
+        assert!(m.value.is_some_and(|v| v < -1e300) && !m.pass, "{m:?}");
+        let l = run(
+            "metric = \"sole_lift\"\nphase = \"all\"\nat_most = 0.0",
+            &s,
+            &phases,
+        );
+        assert!((l.value.unwrap() - 0.02).abs() < 1e-12 && !l.pass, "{l:?}");
+        let l = run(
+            "metric = \"sole_lift\"\nphase = \"early\"\nat_most = 0.0",
+            &s,
+            &phases,
+        );
+        assert_eq!(l.value, Some(0.0));
     }
 
     #[test]
@@ -618,5 +694,89 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("checks.p") && e.contains("nope"), "{e}");
+    }
+}
+
+/// The signed distance of `p` inside the convex hull of `points` [m] (negative outside: minus
+/// its distance to the hull); `None` for no point. A hull of one or two points has no inside.
+pub(crate) fn polygon_margin(points: &[[f64; 2]], p: [f64; 2]) -> Option<f64> {
+    let mut pts: Vec<[f64; 2]> = points.to_vec();
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.dedup_by(|a, b| (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    // Andrew's monotone chain: the hull counter-clockwise.
+    let mut hull: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    let seg_dist = |a: [f64; 2], b: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l2 = dx * dx + dy * dy;
+        let t = if l2 > 0.0 {
+            (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
+    };
+    match hull.len() {
+        0 => None,
+        1 => Some(-seg_dist(hull[0], hull[0])),
+        2 => Some(-seg_dist(hull[0], hull[1])),
+        n => {
+            let edges = (0..n).map(|i| (hull[i], hull[(i + 1) % n]));
+            let inside = edges.clone().all(|(a, b)| cross(a, b, p) >= 0.0);
+            let d = edges
+                .map(|(a, b)| seg_dist(a, b))
+                .fold(f64::INFINITY, f64::min);
+            Some(if inside { d } else { -d })
+        }
+    }
+}
+
+#[cfg(test)]
+mod polygon_tests {
+    use super::polygon_margin;
+
+    #[test]
+    fn margin_inside_and_outside_a_rectangle_of_two_feet() {
+        // Two 0.24 x 0.13 feet 0.18 m apart (centres at y = ±0.09): the hull spans y ±0.155.
+        let mut pts = Vec::new();
+        for y in [0.09, -0.09] {
+            for (dx, dy) in [
+                (-0.12, -0.065),
+                (0.12, -0.065),
+                (0.12, 0.065),
+                (-0.12, 0.065),
+            ] {
+                pts.push([dx, y + dy]);
+            }
+        }
+        let m = |x: f64, y: f64| polygon_margin(&pts, [x, y]).unwrap();
+        assert!((m(0.0, 0.0) - 0.12).abs() < 1e-12); // nearest: the toe/heel edges
+        assert!((m(0.1, 0.0) - 0.02).abs() < 1e-12);
+        assert!((m(0.0, 0.15) - 0.005).abs() < 1e-12);
+        assert!((m(0.2, 0.0) + 0.08).abs() < 1e-12);
+        assert!(polygon_margin(&[], [0.0, 0.0]).is_none());
+        // One loaded edge: no inside, minus the distance to it.
+        assert!(
+            (polygon_margin(&[[0.0, 0.0], [1.0, 0.0]], [0.5, 0.1]).unwrap() + 0.1).abs() < 1e-12
+        );
     }
 }

@@ -56,7 +56,11 @@
 //! `<frame> orientation_error [deg]`), with the base's true pose for a wheeled base
 //! (`base_x [m]`, `base_y [m]`, `base_yaw [rad]`), the kinetic energy, and each event's applied
 //! force and moment. A frame's error is from where it was at the start of the run, which is
-//! where the task targets are set from.
+//! where the task targets are set from. The link name `com` reads the robot's true centre of
+//! mass (position only). A robot with `[[sole]]`s also logs `support_margin [m]` (see
+//! `Metric::SupportMargin`) and offers the `support_margin` and `sole_lift` metrics. A free
+//! base starts standing on the floor: its height puts the lowest `[base] stance` frame at z = 0
+//! (`crate::stand_on_floor`), in the controller as in the plant.
 
 mod checks;
 mod overrides;

@@ -55,7 +55,7 @@ pub struct RunResult {
     pub plant_q: Vec<Vec<f64>>,
     /// The URDF the plant was read from (absolute where it could be made so).
     pub urdf: std::path::PathBuf,
-    /// The plant model's base: free for a wheeled robot, fixed for a fixed one.
+    /// The plant model's base: free for a wheeled or free robot, fixed for a fixed one.
     pub plant_base: gid_rbd::BaseKind,
     /// Each event's name and link.
     pub events: Vec<(String, String)>,
@@ -92,6 +92,45 @@ pub fn run(sc: &Scenario) -> Result<RunResult, LoopError> {
     run_with(sc, &mut |_| true)
 }
 
+/// The name under which checks and signals read the robot's centre of mass.
+pub const COM: &str = "com";
+
+/// The true pose of a tracked frame: a plant frame, or (`None`) the robot's centre of mass.
+fn tracked_pose(lp: &mut ClosedLoop, frame: Option<usize>) -> Se3 {
+    match frame {
+        Some(f) => lp.plant().frame_pose(f),
+        None => Se3::from_translation(lp.plant().center_of_mass()),
+    }
+}
+
+/// How far the robot's centre of mass, projected on the floor, lies inside the polygon of the
+/// sole corners that carry load in the last step [m] (negative: outside); `None` when no sole
+/// corner carries load.
+fn support_margin(lp: &mut ClosedLoop) -> Option<f64> {
+    let c = lp.plant().center_of_mass();
+    let points: Vec<[f64; 2]> = lp
+        .plant()
+        .contacts()
+        .iter()
+        .filter(|f| f.kind == gid_sim::plant::ContactKind::Sole && f.force.z > 0.0)
+        .map(|f| [f.point.x, f.point.y])
+        .collect();
+    super::checks::polygon_margin(&points, [c.x, c.y])
+}
+
+/// Whether some corner of some sole carried no load in the last step (it lifted off).
+fn sole_lifted(lp: &mut ClosedLoop, soles: usize) -> bool {
+    let mut loaded = vec![0usize; soles];
+    for f in lp.plant().contacts() {
+        if f.kind == gid_sim::plant::ContactKind::Sole && f.force.z > 0.0 {
+            if let Some(n) = loaded.get_mut(f.index) {
+                *n += 1;
+            }
+        }
+    }
+    loaded.iter().any(|&n| n < 4)
+}
+
 fn yaw(r: &nalgebra::Matrix3<f64>) -> f64 {
     r[(1, 0)].atan2(r[(0, 0)])
 }
@@ -119,7 +158,8 @@ pub fn build_controller(sc: &Scenario) -> Result<Start, LoopError> {
         .controller
         .build_for_robot(&cm)
         .map_err(|e| LoopError::invalid("controller", e))?;
-    let q0 = sc.initial_configuration(ctrl.model(), &robot.urdf)?;
+    let mut q0 = sc.initial_configuration(ctrl.model(), &robot.urdf)?;
+    crate::stand_on_floor(&robot, ctrl.model(), &mut q0)?;
     ctrl.set_targets_from_state(&q0)
         .map_err(|e| LoopError::invalid("initial", e))?;
     Ok(Start { robot, ctrl, q0 })
@@ -316,17 +356,20 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     if let Some(s) = &sc.scene {
         track(&s.object.name);
     }
-    let mut frame_ids = Vec::new();
+    // `com` is the robot's true centre of mass (no orientation), unless the URDF has a link of
+    // that name.
+    let mut frame_ids: Vec<Option<usize>> = Vec::new();
     for f in &frames {
-        let id = lp.plant().model().frame_id(f).ok_or_else(|| {
-            LoopError::invalid(
+        let id = lp.plant().model().frame_id(f);
+        if id.is_none() && f != COM {
+            return Err(LoopError::invalid(
                 f.as_str(),
                 format!(
                     "no such link in {} (read by a check or a signal)",
                     robot.urdf.display()
                 ),
-            )
-        })?;
+            ));
+        }
         frame_ids.push(id);
     }
     let event_names: Vec<String> = sc.events.keys().cloned().collect();
@@ -358,6 +401,10 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         }
     }
     headers.push("kinetic_energy [J]".into());
+    let soles = !robot.soles.is_empty();
+    if soles {
+        headers.push("support_margin [m]".into());
+    }
     for e in &event_names {
         for a in ["x", "y", "z"] {
             headers.push(format!("{e} force_{a} [N]"));
@@ -388,7 +435,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
     let log_every = ((1.0 / (sc.log_rate * board_dt)).round() as u64).max(1);
     let start: Vec<Se3> = frame_ids
         .iter()
-        .map(|&f| lp.plant().frame_pose(f))
+        .map(|&f| tracked_pose(&mut lp, f))
         .collect();
     let mut samples = Samples {
         t: Vec::new(),
@@ -399,6 +446,8 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         poses: Vec::new(),
         start: start.clone(),
         kinetic: Vec::new(),
+        support: Vec::new(),
+        lifted: Vec::new(),
     };
     let mut log = Log {
         headers,
@@ -429,7 +478,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             row.push(t);
             let poses: Vec<Se3> = frame_ids
                 .iter()
-                .map(|&f| lp.plant().frame_pose(f))
+                .map(|&f| tracked_pose(&mut lp, f))
                 .collect();
             if wheeled {
                 let bi = frames.iter().position(|f| *f == base_frame).unwrap_or(0);
@@ -449,6 +498,10 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             }
             let ke = lp.plant().kinetic_energy();
             row.push(ke);
+            let margin = if soles { support_margin(&mut lp) } else { None };
+            if soles {
+                row.push(margin.unwrap_or(f64::NAN));
+            }
             let mut applied = Vec::with_capacity(event_names.len());
             for (e, (body, p)) in event_names.iter().zip(&event_points) {
                 let (f, m) = lp
@@ -480,6 +533,10 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             samples.t.push(t);
             samples.poses.push(poses);
             samples.kinetic.push(ke);
+            if soles {
+                samples.support.push(margin);
+                samples.lifted.push(sole_lifted(&mut lp, robot.soles.len()));
+            }
             plant_q.push(lp.plant().q()[..robot_nq].to_vec());
         }
         if k % watch_every == 0 && !watch(lp.time()) {
@@ -610,10 +667,9 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         interrupted,
         plant_q,
         urdf: robot.urdf.canonicalize().unwrap_or(robot.urdf.clone()),
-        plant_base: if wheeled {
-            gid_rbd::BaseKind::Free
-        } else {
-            gid_rbd::BaseKind::Fixed
+        plant_base: match robot.base {
+            gid_robot::Base::Fixed(_) => gid_rbd::BaseKind::Fixed,
+            gid_robot::Base::Wheeled(_) | gid_robot::Base::Free(_) => gid_rbd::BaseKind::Free,
         },
         events: sc
             .events

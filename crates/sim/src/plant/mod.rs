@@ -334,6 +334,13 @@ impl RobotPlant {
         self.data.o_m_i[body]
     }
 
+    /// The true robot's centre of mass in the world [m] (the links under its base; a scene's
+    /// object is left out), for evaluation.
+    pub fn center_of_mass(&mut self) -> Vector3<f64> {
+        gid_rbd::center_of_mass(&self.model, &mut self.data, &self.q);
+        self.data.subtree_com[1]
+    }
+
     /// Kinetic energy of the links (drives' rotors excluded) [J].
     pub fn kinetic_energy(&mut self) -> f64 {
         forward_kinematics_velocity(&self.model, &mut self.data, &self.q, &self.v);

@@ -1,0 +1,87 @@
+//! `gid run humanoid-stand` end to end (issue 16): humanoid38 on a free base stands on its
+//! soles in the plant, its controller seeing only the encoders, the torque sensors and the
+//! pelvis IMU; pushed at the pelvis forward (30 N) and sideways (20 N) it passes every check.
+//! Pushed with ten times the force it falls, and the same checks say so.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn run(name: &str, args: &[&str]) -> (i32, Value) {
+    let out = std::env::temp_dir().join(format!("gid-humanoid-{}-{name}", std::process::id()));
+    let o = Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args(["run", "humanoid-stand", "--out", out.to_str().unwrap()])
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let code = o.status.code().unwrap_or(-1);
+    let text = std::fs::read_to_string(out.join("summary.json"))
+        .unwrap_or_else(|_| panic!("{name}: {}", String::from_utf8_lossy(&o.stderr)));
+    (code, serde_json::from_str(&text).unwrap())
+}
+
+fn check<'a>(s: &'a Value, name: &str) -> &'a Value {
+    s["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap_or_else(|| panic!("no check {name}"))
+}
+
+#[test]
+fn the_humanoid_stands_through_both_pushes() {
+    let (code, s) = run("nominal", &[]);
+    let failing: Vec<String> = s["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["pass"] != Value::Bool(true))
+        .map(|c| format!("{} = {} ({})", c["name"], c["value"], c["note"]))
+        .collect();
+    assert_eq!(failing, Vec::<String>::new());
+    assert_eq!(code, 0);
+    for name in [
+        "sole_corner_lifted_s",
+        "com_support_margin_min_m",
+        "push_forward_com_error_after_3s_m",
+        "push_side_com_error_after_3s_m",
+        "left_sole_position_error_max_m",
+        "push_side_right_hand_error_after_3s_m",
+    ] {
+        assert!(check(&s, name)["value"].is_number(), "{name} has no value");
+    }
+    // The pushes are felt: the centre of mass moves along each.
+    for m in ["push_forward_com_travel_m", "push_side_com_travel_m"] {
+        let x = s["metrics"][m].as_f64().unwrap();
+        assert!(x > 1e-3, "{m} = {x}");
+    }
+}
+
+#[test]
+fn pushed_ten_times_harder_it_falls_and_the_checks_see_it() {
+    let (code, s) = run(
+        "300N",
+        &[
+            "--duration",
+            "6",
+            "--set",
+            "events.push_forward.force=[300.0,0.0,0.0]",
+        ],
+    );
+    assert_ne!(code, 0);
+    for name in [
+        "sole_corner_lifted_s",
+        "com_support_margin_min_m",
+        "push_forward_com_error_after_3s_m",
+    ] {
+        let c = check(&s, name);
+        assert!(c["value"].is_number() && c["pass"] == false, "{name}: {c}");
+    }
+}
