@@ -145,6 +145,9 @@ fn write_replay(r: &scenario::RunResult, ctx: &Context) -> Result<(), RunError> 
                 }
             }
         }
+        for (i, p, f) in r.ground_samples.get(k).into_iter().flatten() {
+            frame.contact(&r.ground_names[*i], *p, *f);
+        }
         for (f, p, quat) in &r.targets {
             frame.target(f, *p, *quat);
         }

@@ -43,7 +43,9 @@ impl Log {
         Ok(())
     }
 
-    /// Writes the CSV: a header line, then one line per row, values in shortest round-trip form.
+    /// Writes the CSV: a header line, then one line per row, values in shortest round-trip form;
+    /// a value with no meaning at that row (not finite, e.g. the support margin while no sole is
+    /// loaded) is an empty cell, never `NaN`.
     pub fn write_csv(&self, path: &Path) -> Result<(), RunError> {
         let mut text = String::with_capacity(self.rows.len() * 12 + 256);
         text.push_str(&self.headers.join(","));
@@ -53,7 +55,9 @@ impl Log {
                 if i > 0 {
                     text.push(',');
                 }
-                let _ = write!(text, "{v}");
+                if v.is_finite() {
+                    let _ = write!(text, "{v}");
+                }
             }
             text.push('\n');
         }

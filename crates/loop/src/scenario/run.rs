@@ -67,6 +67,61 @@ pub struct RunResult {
     pub targets: Vec<(String, [f64; 3], [f64; 4])>,
     /// The scene, if the scenario has one.
     pub scene: Option<SceneRecord>,
+    /// The robot's contacts with the floor (wheels, casters, soles), by name.
+    pub ground_names: Vec<String>,
+    /// At each log row, each floor contact touching: its index in
+    /// [`RunResult::ground_names`], its point (world; a sole's centre of pressure) and the
+    /// floor's force on the robot (world axes), as the plant applied them.
+    pub ground_samples: Vec<Vec<(usize, [f64; 3], [f64; 3])>>,
+}
+
+/// The floor contacts of the plant's last step, one per wheel (its link's name), caster
+/// (`caster_<i>`, its place in the robot file) and sole (its name; its corners summed, at their
+/// centre of pressure), appended to `out` by index into `names`.
+fn ground_contacts(
+    lp: &mut ClosedLoop,
+    names: &mut Vec<String>,
+    out: &mut Vec<(usize, [f64; 3], [f64; 3])>,
+) {
+    use gid_sim::plant::ContactKind;
+    let plant = lp.plant();
+    // Per contact: the force sum, the normal-weighted point sum, the normal sum.
+    let mut acc: Vec<(usize, Vector3<f64>, Vector3<f64>, f64)> = Vec::new();
+    for c in plant.contacts() {
+        if !matches!(
+            c.kind,
+            ContactKind::Wheel | ContactKind::Caster | ContactKind::Sole
+        ) {
+            continue;
+        }
+        // Casters may share a link (the base's): they go by their place in the robot file.
+        let name = match c.kind {
+            ContactKind::Caster => format!("caster_{}", c.index),
+            _ => plant.contact_name(c).to_string(),
+        };
+        let k = match names.iter().position(|n| *n == name) {
+            Some(k) => k,
+            None => {
+                names.push(name);
+                names.len() - 1
+            }
+        };
+        let w = c.force.z.max(0.0);
+        match acc.iter_mut().find(|a| a.0 == k) {
+            Some(a) => {
+                a.1 += c.force;
+                a.2 += c.point * w;
+                a.3 += w;
+            }
+            None => acc.push((k, c.force, c.point * w, w)),
+        }
+    }
+    for (k, f, pw, w) in acc {
+        if w > 0.0 {
+            let p = pw / w;
+            out.push((k, [p.x, p.y, p.z], [f.x, f.y, f.z]));
+        }
+    }
 }
 
 /// The scene of a run, for the replay.
@@ -391,6 +446,8 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
         event_points.push((fr.body, fr.placement.act_point(&Vector3::from(e.point))));
     }
     let mut event_samples = Vec::new();
+    let mut ground_names = Vec::new();
+    let mut ground_samples = Vec::new();
 
     let mut headers: Vec<String> = vec!["t [s]".into()];
     if wheeled {
@@ -519,6 +576,9 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
                 applied.push([at.into(), f.into(), m.into()]);
             }
             event_samples.push(applied);
+            let mut ground = Vec::new();
+            ground_contacts(&mut lp, &mut ground_names, &mut ground);
+            ground_samples.push(ground);
             for (p, p0) in poses.iter().zip(&start) {
                 row.extend(p.trans.iter());
                 row.push((p.trans - p0.trans).norm());
@@ -695,5 +755,7 @@ pub fn run_with(sc: &Scenario, watch: Watch<'_>) -> Result<RunResult, LoopError>
             pads: probe.as_ref().map_or(Vec::new(), |p| p.pads().to_vec()),
             samples: scene_samples,
         }),
+        ground_names,
+        ground_samples,
     })
 }
