@@ -1,0 +1,223 @@
+#!/usr/bin/env python3
+"""Times gid's dynamics against Pinocchio's C++ in the same run, and prints the ratios.
+
+`gid model bench --json` and `tools/pinocchio_bench.cpp` use the same 64 seeded random states
+scheme and the same timing loop (median over batches of the per-call time); the C++ is compiled
+here with `g++ -O3 -march=native` against the headers of the `pin` wheel, so Pinocchio's algorithm
+templates are instantiated at those flags (the anchor of issue 16), not taken from the wheel's
+prebuilt library. Only the URDF parser is linked from the wheel.
+
+Setup (once; nothing here is needed to build or test gid, and CI never runs it):
+    creates target/pinbench/venv and `pip install pin==4.1.0 cmeel-eigen cmeel-urdfdom-headers`
+    into it (the pin wheel has Pinocchio's and Boost's headers, the other two Eigen's and
+    urdfdom's), unless --python names an interpreter that already has them.
+
+Usage:
+    python3 tools/pinocchio_bench.py [--gid target/release/gid] [--runs 3] [--budget 1.0]
+        [--batches 200] [URDF:fixed|free ...]
+Default models: robots/humanoid38.urdf:free and robots/panda.urdf:fixed. Each run times gid, then
+Pinocchio, alternately; the table gives the median over runs of gid/Pinocchio per algorithm and
+the spread (min-max) of the per-run ratios. --json prints every run's numbers as well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+WORK = ROOT / "target" / "pinbench"
+ALGOS = ["rnea", "crba", "aba", "jacobians"]
+# The `pin` wheel ships Pinocchio's and Boost's headers but not Eigen's nor urdfdom's: these two
+# wheels (the `build` extras of eigenpy and cmeel-urdfdom) bring them.
+HEADER_WHEELS = ["cmeel-eigen>=3.4.1", "cmeel-urdfdom-headers"]
+
+
+def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, check=True, text=True, **kw)
+
+
+def venv_python(pin_version: str) -> Path:
+    venv = WORK / "venv"
+    py = venv / "bin" / "python"
+    if not py.exists():
+        run([sys.executable, "-m", "venv", str(venv)])
+    ok = subprocess.run([str(py), "-c", "import pinocchio"], capture_output=True).returncode == 0
+    headers = subprocess.run(
+        [str(py), "-m", "pip", "show", "-q", *HEADER_WHEELS], capture_output=True
+    ).returncode == 0
+    if not (ok and headers):
+        run([str(py), "-m", "pip", "install", "-q", f"pin=={pin_version}", *HEADER_WHEELS])
+    return py
+
+
+def wheel_paths(py: Path) -> dict:
+    """Include and library directories of the `pin` wheel and of the cmeel wheels it depends on
+    (eigen, boost, urdfdom, console_bridge, ...), all under site-packages/cmeel.prefix."""
+    code = (
+        "import json, sysconfig, pinocchio;"
+        "print(json.dumps({'site': sysconfig.get_paths()['purelib'],"
+        " 'version': pinocchio.__version__}))"
+    )
+    info = json.loads(run([str(py), "-c", code], capture_output=True).stdout)
+    prefix = Path(info["site"]) / "cmeel.prefix"
+    inc = prefix / "include"
+    lib = prefix / "lib"
+    needed = [
+        inc / "pinocchio" / "multibody.hpp",
+        inc / "boost" / "version.hpp",
+        inc / "urdfdom_headers" / "urdf_model" / "model.h",
+    ]
+    eigen = [d for d in [inc / "eigen3", inc] if (d / "Eigen" / "Core").exists()]
+    missing = [str(p) for p in needed if not p.exists()]
+    if missing or not eigen:
+        # Fall back on the system's headers (Debian: apt-get install libeigen3-dev libboost-dev).
+        sys_eigen = Path("/usr/include/eigen3")
+        if not eigen and (sys_eigen / "Eigen" / "Core").exists():
+            eigen = [sys_eigen]
+        if missing or not eigen:
+            sys.exit(
+                f"headers not found in the wheels under {prefix}: {missing or ['Eigen/Core']}; "
+                f"pip install {' '.join(HEADER_WHEELS)}"
+            )
+    return {"inc": inc, "eigen": eigen[0], "lib": lib, "version": info["version"]}
+
+
+def build(paths: dict) -> Path:
+    src = ROOT / "tools" / "pinocchio_bench.cpp"
+    exe = WORK / f"pinocchio_bench-{paths['version']}"
+    if exe.exists() and exe.stat().st_mtime > src.stat().st_mtime:
+        return exe
+    lib = paths["lib"]
+    libs = []
+    for name in ["pinocchio_parsers", "pinocchio_default", "urdfdom_model", "console_bridge"]:
+        if glob.glob(str(lib / f"lib{name}.so*")):
+            libs.append(f"-l{name}")
+    cxx = os.environ.get("CXX", "g++")
+    cmd = [
+        "nice", cxx, "-O3", "-march=native", "-DNDEBUG", "-std=c++17",
+        # The interface definitions of pinocchio's CMake targets (lib/cmake/pinocchio), less
+        # PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION: the algorithms are instantiated here.
+        "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+        "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+        "-DPINOCCHIO_WITH_URDFDOM", "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3",
+        "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0", "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0",
+        "-Wno-deprecated-declarations",
+        # The URDF parser is linked from the wheel, built for baseline x86-64 where Eigen aligns
+        # fixed-size objects to 16 bytes; with AVX, Eigen would align them to 32 and the
+        # pinocchio::Model that the parser fills would not have the layout this code expects
+        # (a crash). Keep the wheel's alignment: the code is still generated for -march=native.
+        "-DEIGEN_MAX_ALIGN_BYTES=16", "-DEIGEN_MAX_STATIC_ALIGN_BYTES=16",
+        "-I", str(paths["inc"]), "-I", str(paths["inc"] / "urdfdom_headers"),
+        "-I", str(paths["inc"] / "urdfdom"), "-isystem", str(paths["eigen"]),
+        str(src), "-o", str(exe),
+        "-L", str(lib), f"-Wl,-rpath,{lib}", *libs,
+    ]
+    print("compiling:", " ".join(cmd), file=sys.stderr)
+    run(cmd)
+    return exe
+
+
+def gid_bench(gid: Path, urdf: str, base: str, budget: float, batches: int) -> dict:
+    out = run(
+        [str(gid), "model", "bench", urdf, "--base", base, "--json",
+         "--budget", str(budget), "--batches", str(batches)],
+        capture_output=True,
+    ).stdout
+    return json.loads(out)
+
+
+def pin_bench(exe: Path, urdf: str, base: str, budget: float, batches: int) -> dict:
+    out = run([str(exe), urdf, base, str(budget), str(batches)], capture_output=True).stdout
+    return json.loads(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("models", nargs="*",
+                    default=["robots/humanoid38.urdf:free", "robots/panda.urdf:fixed"])
+    ap.add_argument("--gid", default=str(ROOT / "target" / "release" / "gid"))
+    ap.add_argument("--baseline", help="a second gid binary (e.g. a build of an older commit), "
+                    "timed in the same runs for before/after ratios")
+    ap.add_argument("--python", help="an interpreter with `pin` (default: target/pinbench/venv)")
+    ap.add_argument("--pin-version", default="4.1.0")
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--budget", type=float, default=1.0, help="seconds per algorithm per run")
+    ap.add_argument("--batches", type=int, default=200)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    WORK.mkdir(parents=True, exist_ok=True)
+    gid = Path(args.gid)
+    if not gid.exists():
+        sys.exit(f"{gid} does not exist: build it with `cargo build --release -p gid`")
+    py = Path(args.python) if args.python else venv_python(args.pin_version)
+    paths = wheel_paths(py)
+    exe = build(paths)
+    report = []
+    for spec in args.models:
+        urdf, _, base = spec.rpartition(":")
+        if base not in ("fixed", "free") or not urdf:
+            sys.exit(f"model {spec!r}: expected URDF:fixed or URDF:free")
+        if not Path(urdf).exists():
+            sys.exit(f"model {spec!r}: {urdf} does not exist")
+        runs = []
+        for _ in range(args.runs):
+            g = gid_bench(gid, urdf, base, args.budget, args.batches)
+            p = pin_bench(exe, urdf, base, args.budget, args.batches)
+            if (g["nq"], g["nv"]) != (p["nq"], p["nv"]):
+                sys.exit(f"{urdf}: gid nq/nv {g['nq']}/{g['nv']} != Pinocchio's {p['nq']}/{p['nv']}")
+            r = {"gid": g, "pinocchio": p}
+            if args.baseline:
+                r["baseline"] = gid_bench(Path(args.baseline), urdf, base, args.budget,
+                                          args.batches)
+            runs.append(r)
+        rows = []
+        for a in ALGOS:
+            gs = [r["gid"][a]["median_ns"] for r in runs]
+            ps = [r["pinocchio"][a]["median_ns"] for r in runs]
+            ratios = [x / y for x, y in zip(gs, ps)]
+            extra = {}
+            if args.baseline:
+                bs = [r["baseline"][a]["median_ns"] for r in runs]
+                br = [x / y for x, y in zip(bs, ps)]
+                extra = {"base_ns": statistics.median(bs), "base_ratio": statistics.median(br),
+                         "base_min": min(br), "base_max": max(br)}
+            rows.append({
+                **extra,
+                "algo": a,
+                "gid_ns": statistics.median(gs),
+                "pin_ns": statistics.median(ps),
+                "ratio": statistics.median(ratios),
+                "ratio_min": min(ratios),
+                "ratio_max": max(ratios),
+            })
+        report.append({"urdf": urdf, "base": base, "nv": runs[0]["gid"]["nv"], "rows": rows,
+                       "runs": runs})
+        print(f"{urdf} ({base}, nv = {runs[0]['gid']['nv']}), {args.runs} runs, "
+              f"Pinocchio {paths['version']} g++ -O3 -march=native:")
+        head = f"  {'algo':<10} {'gid ns':>9} {'pin ns':>9} {'ratio':>6}  (min-max)"
+        if args.baseline:
+            head += f"   {'base ns':>9} {'ratio':>6}  (min-max)"
+        print(head)
+        for r in rows:
+            line = (f"  {r['algo']:<10} {r['gid_ns']:>9.0f} {r['pin_ns']:>9.0f} {r['ratio']:>6.3f}"
+                    f"  ({r['ratio_min']:.3f}-{r['ratio_max']:.3f})")
+            if args.baseline:
+                line += (f"   {r['base_ns']:>9.0f} {r['base_ratio']:>6.3f}"
+                         f"  ({r['base_min']:.3f}-{r['base_max']:.3f})")
+            print(line)
+        sys.stdout.flush()
+    if args.json:
+        print(json.dumps(report, indent=1))
+
+
+if __name__ == "__main__":
+    main()
