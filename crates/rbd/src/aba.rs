@@ -1,11 +1,12 @@
 //! The articulated-body algorithm (RBDA Table 7.1): forward dynamics in O(n).
 
-use nalgebra::{DVector, Matrix2, Matrix6, Vector6};
+use nalgebra::{DVector, Matrix2, Matrix6, Vector3, Vector6};
 
 use crate::data::Data;
 use crate::error::SingularInertia;
+use crate::joint::JointKind;
 use crate::model::Model;
-use crate::spatial::{Force, Motion};
+use crate::spatial::{Force, Motion, Se3};
 
 /// Relative tolerance of the singularity test of `D = Sᵀ Iᴬ S` (plus armature): `D` is singular
 /// when a pivot of it is at most this fraction of its scale (for a 1-DOF joint, the trace of the
@@ -52,26 +53,39 @@ pub fn aba<'d>(
     fext: Option<&[Force]>,
 ) -> &'d DVector<f64> {
     let nb = model.nbodies();
-    data.v[0] = Motion::zero();
     data.aba_singular = None;
-    // Pass 1: kinematics, the velocity-product accelerations c_i (kept in data.a), and the
-    // rigid-body inertias and bias forces to start the articulated ones from.
+    // World convention (as Pinocchio's `aba(..., WORLD)`): every spatial quantity in world axes
+    // about the world origin, so that an articulated inertia is added to its parent's as it is,
+    // with no 6×6 change of frame. `ov`: body velocities; `oa`: velocity-product accelerations,
+    // then (pass 3) accelerations offset by gravity; `pa`: bias forces; `ia`: articulated
+    // inertias; `aba_s`: the motion subspace columns.
+    data.ov[0] = Motion::zero();
+    // Pass 1: kinematics, the rigid-body inertias and bias forces to start the articulated ones
+    // from.
     for i in 1..nb {
         let j = &model.joints[i];
         let (iq, iv, nv) = (j.q_index, j.v_index, j.nv());
-        let li = j.placement.compose(&j.kind.transform(&q[iq..iq + j.nq()]));
+        let li = j.local_transform(&q[iq..iq + j.nq()]);
         let p = model.parents[i];
         data.li_m_i[i] = li;
-        data.o_m_i[i] = data.o_m_i[p].compose(&li);
-        let vj = j.kind.motion(&v[iv..iv + nv]);
-        let vi = li.inv_act_motion(&data.v[p]) + vj;
-        data.v[i] = vi;
-        data.a[i] = vi.cross_motion(&vj);
-        let inertia = &model.inertias[i];
+        let x = data.o_m_i[p].compose(&li);
+        data.o_m_i[i] = x;
+        let mut vj = Motion::zero();
+        for k in 0..nv {
+            let col = world_subspace_column(&j.kind, k, &x);
+            data.aba_s.set_column(iv + k, &col.to_vector());
+            vj += col * v[iv + k];
+        }
+        let vp = data.ov[p];
+        let vi = vp + vj;
+        data.ov[i] = vi;
+        // d/dt (S q̇) of a subspace fixed in the body: vᵢ × S q̇ = v_parent × vᵢ.
+        data.oa[i] = vp.cross_motion(&vi);
+        let inertia = model.inertias[i].transformed(&x);
         data.ia[i] = inertia.to_matrix();
         let mut pa = vi.cross_force(&inertia.mul_motion(&vi));
         if let Some(f) = fext {
-            pa -= f[i];
+            pa -= x.act_force(&f[i]);
         }
         data.pa[i] = pa;
     }
@@ -79,20 +93,22 @@ pub fn aba<'d>(
     for i in (1..nb).rev() {
         let j = &model.joints[i];
         let (iv, nv) = (j.v_index, j.nv());
-        let ia = data.ia[i];
-        let pa = data.pa[i].to_vector();
+        let pa_f = data.pa[i];
         for k in 0..nv {
-            let s = j.kind.subspace_column(k).to_vector();
-            let u = ia * s;
+            let s = data.aba_s.fixed_columns::<1>(iv + k).into_owned();
+            let u = data.ia[i] * s;
             data.u.set_column(iv + k, &u);
-            data.uu[iv + k] = tau[iv + k] - model.damping[iv + k] * v[iv + k] - s.dot(&pa);
+            data.uu[iv + k] = tau[iv + k]
+                - model.damping[iv + k] * v[iv + k]
+                - Motion::from_vector(&s).dot(&pa_f);
         }
+        let ia = &data.ia[i];
         let singular = if nv == 1 {
-            // The common case, kept cheap: one dot product and a trace.
+            // The common case, kept cheap: one dot product and a trace. The scale is that of
+            // the joint's own frame: the traces of I^A's blocks about the joint's origin.
             let s = j.kind.subspace_column(0);
-            let dd = s.to_vector().dot(&data.u.column(iv)) + model.armature[iv];
-            let tr_ang = ia[(0, 0)] + ia[(1, 1)] + ia[(2, 2)];
-            let tr_lin = ia[(3, 3)] + ia[(4, 4)] + ia[(5, 5)];
+            let dd = data.aba_s.column(iv).dot(&data.u.column(iv)) + model.armature[iv];
+            let (tr_ang, tr_lin) = block_traces_about(ia, &data.o_m_i[i].trans);
             let scale =
                 s.ang.norm_squared() * tr_ang + s.lin.norm_squared() * tr_lin + model.armature[iv];
             data.dinv[i][(0, 0)] = 1.0 / dd;
@@ -102,11 +118,7 @@ pub fn aba<'d>(
             let mut d = Matrix6::<f64>::zeros();
             for r in 0..nv {
                 for c in 0..nv {
-                    d[(r, c)] = j
-                        .kind
-                        .subspace_column(r)
-                        .to_vector()
-                        .dot(&data.u.column(iv + c));
+                    d[(r, c)] = data.aba_s.column(iv + r).dot(&data.u.column(iv + c));
                 }
                 d[(r, r)] += model.armature[iv + r];
             }
@@ -117,13 +129,13 @@ pub fn aba<'d>(
         if singular && data.aba_singular.is_none() {
             data.aba_singular = Some(i);
         }
-        let dinv = data.dinv[i];
         let p = model.parents[i];
         if p == 0 {
             continue;
         }
         // Ia = IA − U D⁻¹ Uᵀ and pa = pA + Ia c + U D⁻¹ u, with W = U D⁻¹ column by column.
-        let mut ia_art = ia;
+        let dinv = &data.dinv[i];
+        let mut ia_art = data.ia[i];
         let mut uw = Vector6::zeros();
         for c in 0..nv {
             let mut w = Vector6::zeros();
@@ -133,36 +145,64 @@ pub fn aba<'d>(
             ia_art -= w * data.u.column(iv + c).transpose();
             uw += w * data.uu[iv + c];
         }
-        let pa_art = pa + ia_art * data.a[i].to_vector() + uw;
-        let li = data.li_m_i[i];
-        let moved = li.act_matrix6(&ia_art);
-        data.ia[p] += moved;
-        data.pa[p] += li.act_force(&Force::from_vector(&pa_art));
+        let pa_art = pa_f.to_vector() + ia_art * data.oa[i].to_vector() + uw;
+        data.ia[p] += ia_art;
+        data.pa[p] += Force::from_vector(&pa_art);
     }
     // Pass 3: accelerations, root to leaves.
-    data.a[0] = Motion::new(Default::default(), -model.gravity);
+    data.oa[0] = Motion::new(Default::default(), -model.gravity);
     for i in 1..nb {
         let j = &model.joints[i];
         let (iv, nv) = (j.v_index, j.nv());
         let p = model.parents[i];
-        let a_prime = (data.li_m_i[i].inv_act_motion(&data.a[p]) + data.a[i]).to_vector();
-        let dinv = data.dinv[i];
+        let a_prime = (data.oa[p] + data.oa[i]).to_vector();
+        let dinv = &data.dinv[i];
         let mut rhs = [0.0; 6];
         for (k, r) in rhs.iter_mut().enumerate().take(nv) {
             *r = data.uu[iv + k] - data.u.column(iv + k).dot(&a_prime);
         }
-        let mut ai = Motion::from_vector(&a_prime);
+        let mut ai = a_prime;
         for r in 0..nv {
             let mut x = 0.0;
             for (c, rc) in rhs.iter().enumerate().take(nv) {
                 x += dinv[(r, c)] * rc;
             }
             data.ddq[iv + r] = x;
+            ai += data.aba_s.column(iv + r) * x;
         }
-        ai += j.kind.motion(&data.ddq.as_slice()[iv..iv + nv]);
-        data.a[i] = ai;
+        data.oa[i] = Motion::from_vector(&ai);
     }
     &data.ddq
+}
+
+/// Column `k` of a joint's motion subspace in world axes about the world origin, for the body
+/// at `x`: `x S`, without the products by the zero half of a revolute or prismatic column.
+#[inline]
+fn world_subspace_column(kind: &JointKind, k: usize, x: &Se3) -> Motion {
+    match kind {
+        JointKind::Revolute { axis } => {
+            let ang = x.rot * axis;
+            Motion::new(ang, x.trans.cross(&ang))
+        }
+        JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
+        _ => x.act_motion(&kind.subspace_column(k)),
+    }
+}
+
+/// The traces of the angular and linear diagonal blocks of the symmetric 6×6 operator `m`
+/// (world axes, about the world origin) once moved to the point `p`: with `m = [A B; Bᵀ C]`,
+/// `tr A_p = tr A − 2 tr([p]× Bᵀ) − pᵀ C p + |p|² tr C` and `tr C_p = tr C`. Both are
+/// invariant under rotation, so they are those of the joint's own frame at origin `p`.
+#[inline]
+fn block_traces_about(m: &Matrix6<f64>, p: &Vector3<f64>) -> (f64, f64) {
+    let tr_a = m[(0, 0)] + m[(1, 1)] + m[(2, 2)];
+    let tr_c = m[(3, 3)] + m[(4, 4)] + m[(5, 5)];
+    // B = m[0..3, 3..6]: B[r][c] = m[(r, 3 + c)].
+    let b = |r: usize, c: usize| m[(r, 3 + c)];
+    let tb = p.x * (b(2, 1) - b(1, 2)) + p.y * (b(0, 2) - b(2, 0)) + p.z * (b(1, 0) - b(0, 1));
+    let c = m.fixed_view::<3, 3>(3, 3);
+    let pcp = p.dot(&(c * p));
+    (tr_a - 2.0 * tb - pcp + p.norm_squared() * tr_c, tr_c)
 }
 
 /// Inverse of the top-left `n × n` block of the symmetric positive semidefinite `d` (n ∈ {2, 6},

@@ -8,7 +8,7 @@ use crate::data::Data;
 use crate::jacobian::fill_joint_jacobians;
 use crate::kinematics::forward_kinematics;
 use crate::model::{Model, NO_DOF};
-use crate::spatial::{Inertia, Se3};
+use crate::spatial::{mul_transpose_symmetric, Inertia, Se3};
 
 /// A rigid-body inertia about the world origin in world axes: mass, first moment `h = m c` and
 /// rotational inertia about the origin. Composites of these add entry by entry.
@@ -29,7 +29,7 @@ impl WorldInertia {
     }
     fn of(inertia: &Inertia, x: &Se3) -> Self {
         let c = x.act_point(&inertia.com);
-        let rot = x.rot * inertia.rot * x.rot.transpose();
+        let rot = mul_transpose_symmetric(&(x.rot * inertia.rot), &x.rot);
         let m = inertia.mass;
         let i_o = rot + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
         WorldInertia { m, h: c * m, i_o }
@@ -82,6 +82,7 @@ pub fn crba_from_kinematics<'d>(model: &Model, data: &'d mut Data) -> &'d DMatri
     let n = model.nv;
     let h = data.mass_matrix.as_mut_slice();
     let jac = data.joint_jacobian.as_slice();
+    let lambda = &model.dof_parent;
     let dot = |row: usize, f: &Vector6<f64>| -> f64 {
         let c = &jac[6 * row..6 * row + 6];
         c[0] * f[0] + c[1] * f[1] + c[2] * f[2] + c[3] * f[3] + c[4] * f[4] + c[5] * f[5]
@@ -92,21 +93,16 @@ pub fn crba_from_kinematics<'d>(model: &Model, data: &'d mut Data) -> &'d DMatri
         for col in ji.v_index..ji.v_index + ji.nv() {
             let s = Vector6::from_column_slice(&jac[6 * col..6 * col + 6]);
             let f = yc.mul(&s);
-            // This joint's own DOFs up to `col`, then every ancestor's.
-            for row in ji.v_index..=col {
+            // This joint's own DOFs up to `col`, then every ancestor's: the DOF parent chain.
+            let mut row = col;
+            loop {
                 let x = dot(row, &f);
                 h[row + col * n] = x;
                 h[col + row * n] = x;
-            }
-            let mut b = model.parents[i];
-            while b > 0 {
-                let jb = &model.joints[b];
-                for row in jb.v_index..jb.v_index + jb.nv() {
-                    let x = dot(row, &f);
-                    h[row + col * n] = x;
-                    h[col + row * n] = x;
+                row = lambda[row];
+                if row == NO_DOF {
+                    break;
                 }
-                b = model.parents[b];
             }
         }
     }

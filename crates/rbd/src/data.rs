@@ -59,10 +59,16 @@ pub struct Data {
     /// When set, `ddq` holds non-finite values on that joint and the joints it hangs from, and
     /// [`crate::aba_checked`] returns an error naming the joint.
     pub aba_singular: Option<usize>,
-    /// Articulated inertias (`aba`).
+    /// Articulated inertias, world axes about the world origin (`aba`).
     pub(crate) ia: Vec<Matrix6<f64>>,
-    /// Articulated bias forces (`aba`).
+    /// Articulated bias forces, world (`aba`).
     pub(crate) pa: Vec<Force>,
+    /// Body velocities, world (`aba`).
+    pub(crate) ov: Vec<Motion>,
+    /// Velocity-product accelerations, then accelerations offset by gravity, world (`aba`).
+    pub(crate) oa: Vec<Motion>,
+    /// Motion subspace columns, world, one per DOF (`aba`).
+    pub(crate) aba_s: Matrix6xX<f64>,
     /// `U = I^A S`, one column per DOF (`aba`).
     pub(crate) u: Matrix6xX<f64>,
     /// `D⁻¹` per body, top-left `nv_i × nv_i` block used (`aba`).
@@ -102,6 +108,9 @@ impl Data {
             aba_singular: None,
             ia: vec![Matrix6::zeros(); nb],
             pa: vec![Force::zero(); nb],
+            ov: vec![Motion::zero(); nb],
+            oa: vec![Motion::zero(); nb],
+            aba_s: Matrix6xX::zeros(nv),
             u: Matrix6xX::zeros(nv),
             dinv: vec![Matrix6::zeros(); nb],
             uu: DVector::zeros(nv),

@@ -5,9 +5,10 @@
 //! world coordinates at the world origin); a frame's Jacobian is then read off in the reference
 //! frame asked for.
 
-use nalgebra::{Dim, Matrix, StorageMut, U6};
+use nalgebra::{Dim, Matrix, StorageMut, Vector3, U6};
 
 use crate::data::Data;
+use crate::joint::JointKind;
 use crate::kinematics::forward_kinematics;
 use crate::model::Model;
 use crate::spatial::{Motion, Se3};
@@ -36,8 +37,18 @@ pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
 pub fn fill_joint_jacobians(model: &Model, data: &mut Data) {
     for i in 1..model.nbodies() {
         let j = &model.joints[i];
+        let x = &data.o_m_i[i];
         for k in 0..j.nv() {
-            let col = data.o_m_i[i].act_motion(&j.kind.subspace_column(k));
+            // X S for S = [axis; 0] or [0; axis] without the products by the zero half: the
+            // same values, bit for bit, as `x.act_motion(&S)`.
+            let col = match j.kind {
+                JointKind::Revolute { axis } => {
+                    let ang = x.rot * axis;
+                    Motion::new(ang, x.trans.cross(&ang))
+                }
+                JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
+                _ => x.act_motion(&j.kind.subspace_column(k)),
+            };
             data.joint_jacobian
                 .set_column(j.v_index + k, &col.to_vector());
         }

@@ -9,7 +9,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     for i in 1..model.nbodies() {
         let j = &model.joints[i];
         let qi = &q[j.q_index..j.q_index + j.nq()];
-        let li = j.placement.compose(&j.kind.transform(qi));
+        let li = j.local_transform(qi);
         data.li_m_i[i] = li;
         data.o_m_i[i] = data.o_m_i[model.parents[i]].compose(&li);
     }
@@ -23,7 +23,7 @@ pub fn forward_kinematics_with(model: &Model, data: &mut Data, q: &[f64], v: &[f
     for i in 1..model.nbodies() {
         let j = &model.joints[i];
         let (iq, iv, nv) = (j.q_index, j.v_index, j.nv());
-        let li = j.placement.compose(&j.kind.transform(&q[iq..iq + j.nq()]));
+        let li = j.local_transform(&q[iq..iq + j.nq()]);
         let p = model.parents[i];
         data.li_m_i[i] = li;
         data.o_m_i[i] = data.o_m_i[p].compose(&li);
@@ -41,7 +41,7 @@ pub fn forward_kinematics_velocity(model: &Model, data: &mut Data, q: &[f64], v:
     for i in 1..model.nbodies() {
         let j = &model.joints[i];
         let (iq, iv, nv) = (j.q_index, j.v_index, j.nv());
-        let li = j.placement.compose(&j.kind.transform(&q[iq..iq + j.nq()]));
+        let li = j.local_transform(&q[iq..iq + j.nq()]);
         let p = model.parents[i];
         data.li_m_i[i] = li;
         data.o_m_i[i] = data.o_m_i[p].compose(&li);

@@ -49,6 +49,45 @@ impl Joint {
     pub fn nv(&self) -> usize {
         self.kind.nv()
     }
+    /// The pose of the child body in the parent body at the joint configuration `q` (this
+    /// joint's `nq` entries): `placement ∘ kind.transform(q)`. A revolute joint about a
+    /// coordinate axis (±x, ±y or ±z, the usual URDF case) mixes two columns of the placement
+    /// rotation instead of multiplying two 3×3 matrices; the result agrees to rounding.
+    #[inline]
+    pub fn local_transform(&self, q: &[f64]) -> Se3 {
+        if let JointKind::Revolute { axis } = &self.kind {
+            if let Some((k, sign)) = coordinate_axis(axis) {
+                let (s, c) = q[0].sin_cos();
+                let s = sign * s;
+                // With (a, b) the axes after k in cyclic order, R = I except
+                // R[a][a] = R[b][b] = c, R[b][a] = s, R[a][b] = −s.
+                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                let p = &self.placement.rot;
+                let mut rot = *p;
+                let (pa, pb) = (p.column(a), p.column(b));
+                rot.set_column(a, &(pa * c + pb * s));
+                rot.set_column(b, &(pb * c - pa * s));
+                return Se3::new(rot, self.placement.trans);
+            }
+        }
+        self.placement.compose(&self.kind.transform(q))
+    }
+}
+
+/// `Some((k, ±1))` when `axis` is exactly `±e_k`.
+#[inline]
+fn coordinate_axis(axis: &Vector3<f64>) -> Option<(usize, f64)> {
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    let unit = |v: f64| v == 1.0 || v == -1.0;
+    if y == 0.0 && z == 0.0 && unit(x) {
+        Some((0, x))
+    } else if x == 0.0 && z == 0.0 && unit(y) {
+        Some((1, y))
+    } else if x == 0.0 && y == 0.0 && unit(z) {
+        Some((2, z))
+    } else {
+        None
+    }
 }
 
 /// What a [`Frame`] stands for.

@@ -111,7 +111,7 @@ fn pass(
         let p = model.parents[i];
         let li = match q {
             Some(q) => {
-                let li = j.placement.compose(&j.kind.transform(&q[iq..iq + j.nq()]));
+                let li = j.local_transform(&q[iq..iq + j.nq()]);
                 data.li_m_i[i] = li;
                 data.o_m_i[i] = data.o_m_i[p].compose(&li);
                 li

@@ -297,16 +297,17 @@ impl Se3 {
         let a = m.fixed_view::<3, 3>(0, 0);
         let b = m.fixed_view::<3, 3>(0, 3);
         let c = m.fixed_view::<3, 3>(3, 3);
-        // Rotate into A's axes, still about B's origin.
-        let ar = r * a * r.transpose();
+        // Rotate into A's axes, still about B's origin (A and C symmetric: half of R X Rᵀ).
+        let ar = mul_transpose_symmetric(&(r * a), r);
         let br = r * b * r.transpose();
-        let cr = r * c * r.transpose();
+        let cr = mul_transpose_symmetric(&(r * c), r);
         // Move the reference point from B's origin to A's: with T = [t]×,
-        // A' = A + T Bᵀ + B Tᵀ... written as A + K + Kᵀ − T C T, B' = B + T C.
-        let t = skew(&self.trans);
-        let tc = t * cr;
-        let k = t * br.transpose();
-        let a2 = ar + k + k.transpose() - tc * t;
+        // A' = A + K + Kᵀ − T C T with K = T Bᵀ, and B' = B + T C. Products by T are column
+        // cross products, and − (T C) T = (T (T C)ᵀ)ᵀ.
+        let t = &self.trans;
+        let tc = cross_columns(t, &cr);
+        let k = cross_columns(t, &br.transpose());
+        let a2 = ar + k + k.transpose() + cross_columns(t, &tc.transpose()).transpose();
         let b2 = br + tc;
         let mut out = Matrix6::zeros();
         out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
@@ -315,6 +316,31 @@ impl Se3 {
         out.fixed_view_mut::<3, 3>(3, 3).copy_from(&cr);
         out
     }
+}
+
+/// `x rᵀ` when it is known to be symmetric (`x = r s` with `s` symmetric): the upper triangle,
+/// mirrored.
+#[inline]
+pub(crate) fn mul_transpose_symmetric(x: &Matrix3<f64>, r: &Matrix3<f64>) -> Matrix3<f64> {
+    let mut o = Matrix3::zeros();
+    for i in 0..3 {
+        for j in i..3 {
+            let v = x[(i, 0)] * r[(j, 0)] + x[(i, 1)] * r[(j, 1)] + x[(i, 2)] * r[(j, 2)];
+            o[(i, j)] = v;
+            o[(j, i)] = v;
+        }
+    }
+    o
+}
+
+/// `[t]× m`, column by column.
+#[inline]
+fn cross_columns(t: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        t.cross(&m.column(0)),
+        t.cross(&m.column(1)),
+        t.cross(&m.column(2)),
+    ])
 }
 
 /// A rigid-body spatial inertia, kept as mass, centre of mass and rotational inertia about the
@@ -379,7 +405,7 @@ impl Inertia {
         Inertia {
             mass: self.mass,
             com: x.act_point(&self.com),
-            rot: x.rot * self.rot * x.rot.transpose(),
+            rot: mul_transpose_symmetric(&(x.rot * self.rot), &x.rot),
         }
     }
     /// This inertia, given in A, expressed in B.
@@ -548,6 +574,28 @@ mod tests {
         let v = Motion::new(Vector3::new(0.3, -0.1, 0.2), Vector3::new(0.5, 0.1, -0.7));
         let h = inertia.mul_motion(&v).to_vector();
         assert!((h - inertia.to_matrix() * v.to_vector()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn act_matrix6_transforms_an_articulated_inertia() {
+        // An articulated inertia is no rigid-body one: I − u uᵀ / d has a full 6×6 structure
+        // (the lower-right block is no longer m 1, the off-diagonal one no longer skew).
+        let x = sample();
+        let rigid = Inertia::new(
+            2.5,
+            Vector3::new(0.1, -0.05, 0.2),
+            Matrix3::new(0.03, 0.001, 0.002, 0.001, 0.04, -0.003, 0.002, -0.003, 0.05),
+        )
+        .to_matrix();
+        let u = rigid * Vector6::new(0.2, -0.7, 0.4, 0.1, 0.3, -0.2);
+        let m = rigid - u * u.transpose() / (u.norm() * 3.0);
+        let xinv = x.inverse().to_motion_matrix();
+        let expect = xinv.transpose() * m * xinv;
+        let got = x.act_matrix6(&m);
+        assert!(
+            (expect - got).norm() < 1e-13 * expect.norm(),
+            "{got} vs {expect}"
+        );
     }
 
     #[test]
