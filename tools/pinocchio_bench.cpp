@@ -7,7 +7,12 @@
 //
 // Built and run by tools/pinocchio_bench.py (g++ -O3 -march=native against the headers of the
 // `pin` wheel: the algorithm templates are instantiated here, at these flags, not taken from the
-// wheel's shared library). Usage: pinocchio_bench URDF fixed|free BUDGET_S BATCHES
+// wheel's shared library). Nothing is linked from the wheel: a pinocchio::Model built by the
+// wheel's library would have the memory layout of the wheel's flags, not of these (Eigen's
+// alignment), so the script loads the URDF with the wheel's Python module and writes the model
+// as a joint table that this program rebuilds with addJoint / appendBodyToJoint.
+// Usage: pinocchio_bench MODEL.txt fixed|free BUDGET_S BATCHES (the table's format: see
+// `dump_model` in pinocchio_bench.py).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,7 +27,8 @@
 #include "pinocchio/algorithm/jacobian.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 #include "pinocchio/multibody.hpp"
-#include "pinocchio/parsers/urdf.hpp"
+#include <fstream>
+#include <sstream>
 
 namespace pin = pinocchio;
 
@@ -66,14 +72,68 @@ int main(int argc, char** argv) {
   const double budget = std::atof(argv[3]);
   const int batches = std::atoi(argv[4]);
   pin::Model model;
-  if (base == "free") {
-    pin::urdf::buildModel(urdf, pin::JointModelFreeFlyer(), model);
-  } else if (base == "fixed") {
-    pin::urdf::buildModel(urdf, model);
-  } else {
-    std::fprintf(stderr, "base must be fixed or free, not %s\n", base.c_str());
-    return 2;
+  {
+    std::ifstream in(urdf);
+    if (!in) {
+      std::fprintf(stderr, "cannot read %s\n", urdf.c_str());
+      return 2;
+    }
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream ls(line);
+      std::string name, kind;
+      int parent;
+      double r[9], t[3], ax[3], mass, c[3], in6[6], lo, hi;
+      ls >> name >> kind >> parent;
+      for (double& x : r) ls >> x;
+      for (double& x : t) ls >> x;
+      for (double& x : ax) ls >> x;
+      ls >> mass;
+      for (double& x : c) ls >> x;
+      for (double& x : in6) ls >> x;
+      ls >> lo >> hi;
+      if (!ls) {
+        std::fprintf(stderr, "bad model line: %s\n", line.c_str());
+        return 2;
+      }
+      Eigen::Matrix3d rot;
+      rot << r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8];
+      const pin::SE3 placement(rot, Eigen::Vector3d(t[0], t[1], t[2]));
+      const Eigen::Vector3d axis(ax[0], ax[1], ax[2]);
+      pin::JointIndex id;
+      if (kind == "JointModelFreeFlyer") {
+        id = model.addJoint(parent, pin::JointModelFreeFlyer(), placement, name);
+      } else if (kind == "JointModelRX") {
+        id = model.addJoint(parent, pin::JointModelRX(), placement, name);
+      } else if (kind == "JointModelRY") {
+        id = model.addJoint(parent, pin::JointModelRY(), placement, name);
+      } else if (kind == "JointModelRZ") {
+        id = model.addJoint(parent, pin::JointModelRZ(), placement, name);
+      } else if (kind == "JointModelRevoluteUnaligned") {
+        id = model.addJoint(parent, pin::JointModelRevoluteUnaligned(axis), placement, name);
+      } else if (kind == "JointModelPX") {
+        id = model.addJoint(parent, pin::JointModelPX(), placement, name);
+      } else if (kind == "JointModelPY") {
+        id = model.addJoint(parent, pin::JointModelPY(), placement, name);
+      } else if (kind == "JointModelPZ") {
+        id = model.addJoint(parent, pin::JointModelPZ(), placement, name);
+      } else if (kind == "JointModelPrismaticUnaligned") {
+        id = model.addJoint(parent, pin::JointModelPrismaticUnaligned(axis), placement, name);
+      } else {
+        std::fprintf(stderr, "joint %s: kind %s is not handled\n", name.c_str(), kind.c_str());
+        return 2;
+      }
+      Eigen::Matrix3d inertia;
+      inertia << in6[0], in6[1], in6[3], in6[1], in6[2], in6[4], in6[3], in6[4], in6[5];
+      model.appendBodyToJoint(id, pin::Inertia(mass, Eigen::Vector3d(c[0], c[1], c[2]), inertia),
+                              pin::SE3::Identity());
+      if (model.joints[id].nq() == 1) {
+        model.lowerPositionLimit[model.joints[id].idx_q()] = lo;
+        model.upperPositionLimit[model.joints[id].idx_q()] = hi;
+      }
+    }
   }
+  (void)base;
   // Rigid-body terms only, as in gid's comparison fixtures.
   model.armature.setZero();
   model.damping.setZero();
@@ -166,5 +226,6 @@ int main(int argc, char** argv) {
                 name.c_str(), t.median_ns, t.batches, t.calls);
   }
   std::printf("}\n");
+  std::fflush(stdout);
   return 0;
 }

@@ -5,12 +5,14 @@
 scheme and the same timing loop (median over batches of the per-call time); the C++ is compiled
 here with `g++ -O3 -march=native` against the headers of the `pin` wheel, so Pinocchio's algorithm
 templates are instantiated at those flags (the anchor of issue 16), not taken from the wheel's
-prebuilt library. Only the URDF parser is linked from the wheel.
+prebuilt library. Nothing is linked from the wheel: its Python module loads the URDF and writes
+the model as a joint table that the C++ rebuilds (a Model filled by the wheel's library would have
+the layout of the wheel's compile flags, not -march=native's).
 
 Setup (once; nothing here is needed to build or test gid, and CI never runs it):
-    creates target/pinbench/venv and `pip install pin==4.1.0 cmeel-eigen cmeel-urdfdom-headers`
-    into it (the pin wheel has Pinocchio's and Boost's headers, the other two Eigen's and
-    urdfdom's), unless --python names an interpreter that already has them.
+    creates target/pinbench/venv and `pip install pin==4.1.0 cmeel-eigen` into it (the pin wheel
+    has Pinocchio's and Boost's headers, cmeel-eigen Eigen's), unless --python names an
+    interpreter that already has them.
 
 Usage:
     python3 tools/pinocchio_bench.py [--gid target/release/gid] [--runs 3] [--budget 1.0]
@@ -36,9 +38,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 WORK = ROOT / "target" / "pinbench"
 ALGOS = ["rnea", "crba", "aba", "jacobians"]
-# The `pin` wheel ships Pinocchio's and Boost's headers but not Eigen's nor urdfdom's: these two
-# wheels (the `build` extras of eigenpy and cmeel-urdfdom) bring them.
-HEADER_WHEELS = ["cmeel-eigen>=3.4.1", "cmeel-urdfdom-headers"]
+# The `pin` wheel ships Pinocchio's and Boost's headers but not Eigen's: cmeel-eigen (the `build`
+# extra of eigenpy) brings them.
+HEADER_WHEELS = ["cmeel-eigen>=3.4.1"]
 
 
 def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
@@ -74,7 +76,6 @@ def wheel_paths(py: Path) -> dict:
     needed = [
         inc / "pinocchio" / "multibody.hpp",
         inc / "boost" / "version.hpp",
-        inc / "urdfdom_headers" / "urdf_model" / "model.h",
     ]
     eigen = [d for d in [inc / "eigen3", inc] if (d / "Eigen" / "Core").exists()]
     missing = [str(p) for p in needed if not p.exists()]
@@ -96,11 +97,6 @@ def build(paths: dict) -> Path:
     exe = WORK / f"pinocchio_bench-{paths['version']}"
     if exe.exists() and exe.stat().st_mtime > src.stat().st_mtime:
         return exe
-    lib = paths["lib"]
-    libs = []
-    for name in ["pinocchio_parsers", "pinocchio_default", "urdfdom_model", "console_bridge"]:
-        if glob.glob(str(lib / f"lib{name}.so*")):
-            libs.append(f"-l{name}")
     cxx = os.environ.get("CXX", "g++")
     cmd = [
         "nice", cxx, "-O3", "-march=native", "-DNDEBUG", "-std=c++17",
@@ -108,18 +104,9 @@ def build(paths: dict) -> Path:
         # PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION: the algorithms are instantiated here.
         "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
         "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
-        "-DPINOCCHIO_WITH_URDFDOM", "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3",
-        "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0", "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0",
         "-Wno-deprecated-declarations",
-        # The URDF parser is linked from the wheel, built for baseline x86-64 where Eigen aligns
-        # fixed-size objects to 16 bytes; with AVX, Eigen would align them to 32 and the
-        # pinocchio::Model that the parser fills would not have the layout this code expects
-        # (a crash). Keep the wheel's alignment: the code is still generated for -march=native.
-        "-DEIGEN_MAX_ALIGN_BYTES=16", "-DEIGEN_MAX_STATIC_ALIGN_BYTES=16",
-        "-I", str(paths["inc"]), "-I", str(paths["inc"] / "urdfdom_headers"),
-        "-I", str(paths["inc"] / "urdfdom"), "-isystem", str(paths["eigen"]),
+        "-I", str(paths["inc"]), "-isystem", str(paths["eigen"]),
         str(src), "-o", str(exe),
-        "-L", str(lib), f"-Wl,-rpath,{lib}", *libs,
     ]
     print("compiling:", " ".join(cmd), file=sys.stderr)
     run(cmd)
@@ -135,8 +122,36 @@ def gid_bench(gid: Path, urdf: str, base: str, budget: float, batches: int) -> d
     return json.loads(out)
 
 
-def pin_bench(exe: Path, urdf: str, base: str, budget: float, batches: int) -> dict:
-    out = run([str(exe), urdf, base, str(budget), str(batches)], capture_output=True).stdout
+DUMP = r"""
+import sys, numpy as np, pinocchio as pin
+urdf, base, out = sys.argv[1:4]
+m = (pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer()) if base == "free"
+     else pin.buildModelFromUrdf(urdf))
+with open(out, "w") as f:
+    for j in range(1, m.njoints):
+        jm, M, Y = m.joints[j], m.jointPlacements[j], m.inertias[j]
+        kind = jm.shortname()
+        axis = getattr(jm, "axis", np.zeros(3)) if "Unaligned" in kind else np.zeros(3)
+        lo = hi = 0.0
+        if jm.nq == 1:
+            lo, hi = m.lowerPositionLimit[jm.idx_q], m.upperPositionLimit[jm.idx_q]
+        I = Y.inertia
+        vals = [*M.rotation.flatten(), *M.translation, *axis, Y.mass, *Y.lever,
+                I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2], lo, hi]
+        f.write(f"{m.names[j]} {kind} {m.parents[j]} " + " ".join(repr(float(x)) for x in vals)
+                + "\n")
+"""
+
+
+def dump_model(py: Path, urdf: str, base: str) -> Path:
+    """The model as Pinocchio's URDF parser builds it, one joint a line, for the C++ to rebuild."""
+    out = WORK / (Path(urdf).stem + f"_{base}.txt")
+    run([str(py), "-c", DUMP, urdf, base, str(out)])
+    return out
+
+
+def pin_bench(exe: Path, table: Path, base: str, budget: float, batches: int) -> dict:
+    out = run([str(exe), str(table), base, str(budget), str(batches)], capture_output=True).stdout
     return json.loads(out)
 
 
@@ -168,10 +183,11 @@ def main() -> None:
             sys.exit(f"model {spec!r}: expected URDF:fixed or URDF:free")
         if not Path(urdf).exists():
             sys.exit(f"model {spec!r}: {urdf} does not exist")
+        table = dump_model(py, urdf, base)
         runs = []
         for _ in range(args.runs):
             g = gid_bench(gid, urdf, base, args.budget, args.batches)
-            p = pin_bench(exe, urdf, base, args.budget, args.batches)
+            p = pin_bench(exe, table, base, args.budget, args.batches)
             if (g["nq"], g["nv"]) != (p["nq"], p["nv"]):
                 sys.exit(f"{urdf}: gid nq/nv {g['nq']}/{g['nv']} != Pinocchio's {p['nq']}/{p['nv']}")
             r = {"gid": g, "pinocchio": p}
