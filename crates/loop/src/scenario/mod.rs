@@ -80,7 +80,8 @@ pub use checks::{CheckOutcome, CheckSpec, Comparison, Metric};
 pub use overrides::{value_at_mut, with_defaults};
 pub use phases::{timeline, AlignSpec, GainSpec, GraspAction, MoveFrame, MoveSpec, PhaseSpec};
 pub use run::{
-    build, build_controller, run, run_with, Built, Log, RunResult, SceneRecord, Start, Watch,
+    build, build_controller, run, run_with, Built, GroundContact, Log, RunResult, SceneRecord,
+    Start, Watch,
 };
 pub use scene::{GraspSpec, HandSpec, ObjectBoxSpec, PadSpec, SceneSpec, SupportSpec};
 

@@ -72,17 +72,17 @@ pub struct RunResult {
     /// At each log row, each floor contact touching: its index in
     /// [`RunResult::ground_names`], its point (world; a sole's centre of pressure) and the
     /// floor's force on the robot (world axes), as the plant applied them.
-    pub ground_samples: Vec<Vec<(usize, [f64; 3], [f64; 3])>>,
+    pub ground_samples: Vec<Vec<GroundContact>>,
 }
+
+/// A floor contact at one log row: its index in [`RunResult::ground_names`], its point (world)
+/// and the floor's force on the robot (world axes).
+pub type GroundContact = (usize, [f64; 3], [f64; 3]);
 
 /// The floor contacts of the plant's last step, one per wheel (its link's name), caster
 /// (`caster_<i>`, its place in the robot file) and sole (its name; its corners summed, at their
 /// centre of pressure), appended to `out` by index into `names`.
-fn ground_contacts(
-    lp: &mut ClosedLoop,
-    names: &mut Vec<String>,
-    out: &mut Vec<(usize, [f64; 3], [f64; 3])>,
-) {
+fn ground_contacts(lp: &mut ClosedLoop, names: &mut Vec<String>, out: &mut Vec<GroundContact>) {
     use gid_sim::plant::ContactKind;
     let plant = lp.plant();
     // Per contact: the force sum, the normal-weighted point sum, the normal sum.
