@@ -125,8 +125,8 @@ fn a_string_where_a_number_belongs_names_the_key() {
         ),
         (
             "stiffness",
-            "stiffness = [108.0,",
-            "stiffness = [\"x\",",
+            "stiffness = [0.0, 400.0,",
+            "stiffness = [\"x\", 400.0,",
             "controller.task[0].stiffness",
         ),
         ("plant", "dt = 250e-6", "dt = \"abc\"", "plant.dt"),
@@ -181,10 +181,16 @@ fn assert_log_is_numbers(dir: &Path) -> Vec<Vec<f64>> {
 #[test]
 fn a_run_shorter_than_its_events_fails_the_unexercised_checks_without_nan() {
     // The interaction's events start at 1 s, 6 s and 11 s: a 2 s run exercises only the push.
+    // A metric on the pull (beside the file's checks) is then unmeasured.
+    let f = variant("short-file", |t| {
+        t.push_str(
+            "\n[metrics.pull_base_probe_m]\nmetric = \"travel\"\nevent = \"pull\"\nlink = \"base_link\"\n",
+        )
+    });
     let out = tmp("short");
     let (code, stdout, err) = gid(&[
         "run",
-        "interaction",
+        f.to_str().unwrap(),
         "--duration",
         "2",
         "--out",
@@ -227,13 +233,14 @@ fn a_run_shorter_than_its_events_fails_the_unexercised_checks_without_nan() {
         .iter()
         .map(|v| v.as_str().unwrap())
         .collect();
-    assert!(!unmeasured.is_empty());
+    assert!(unmeasured.contains(&"pull_base_probe_m"), "{unmeasured:?}");
     for name in &unmeasured {
         assert!(s["metrics"].get(*name).is_none(), "{name}");
     }
     let rows = assert_log_is_numbers(&out);
     assert!(rows.len() > 100);
     std::fs::remove_dir_all(&out).ok();
+    std::fs::remove_dir_all(f.parent().unwrap()).ok();
 }
 
 #[test]
