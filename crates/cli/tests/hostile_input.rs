@@ -10,7 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use common::{gid, root, Terminal};
+use common::{assert_no_null_or_nan, gid, root, Terminal};
 use serde_json::Value;
 
 fn tmp(tag: &str) -> PathBuf {
@@ -141,23 +141,6 @@ fn a_string_where_a_number_belongs_names_the_key() {
     }
 }
 
-/// Every number of `v` is finite (serde_json cannot hold NaN; this walks for completeness)
-/// and `null` appears only as a check's value, beside a note.
-fn assert_no_nan_or_stray_null(v: &Value, path: &str) {
-    match v {
-        Value::Null => panic!("null at {path}"),
-        Value::Number(n) => assert!(n.as_f64().is_some_and(f64::is_finite), "{path}"),
-        Value::Array(a) => a
-            .iter()
-            .enumerate()
-            .for_each(|(i, x)| assert_no_nan_or_stray_null(x, &format!("{path}[{i}]"))),
-        Value::Object(o) => o
-            .iter()
-            .for_each(|(k, x)| assert_no_nan_or_stray_null(x, &format!("{path}.{k}"))),
-        _ => {}
-    }
-}
-
 fn summary(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
@@ -225,7 +208,7 @@ fn a_run_shorter_than_its_events_fails_the_unexercised_checks_without_nan() {
     for c in rest["checks"].as_array_mut().unwrap() {
         c.as_object_mut().unwrap().remove("value");
     }
-    assert_no_nan_or_stray_null(&rest, "summary");
+    assert_no_null_or_nan(&rest, "summary");
     // A figure the run could not measure is named in `unmeasured`, not given as null.
     let unmeasured: Vec<&str> = s["unmeasured"]
         .as_array()

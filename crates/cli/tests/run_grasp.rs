@@ -3,28 +3,17 @@
 //! heavier than the friction can hold is found infeasible by the object's GID before the lift,
 //! let go, and never lifted nor dropped.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{assert_no_null_or_nan, root};
 
 /// Runs the scenario with extra arguments; returns the exit code, the summary and the output.
 fn run(name: &str, args: &[&str]) -> (i32, Value, PathBuf) {
-    let out = std::env::temp_dir().join(format!("gid-grasp-{}-{name}", std::process::id()));
-    let o = Command::new(env!("CARGO_BIN_EXE_gid"))
-        .args(["run", "grasp", "--out", out.to_str().unwrap()])
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap();
-    let code = o.status.code().unwrap_or(-1);
-    let text = std::fs::read_to_string(out.join("summary.json"))
-        .unwrap_or_else(|_| panic!("{name}: {}", String::from_utf8_lossy(&o.stderr)));
-    (code, serde_json::from_str(&text).unwrap(), out)
+    common::run_scenario("grasp", name, args)
 }
 
 fn checks(s: &Value) -> &Vec<Value> {
@@ -41,23 +30,6 @@ fn failing(s: &Value) -> Vec<String> {
 
 fn metric(s: &Value, name: &str) -> f64 {
     s["metrics"][name].as_f64().unwrap_or(f64::NAN)
-}
-
-/// Every number of `v` is finite and no value is null (serde_json cannot hold NaN; this
-/// walks for completeness).
-fn assert_no_null_or_nan(v: &Value, path: &str) {
-    match v {
-        Value::Null => panic!("null at {path}"),
-        Value::Number(n) => assert!(n.as_f64().is_some_and(f64::is_finite), "{path}"),
-        Value::Array(a) => a
-            .iter()
-            .enumerate()
-            .for_each(|(i, x)| assert_no_null_or_nan(x, &format!("{path}[{i}]"))),
-        Value::Object(o) => o
-            .iter()
-            .for_each(|(k, x)| assert_no_null_or_nan(x, &format!("{path}.{k}"))),
-        _ => {}
-    }
 }
 
 #[test]

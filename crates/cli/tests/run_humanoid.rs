@@ -3,27 +3,13 @@
 //! pelvis IMU; pushed at the pelvis forward (30 N) and sideways (20 N) it passes every check.
 //! Pushed with ten times the force it falls, and the same checks say so.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
 
 fn run(name: &str, args: &[&str]) -> (i32, Value) {
-    let out = std::env::temp_dir().join(format!("gid-humanoid-{}-{name}", std::process::id()));
-    let o = Command::new(env!("CARGO_BIN_EXE_gid"))
-        .args(["run", "humanoid-stand", "--out", out.to_str().unwrap()])
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap();
-    let code = o.status.code().unwrap_or(-1);
-    let text = std::fs::read_to_string(out.join("summary.json"))
-        .unwrap_or_else(|_| panic!("{name}: {}", String::from_utf8_lossy(&o.stderr)));
-    (code, serde_json::from_str(&text).unwrap())
+    let (code, s, _) = common::run_scenario("humanoid-stand", name, args);
+    (code, s)
 }
 
 fn check<'a>(s: &'a Value, name: &str) -> &'a Value {

@@ -199,6 +199,9 @@ fn summary<'py>(
         if let Some(n) = &c.note {
             x.set_item("note", n)?;
         }
+        if let Some(l) = &c.link {
+            x.set_item("link", l)?;
+        }
         checks.append(x)?;
     }
     d.set_item("checks", checks)?;

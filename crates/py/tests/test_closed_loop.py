@@ -35,7 +35,8 @@ def test_run_gives_the_summary_of_gid_run(root, rust_bins, tmp_path):
     # The log: one numpy column per header of log.csv, the same numbers.
     header, *rows = (tmp_path / "log.csv").read_text().splitlines()
     assert list(log) == header.split(",")
-    csv = np.array([[float(x) for x in r.split(",")] for r in rows])
+    # An empty cell is a value with no meaning at that row (NaN in the columns).
+    csv = np.array([[float(x) if x else np.nan for x in r.split(",")] for r in rows])
     assert np.array_equal(np.column_stack(list(log.values())), csv, equal_nan=True)
 
 

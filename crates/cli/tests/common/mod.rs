@@ -1,7 +1,11 @@
 //! What the command-line tests share: the repository root and running the `gid` binary there.
+// Each test file uses a part of this module.
+#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use serde_json::Value;
 
 /// The repository root (relative paths of the commands are read from it).
 pub fn root() -> PathBuf {
@@ -20,6 +24,39 @@ pub fn gid(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).into(),
         String::from_utf8_lossy(&out.stderr).into(),
     )
+}
+
+/// Runs `gid run SCENARIO --out DIR args...` into a directory of its own (`tag` names it):
+/// the exit status, summary.json (the run must have written one) and the directory.
+pub fn run_scenario(scenario: &str, tag: &str, args: &[&str]) -> (i32, Value, PathBuf) {
+    let out = std::env::temp_dir().join(format!("gid-{scenario}-{}-{tag}", std::process::id()));
+    let o = Command::new(env!("CARGO_BIN_EXE_gid"))
+        .args(["run", scenario, "--out", out.to_str().unwrap()])
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("gid runs");
+    let code = o.status.code().unwrap_or(-1);
+    let text = std::fs::read_to_string(out.join("summary.json"))
+        .unwrap_or_else(|_| panic!("{tag}: {}", String::from_utf8_lossy(&o.stderr)));
+    (code, serde_json::from_str(&text).unwrap(), out)
+}
+
+/// Every number of `v` is finite and no value is null (serde_json cannot hold NaN; this
+/// walks for completeness); `path` names `v` in the message.
+pub fn assert_no_null_or_nan(v: &Value, path: &str) {
+    match v {
+        Value::Null => panic!("null at {path}"),
+        Value::Number(n) => assert!(n.as_f64().is_some_and(f64::is_finite), "{path}"),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| assert_no_null_or_nan(x, &format!("{path}[{i}]"))),
+        Value::Object(o) => o
+            .iter()
+            .for_each(|(k, x)| assert_no_null_or_nan(x, &format!("{path}.{k}"))),
+        _ => {}
+    }
 }
 
 /// `gid args...` run in the repository root with stdout and stderr on a pseudo-terminal, as in
