@@ -226,14 +226,14 @@ fn a_run_shorter_than_its_events_fails_the_unexercised_checks_without_nan() {
     std::fs::remove_dir_all(f.parent().unwrap()).ok();
 }
 
-#[test]
-fn a_closed_loop_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
-    let out = tmp("pty-loop");
+/// Runs `gid run SCENARIO --duration DURATION` on a terminal into `out`, waits for its progress,
+/// sends SIGINT: the run must exit 130 saying it was interrupted. Returns its summary.json.
+fn interrupted_on_a_terminal(scenario: &str, duration: &str, out: &Path) -> Value {
     let mut term = Terminal::start(&[
         "run",
-        "interaction",
+        scenario,
         "--duration",
-        "3600",
+        duration,
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -246,8 +246,15 @@ fn a_closed_loop_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
     let (code, text) = term.finish();
     assert_eq!(code, 130, "{text}");
     assert!(text.contains("interrupted"), "{text}");
-    let s = summary(&out);
+    let s = summary(out);
     assert_eq!(s["interrupted"], true);
+    s
+}
+
+#[test]
+fn a_closed_loop_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
+    let out = tmp("pty-loop");
+    let s = interrupted_on_a_terminal("interaction", "3600", &out);
     let reached = s["time_reached_s"].as_f64().unwrap();
     assert!(reached > 0.0 && reached < 3600.0, "{reached}");
     let rows = assert_log_is_numbers(&out);
@@ -260,24 +267,7 @@ fn a_closed_loop_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
 fn a_bench_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
     // The IJU kinds used to be killed by SIGINT, leaving only scenario.toml.
     let out = tmp("pty-iju");
-    let mut term = Terminal::start(&[
-        "run",
-        "iju-angle",
-        "--duration",
-        "100",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        term.wait_for("s simulated", Duration::from_secs(120)),
-        "no progress shown: {}",
-        term.text
-    );
-    term.signal(libc::SIGINT);
-    let (code, text) = term.finish();
-    assert_eq!(code, 130, "{text}");
-    let s = summary(&out);
-    assert_eq!(s["interrupted"], true);
+    let s = interrupted_on_a_terminal("iju-angle", "100", &out);
     // The three modes run side by side: the time reached is one run's, and every column of
     // the log (all three modes) has a number up to it.
     let reached = s["time_reached_s"].as_f64().unwrap();
