@@ -15,6 +15,7 @@ import timeit
 import numpy as np
 
 import gid
+from pinocchio_twin import pinocchio_twin
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 urdf = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "robots/humanoid38.urdf"
@@ -44,17 +45,8 @@ except ImportError:
     print("Pinocchio is not installed (pip install pin): no comparison")
     sys.exit(0)
 
-pm = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+pm, iq, iv = pinocchio_twin(m, urdf)
 pd = pm.createData()
-# Index maps gid -> Pinocchio, by joint name; the free joint's halves swap in v.
-iq = np.zeros(m.nq, dtype=int)
-iv = np.zeros(m.nv, dtype=int)
-iq[:7] = np.arange(7)
-iv[:6] = [3, 4, 5, 0, 1, 2]
-for name in m.joint_names[1:]:
-    j = pm.joints[pm.getJointId(name)]
-    iq[m.idx_q(name)] = j.idx_q
-    iv[m.idx_v(name)] = j.idx_v
 pq = np.empty(pm.nq)
 pq[iq] = q
 
