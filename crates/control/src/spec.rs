@@ -445,10 +445,14 @@ fn task_from_spec(t: &TaskSpec) -> Result<Task, ConfigError> {
             stiffness: need(&t.stiffness, "stiffness")?,
             damping: need(&t.damping, "damping")?,
         },
+        Some("spring") => Objective::Spring {
+            stiffness: need(&t.stiffness, "stiffness")?,
+            damping: need(&t.damping, "damping")?,
+        },
         Some(o) => {
             return Err(bad(format!(
-                "objective '{o}': expected none, acceleration, velocity, position or impedance"
-            )))
+            "objective '{o}': expected none, acceleration, velocity, position, impedance or spring"
+        )))
         }
     };
     let mut task = Task::new(&t.name, space)

@@ -33,6 +33,8 @@ pub(crate) enum ObjKind {
     Acceleration,
     Velocity,
     Gains,
+    /// A physical spring-damper: a force objective, no target acceleration.
+    Spring,
 }
 
 /// A task, resolved, with its targets and per-cycle values (all in the full dimension).

@@ -219,9 +219,14 @@ impl PerAxis {
 /// | `Velocity { gain }` | `ẍ = ā + K_v (v̄ − ẋ)` |
 /// | `Position { bandwidth: ω }` | `ẍ = ā + ω² e + 2ω (v̄ − ẋ)` (critically damped tracking) |
 /// | `Impedance { stiffness, damping }` | `ẍ = ā + K_p e + K_v (v̄ − ẋ)`, eq. 4 when `v̄ = ā = 0` |
+/// | `Spring { stiffness, damping }` | none: the rows' force objective is `f + K e + D (v̄ − ẋ)` |
 ///
-/// Gains are per unit of operational inertia (s⁻² and s⁻¹): the apparent stiffness in N/m is
-/// `Λ K_p`.
+/// Gains of the acceleration objectives are per unit of operational inertia (s⁻² and s⁻¹): the
+/// apparent stiffness in N/m is `Λ(q) K_p`, which changes with the pose (an arm folding toward
+/// the body has a smaller `Λ` along its length, so it yields more). A `Spring` is a physical
+/// spring-damper instead (N/m and N·s/m, N·m/rad and N·m·s/rad on rotations): its force is
+/// applied as a known force, the same whatever the pose, and the levels above it treat it as
+/// they treat every lower level's force.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Objective {
     /// No motion objective: the task's rows carry only the force objective set on them.
@@ -243,6 +248,17 @@ pub enum Objective {
         /// `K_p` per axis.
         stiffness: PerAxis,
         /// `K_v` per axis.
+        damping: PerAxis,
+    },
+    /// A spring-damper on the rows, applied as a force objective computed each cycle:
+    /// `f = K e + D (v̄ − ẋ)` in the task's axes (for a pose `[moment; force]` about the task
+    /// point), added to the force set with `set_force`. No force is chosen by the level's LCP on
+    /// these rows: like the rows of `None`, they carry only their force objective, so put them
+    /// at a level below the tasks that must hold whatever the springs do.
+    Spring {
+        /// `K` per axis [N/m or N·m/rad].
+        stiffness: PerAxis,
+        /// `D` per axis [N·s/m or N·m·s/rad].
         damping: PerAxis,
     },
 }

@@ -529,6 +529,11 @@ fn resolve_task(
             expand("stiffness", stiffness)?,
             expand("damping", damping)?,
         ),
+        Objective::Spring { stiffness, damping } => (
+            ObjKind::Spring,
+            expand("stiffness", stiffness)?,
+            expand("damping", damping)?,
+        ),
     };
     for (what, g) in [("gain", &kp), ("damping", &kd)] {
         if g.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
@@ -538,7 +543,8 @@ fn resolve_task(
             ));
         }
     }
-    if matches!(space, Resolved::Momentum) && objective == ObjKind::Gains {
+    if matches!(space, Resolved::Momentum) && matches!(objective, ObjKind::Gains | ObjKind::Spring)
+    {
         return Err(ConfigError::invalid(
             owner,
             "momentum has no position: use a velocity or acceleration objective (or the centre of mass)",

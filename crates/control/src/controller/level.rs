@@ -7,6 +7,7 @@ use std::time::Instant;
 use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 
 use super::joint_level::solve_joint_level;
+use super::objective::force_objective;
 use super::{elapsed, Controller};
 use crate::state::LevelState;
 
@@ -63,7 +64,7 @@ impl Controller {
         // Force objectives are added to f_v after the LCP (paper III-A).
         for t in self.tasks.iter().filter(|t| t.level == k && t.enabled) {
             for (i, &s) in t.select.iter().enumerate() {
-                lvl.fv[t.row0 + i] += t.force[s];
+                lvl.fv[t.row0 + i] += force_objective(t, s);
             }
         }
         self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);

@@ -8,7 +8,7 @@ pub(super) fn target_acceleration(t: &TaskState, lvl: &mut LevelState) {
     for (i, &s) in t.select.iter().enumerate() {
         let r = t.row0 + i;
         lvl.xdd[r] = match t.objective {
-            ObjKind::None => 0.0,
+            ObjKind::None | ObjKind::Spring => 0.0,
             ObjKind::Acceleration => t.target_acc[s],
             ObjKind::Velocity => t.target_acc[s] + t.kd[s] * (t.target_vel[s] - t.xd[s]),
             ObjKind::Gains => {
@@ -18,10 +18,20 @@ pub(super) fn target_acceleration(t: &TaskState, lvl: &mut LevelState) {
     }
 }
 
+/// The force objective of a task's selected row `s` this cycle: the force set on it, plus the
+/// spring-damper's `K e + D (v̄ − ẋ)` for a spring.
+pub(super) fn force_objective(t: &TaskState, s: usize) -> f64 {
+    match t.objective {
+        ObjKind::Spring => t.force[s] + t.kp[s] * t.err[s] + t.kd[s] * (t.target_vel[s] - t.xd[s]),
+        _ => t.force[s],
+    }
+}
+
 /// Eq. 3: the bounds of a task's rows in its level: the task's force bounds while it has a
-/// motion objective and is enabled, else `L = U = 0` (no force acts on the row).
+/// motion objective and is enabled, else `L = U = 0` (no force acts on the row: a task with no
+/// objective or a spring carries only its force objective).
 pub(super) fn set_row_bounds(t: &TaskState, lvl: &mut LevelState) {
-    let moving = t.objective != ObjKind::None && t.enabled;
+    let moving = !matches!(t.objective, ObjKind::None | ObjKind::Spring) && t.enabled;
     for (i, &s) in t.select.iter().enumerate() {
         let r = t.row0 + i;
         lvl.motion[r] = moving;

@@ -1,0 +1,235 @@
+//! The spring objective: a physical spring-damper on a task's rows, applied as a known force
+//! `K e + D (v̄ − ẋ)` (N/m, N·s/m), checked against gid-rbd's Jacobian and kinematics directly,
+//! and through forward dynamics for the levels above it.
+
+mod common;
+
+use common::*;
+use gid_control::spec::ControllerSpec;
+use gid_control::{Compensation, Controller, ControllerBuilder, Objective, Settings, Space, Task};
+use gid_rbd::{
+    compute_joint_jacobians, frame_jacobian, gravity, random_configuration, Data, ReferenceFrame,
+    Rng,
+};
+use nalgebra::{DVector, Matrix6xX, Vector3};
+
+fn gravity_only() -> Settings {
+    Settings {
+        compensation: Compensation::Gravity,
+        ..Settings::default()
+    }
+}
+
+/// Where the Panda's hand is at `q` (world).
+fn hand_position(model: &gid_rbd::Model, q: &[f64]) -> Vector3<f64> {
+    let mut data = Data::new(model);
+    gid_rbd::forward_kinematics(model, &mut data, q);
+    let f = &model.frames[model.frame_id("panda_hand").unwrap()];
+    data.o_m_i[f.body].compose(&f.placement).trans
+}
+
+/// Alone in the controller, a spring on the hand's position gives `τ = g + J_pᵀ (K e + D (v̄ −
+/// J_p q̇))`, with `e` the world position error: the same N/m in every pose (no `Λ(q)` in it).
+#[test]
+fn a_spring_is_its_force_through_the_jacobian() {
+    let model = panda();
+    let stiffness = [150.0, 300.0, 450.0];
+    let damping = [5.0, 10.0, 15.0];
+    let mut rng = Rng::new(3);
+    for trial in 0..10 {
+        let mut b = ControllerBuilder::new(model.clone());
+        let id = b.add_task(Task::new("hand", Space::position("panda_hand")).objective(
+            Objective::Spring {
+                stiffness: stiffness.to_vec().into(),
+                damping: damping.to_vec().into(),
+            },
+        ));
+        b.settings(gravity_only());
+        let mut ctrl = b.build().unwrap();
+        let q = random_configuration(&model, &mut rng);
+        let v = rng.vector(model.nv, -0.5, 0.5);
+        // Errors of up to 5 cm: forces of up to ~25 N, inside the Panda's torque limits.
+        let target =
+            hand_position(&model, &q) + Vector3::from_column_slice(&rng.vector(3, -0.05, 0.05));
+        let target_vel = rng.vector(3, -0.3, 0.3);
+        let push = rng.vector(3, -2.0, 2.0);
+        ctrl.set_position_target(id, &target).unwrap();
+        ctrl.set_velocity_target(id, &target_vel).unwrap();
+        ctrl.set_force(id, &push).unwrap();
+        let out = ctrl.compute(&q, &v).unwrap();
+        assert!(
+            out.report.saturations.is_empty(),
+            "{:?}",
+            out.report.saturations
+        );
+        let tau = out.tau.clone();
+
+        let mut data = Data::new(&model);
+        compute_joint_jacobians(&model, &mut data, &q);
+        let fid = model.frame_id("panda_hand").unwrap();
+        let f = &model.frames[fid];
+        let p = data.o_m_i[f.body].compose(&f.placement).trans;
+        let mut j = Matrix6xX::zeros(model.nv);
+        frame_jacobian(
+            &model,
+            &data,
+            fid,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j,
+        );
+        let jp = j.fixed_rows::<3>(3).into_owned();
+        let xd = &jp * DVector::from_column_slice(&v);
+        let mut force = DVector::zeros(3);
+        for i in 0..3 {
+            force[i] =
+                push[i] + stiffness[i] * (target[i] - p[i]) + damping[i] * (target_vel[i] - xd[i]);
+        }
+        let expected = gravity(&model, &mut data, &q).clone() + jp.transpose() * force;
+        let err = (&tau - &expected).amax();
+        // Two evaluations of the same products (the controller's Jacobian and recursion against
+        // gid-rbd's): round-off on torques of O(10 N m), 1e-10 leaves margin.
+        assert!(err < 1e-10, "trial {trial}: |τ − expected| = {err:e}");
+    }
+}
+
+/// A spring at a lower level is a known force to the levels above (the paper's rule for every
+/// lower level): the higher level's acceleration target is met exactly, through ABA, whatever
+/// the spring's stiffness, and changing the stiffness changes the torques.
+#[test]
+fn levels_above_a_spring_meet_their_targets_whatever_the_spring_does() {
+    let model = panda();
+    let mut rng = Rng::new(21);
+    for trial in 0..10 {
+        let q = random_configuration(&model, &mut rng);
+        let v = rng.vector(model.nv, -0.5, 0.5);
+        let target =
+            hand_position(&model, &q) + Vector3::from_column_slice(&rng.vector(3, -0.05, 0.05));
+        let acc = rng.vector(3, -1.0, 1.0);
+        let mut torques = Vec::new();
+        for k in [0.0, 50.0, 500.0] {
+            let mut b = ControllerBuilder::new(model.clone());
+            let spring = b.add_task(
+                Task::new("hand", Space::position("panda_hand"))
+                    .level(0)
+                    .objective(Objective::Spring {
+                        stiffness: k.into(),
+                        damping: 10.0.into(),
+                    }),
+            );
+            let wrist = b.add_task(
+                Task::new("wrist", Space::orientation("panda_hand"))
+                    .level(1)
+                    .objective(Objective::Acceleration),
+            );
+            b.settings(gravity_only());
+            let mut ctrl = b.build().unwrap();
+            ctrl.set_position_target(spring, &target).unwrap();
+            ctrl.set_acceleration_target(wrist, &acc).unwrap();
+            let out = ctrl.compute(&q, &v).unwrap();
+            assert!(
+                out.report.saturations.is_empty(),
+                "{:?}",
+                out.report.saturations
+            );
+            let tau = out.tau.clone();
+            let qdd = forward_dynamics(&model, &q, &v, tau.as_slice(), None);
+            let (body, pl) = frame(&model, "panda_hand");
+            let xdd = frame_acceleration(
+                &model,
+                &q,
+                &v,
+                qdd.as_slice(),
+                body,
+                &pl,
+                ReferenceFrame::LocalWorldAligned,
+            );
+            let err = (0..3).map(|i| (xdd[i] - acc[i]).abs()).fold(0.0, f64::max);
+            // Through ABA, as in levels.rs: round-off on O(1..10) accelerations.
+            assert!(err < 1e-9, "trial {trial}, K {k}: |ω̇ − target| = {err:e}");
+            torques.push(tau);
+        }
+        let change = (&torques[2] - &torques[1]).amax();
+        // The spring's force changes by 450 N/m times an error of O(1..5 cm): O(1 N m) on the
+        // joints, far above round-off, unless the spring were ignored.
+        assert!(change > 1e-3, "trial {trial}: the spring changed nothing");
+    }
+}
+
+/// A spring's rows take no force from the level's LCP: a spring at the same level as an
+/// acceleration objective on the same point is added after the LCP, so at zero error and zero
+/// velocity it changes nothing.
+#[test]
+fn a_spring_at_rest_on_its_target_adds_nothing() {
+    let model = panda();
+    let mut rng = Rng::new(5);
+    let q = random_configuration(&model, &mut rng);
+    let v = vec![0.0; model.nv];
+    let mut ctrl = Controller::new(
+        model.clone(),
+        vec![
+            Task::new("hand", Space::pose("panda_hand")).objective(Objective::Spring {
+                stiffness: 1000.0.into(),
+                damping: 50.0.into(),
+            }),
+        ],
+    )
+    .unwrap();
+    let id = ctrl.task("hand").unwrap();
+    let pose = ctrl.task_pose(id, &q).unwrap();
+    ctrl.set_pose_target(id, &pose).unwrap();
+    let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+    let mut data = Data::new(&model);
+    let g = gravity(&model, &mut data, &q).clone();
+    // The pose error is the round-off of re-orthonormalizing the target: ~1e-16 rad times
+    // 1000 N m/rad.
+    assert!((&tau - &g).amax() < 1e-10, "τ − g = {}", (&tau - &g).amax());
+}
+
+#[test]
+fn spec_files_take_spring_objectives_and_refuse_incomplete_ones() {
+    let ok = r#"
+urdf = "panda.urdf"
+base = "fixed"
+[[task]]
+name = "hand"
+space = "position"
+frame = "panda_hand"
+objective = "spring"
+stiffness = 300.0
+damping = [10.0, 10.0, 20.0]
+"#;
+    let file = robot_path("controller.toml");
+    let ctrl = ControllerSpec::from_toml_str(ok, &file)
+        .unwrap()
+        .build_with_own_model()
+        .unwrap();
+    assert!(ctrl.task("hand").is_some());
+
+    let no_damping = ok.replace("damping = [10.0, 10.0, 20.0]\n", "");
+    let err = ControllerSpec::from_toml_str(&no_damping, &file)
+        .unwrap()
+        .build_with_own_model()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("hand") && err.contains("objective 'spring' needs `damping`"),
+        "{err}"
+    );
+
+    let momentum = r#"
+urdf = "panda.urdf"
+base = "fixed"
+[[task]]
+name = "h"
+space = "momentum"
+objective = "spring"
+stiffness = 1.0
+damping = 1.0
+"#;
+    let err = ControllerSpec::from_toml_str(momentum, &file)
+        .unwrap()
+        .build_with_own_model()
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("momentum has no position"), "{err}");
+}
