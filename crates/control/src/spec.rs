@@ -445,13 +445,17 @@ fn task_from_spec(t: &TaskSpec) -> Result<Task, ConfigError> {
             stiffness: need(&t.stiffness, "stiffness")?,
             damping: need(&t.damping, "damping")?,
         },
+        Some("stiffness") => Objective::Stiffness {
+            stiffness: need(&t.stiffness, "stiffness")?,
+            damping: need(&t.damping, "damping")?,
+        },
         Some("spring") => Objective::Spring {
             stiffness: need(&t.stiffness, "stiffness")?,
             damping: need(&t.damping, "damping")?,
         },
         Some(o) => {
             return Err(bad(format!(
-            "objective '{o}': expected none, acceleration, velocity, position, impedance or spring"
+            "objective '{o}': expected none, acceleration, velocity, position, impedance, stiffness or spring"
         )))
         }
     };

@@ -133,6 +133,24 @@ fn every_per_cycle_path_does_not_allocate() {
             Task::new("posture", Space::Joints(JointSet::All))
                 .objective(Objective::impedance(10.0, 6.0)),
         );
+        // Physical gains: a stiffness row scaled by its mobility, a spring as a force.
+        b.add_task(
+            Task::new("wrist", Space::position("panda_link6"))
+                .level(3)
+                .select(&[2])
+                .objective(Objective::Stiffness {
+                    stiffness: 200.0.into(),
+                    damping: 20.0.into(),
+                }),
+        );
+        b.add_task(
+            Task::new("wrist_spring", Space::orientation("panda_link7"))
+                .level(1)
+                .objective(Objective::Spring {
+                    stiffness: 2.0.into(),
+                    damping: 0.2.into(),
+                }),
+        );
         b.settings(Settings {
             always_lcp,
             ..Settings::default()

@@ -1,6 +1,8 @@
-//! The spring objective: a physical spring-damper on a task's rows, applied as a known force
-//! `K e + D (v̄ − ẋ)` (N/m, N·s/m), checked against gid-rbd's Jacobian and kinematics directly,
-//! and through forward dynamics for the levels above it.
+//! Gains in physical units. The spring objective: a spring-damper on a task's rows, applied as
+//! a known force `K e + D (v̄ − ẋ)` (N/m, N·s/m), checked against gid-rbd's Jacobian and
+//! kinematics directly, and through forward dynamics for the levels above it. The stiffness
+//! objective: eq. 4 scaled by the row's mobility, checked through forward dynamics with an
+//! external force: it balances `K e + f = 0` in every pose.
 
 mod common;
 
@@ -11,7 +13,7 @@ use gid_rbd::{
     compute_joint_jacobians, frame_jacobian, gravity, random_configuration, Data, ReferenceFrame,
     Rng,
 };
-use nalgebra::{DVector, Matrix6xX, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 
 fn gravity_only() -> Settings {
     Settings {
@@ -185,6 +187,109 @@ fn a_spring_at_rest_on_its_target_adds_nothing() {
     assert!((&tau - &g).amax() < 1e-10, "τ − g = {}", (&tau - &g).amax());
 }
 
+/// A `Stiffness` row under an external force `f` at rest is in balance exactly where
+/// `K e + f = 0`, whatever the pose: through ABA with the force applied, the row's acceleration
+/// vanishes there. An `Impedance` with the gain that matches at one pose does not balance at
+/// the others (its stiffness is `k / m(q)`).
+#[test]
+fn a_stiffness_row_holds_a_force_with_its_newtons_per_metre_in_every_pose() {
+    let model = panda();
+    let (body, pl) = frame(&model, "panda_hand");
+    let stiffness = 400.0;
+    let f = Vector3::new(10.0, 0.0, 0.0);
+    let mut rng = Rng::new(9);
+    let mut impedance_misses = 0.0f64;
+    let mut k_impedance = None;
+    for trial in 0..10 {
+        let q = random_configuration(&model, &mut rng);
+        let v = vec![0.0; model.nv];
+        let p = hand_position(&model, &q);
+        // Where the balance is: e = −f / K along x.
+        let target = p - f / stiffness;
+        let mut data = Data::new(&model);
+        gid_rbd::forward_kinematics(&model, &mut data, &q);
+        let rot = data.o_m_i[body].rot;
+        let mut fext = vec![gid_rbd::Force::zero(); model.nbodies()];
+        let f_body = rot.transpose() * f;
+        fext[body] = gid_rbd::Force::new(pl.trans.cross(&f_body), f_body);
+        // The row's mobility at this pose, from gid-rbd alone: m = J_x H⁻¹ J_xᵀ.
+        compute_joint_jacobians(&model, &mut data, &q);
+        let mut j = Matrix6xX::zeros(model.nv);
+        gid_rbd::body_point_jacobian(
+            &model,
+            &data,
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j,
+        );
+        let h = gid_rbd::crba(&model, &mut data, &q).clone();
+        let h = DMatrix::from_fn(model.nv, model.nv, |r, c| {
+            if r >= c {
+                h[(r, c)]
+            } else {
+                h[(c, r)]
+            }
+        });
+        let jx = j.row(3).into_owned();
+        let m = (&jx * h.try_inverse().unwrap() * jx.transpose())[(0, 0)];
+        // The impedance that matches at the first pose: k = K m(q₀).
+        let k = *k_impedance.get_or_insert(stiffness * m);
+        for (name, objective) in [
+            (
+                "stiffness",
+                Objective::Stiffness {
+                    stiffness: stiffness.into(),
+                    damping: 20.0.into(),
+                },
+            ),
+            ("impedance", Objective::impedance(k, 20.0)),
+        ] {
+            let mut b = ControllerBuilder::new(model.clone());
+            let id = b.add_task(
+                Task::new("hand", Space::position("panda_hand"))
+                    .select(&[0])
+                    .objective(objective),
+            );
+            b.settings(gravity_only());
+            let mut ctrl = b.build().unwrap();
+            ctrl.set_position_target(id, &target).unwrap();
+            let out = ctrl.compute(&q, &v).unwrap();
+            assert!(
+                out.report.saturations.is_empty(),
+                "{:?}",
+                out.report.saturations
+            );
+            let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), Some(&fext));
+            let xdd = frame_acceleration(
+                &model,
+                &q,
+                &v,
+                qdd.as_slice(),
+                body,
+                &pl,
+                ReferenceFrame::LocalWorldAligned,
+            );
+            if name == "stiffness" {
+                // Through ABA with the force: round-off on accelerations of O(10 m/s²).
+                assert!(
+                    xdd[3].abs() < 1e-9,
+                    "trial {trial}: ẍ = {:e} at the balance",
+                    xdd[3]
+                );
+            } else {
+                impedance_misses = impedance_misses.max(xdd[3].abs());
+            }
+        }
+    }
+    // The impedance's balance is off by (k / m(q) − K) e at the other poses: with mobilities
+    // that differ by tens of percent between random poses, O(0.1..1 m/s²).
+    assert!(
+        impedance_misses > 1e-2,
+        "the impedance balanced everywhere: {impedance_misses:e}"
+    );
+}
+
 #[test]
 fn spec_files_take_spring_objectives_and_refuse_incomplete_ones() {
     let ok = r#"
@@ -215,6 +320,13 @@ damping = [10.0, 10.0, 20.0]
         err.contains("hand") && err.contains("objective 'spring' needs `damping`"),
         "{err}"
     );
+
+    let stiff = ok.replace("\"spring\"", "\"stiffness\"");
+    let ctrl = ControllerSpec::from_toml_str(&stiff, &file)
+        .unwrap()
+        .build_with_own_model()
+        .unwrap();
+    assert!(ctrl.task("hand").is_some());
 
     let momentum = r#"
 urdf = "panda.urdf"

@@ -125,6 +125,23 @@ fn run(path: &str) -> Result<(), Box<dyn std::error::Error>> {
         let d: Vec<String> = (0..6).map(|i| format!("{:8.3}", m[(i, i)])).collect();
         println!("  {fname:<14} {}", d.join(" "));
     }
+    // Pairs of frames: the mobility of their relative position `p_a − p_b` and of their
+    // midpoint `(p_a + p_b) / 2` (the rows of a points task with weights (1, −1), (½, ½)).
+    println!("pairs: mobility of p_a − p_b and (p_a + p_b) / 2, rows [x y z] 1/kg:");
+    for (i, a) in frames.iter().enumerate() {
+        for b in &frames[i + 1..] {
+            let (ja, jb) = (jac(&data, a)?, jac(&data, b)?);
+            let rel = (&ja - &jb).fixed_rows::<3>(3).into_owned();
+            let mean = ((&ja + &jb) * 0.5).fixed_rows::<3>(3).into_owned();
+            let mr = &rel * &hinv * rel.transpose();
+            let mm = &mean * &hinv * mean.transpose();
+            let d: Vec<String> = (0..3)
+                .map(|k| format!("{:8.3}", mr[(k, k)]))
+                .chain((0..3).map(|k| format!("{:8.3}", mm[(k, k)])))
+                .collect();
+            println!("  {:<24} {}", format!("{a} / {b}"), d.join(" "));
+        }
+    }
     for (name, e) in &sc.events {
         // The event's generalized force at q₀: Jᵀ [m + p × f; f] for a wrench at a point.
         let id = model

@@ -219,6 +219,10 @@ impl Controller {
                 jac: DMatrix::zeros(rows, nv),
                 jdot: DVector::zeros(rows),
                 xdd: DVector::zeros(rows),
+                xdd_per_mobility: DVector::zeros(rows),
+                stiffness_rows: task_states
+                    .iter()
+                    .any(|t| t.level == k && t.objective == ObjKind::Stiffness),
                 lower: DVector::from_element(rows, f64::NEG_INFINITY),
                 upper: DVector::from_element(rows, f64::INFINITY),
                 lo_eff: DVector::zeros(rows),
@@ -529,6 +533,11 @@ fn resolve_task(
             expand("stiffness", stiffness)?,
             expand("damping", damping)?,
         ),
+        Objective::Stiffness { stiffness, damping } => (
+            ObjKind::Stiffness,
+            expand("stiffness", stiffness)?,
+            expand("damping", damping)?,
+        ),
         Objective::Spring { stiffness, damping } => (
             ObjKind::Spring,
             expand("stiffness", stiffness)?,
@@ -543,7 +552,11 @@ fn resolve_task(
             ));
         }
     }
-    if matches!(space, Resolved::Momentum) && matches!(objective, ObjKind::Gains | ObjKind::Spring)
+    if matches!(space, Resolved::Momentum)
+        && matches!(
+            objective,
+            ObjKind::Gains | ObjKind::Stiffness | ObjKind::Spring
+        )
     {
         return Err(ConfigError::invalid(
             owner,

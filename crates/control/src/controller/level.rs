@@ -7,7 +7,7 @@ use std::time::Instant;
 use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 
 use super::joint_level::solve_joint_level;
-use super::objective::force_objective;
+use super::objective::{force_objective, scale_by_mobility};
 use super::{elapsed, Controller};
 use crate::state::LevelState;
 
@@ -31,6 +31,7 @@ impl Controller {
         // A joint-space level without force bounds may skip Λ⁻¹ (joint_level.rs).
         let joint = lvl.joint.is_some()
             && !self.settings.always_lcp
+            && !lvl.stiffness_rows
             && (0..lvl.rows)
                 .all(|r| lvl.lower[r] == f64::NEG_INFINITY && lvl.upper[r] == f64::INFINITY);
         if joint {
@@ -47,6 +48,7 @@ impl Controller {
             self.force_tmp.as_slice(),
             &lvl.jdot,
         );
+        scale_by_mobility(lvl);
         let (tol, weak) = (
             self.settings.singular_tolerance,
             self.settings.weak_row_tolerance,

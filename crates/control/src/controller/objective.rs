@@ -7,9 +7,13 @@ use crate::state::{LevelState, ObjKind, TaskState};
 pub(super) fn target_acceleration(t: &TaskState, lvl: &mut LevelState) {
     for (i, &s) in t.select.iter().enumerate() {
         let r = t.row0 + i;
+        lvl.xdd_per_mobility[r] = match t.objective {
+            ObjKind::Stiffness => t.kp[s] * t.err[s] + t.kd[s] * (t.target_vel[s] - t.xd[s]),
+            _ => 0.0,
+        };
         lvl.xdd[r] = match t.objective {
             ObjKind::None | ObjKind::Spring => 0.0,
-            ObjKind::Acceleration => t.target_acc[s],
+            ObjKind::Acceleration | ObjKind::Stiffness => t.target_acc[s],
             ObjKind::Velocity => t.target_acc[s] + t.kd[s] * (t.target_vel[s] - t.xd[s]),
             ObjKind::Gains => {
                 t.target_acc[s] + t.kp[s] * t.err[s] + t.kd[s] * (t.target_vel[s] - t.xd[s])
@@ -24,6 +28,17 @@ pub(super) fn force_objective(t: &TaskState, s: usize) -> f64 {
     match t.objective {
         ObjKind::Spring => t.force[s] + t.kp[s] * t.err[s] + t.kd[s] * (t.target_vel[s] - t.xd[s]),
         _ => t.force[s],
+    }
+}
+
+/// A `Stiffness` row's target: `ẍ = ā + m K e + m D (v̄ − ẋ)`, with the row's mobility `m`, the
+/// diagonal of the level's `Λ⁻¹` (once it is computed this cycle).
+pub(super) fn scale_by_mobility(lvl: &mut LevelState) {
+    if !lvl.stiffness_rows {
+        return;
+    }
+    for r in 0..lvl.rows {
+        lvl.xdd[r] += lvl.os.lambda_inv[(r, r)] * lvl.xdd_per_mobility[r];
     }
 }
 
