@@ -68,14 +68,16 @@ mod tests {
         for w in [0.01, 0.3, 2.0, 15.0] {
             let p = friction_feedforward(f, w, 0.05);
             assert_eq!(p, -friction_feedforward(f, -w, 0.05));
+            // tanh < 1: below Coulomb plus viscous, exactly (no tolerance).
             assert!(p > 0.0 && p <= 0.1 + 0.01 * w);
         }
-        // Well above the blend speed: Coulomb plus viscous to rounding.
+        // Well above the blend speed: Coulomb plus viscous to rounding (tanh(40) is 1 in f64).
         let w = 2.0;
         assert!((friction_feedforward(f, w, 0.05) - (0.1 + 0.01 * w)).abs() < 1e-12);
-        // Below it: linear in the speed, slope f_c / ω_s + b.
+        // Below it: linear in the speed, slope f_c / ω_s + b, to tanh(x) / x = 1 − x² / 3 with
+        // x = 2e-3: 1.3e-6 relative; 1e-5 leaves margin.
         let w = 1e-4;
         let slope = 0.1 / 0.05 + 0.01;
-        assert!((friction_feedforward(f, w, 0.05) / w - slope).abs() < 1e-3 * slope);
+        assert!((friction_feedforward(f, w, 0.05) / w - slope).abs() < 1e-5 * slope);
     }
 }

@@ -82,13 +82,17 @@ mod tests {
             let (s, ds, dds) = min_jerk(t, t0, d);
             let (sp, dsp, _) = min_jerk(t + h, t0, d);
             let (sm, dsm, _) = min_jerk(t - h, t0, d);
-            assert!(((sp - sm) / (2.0 * h) - ds).abs() < 1e-7);
-            assert!(((dsp - dsm) / (2.0 * h) - dds).abs() < 1e-6);
+            // Central differences, h = 1e-6: truncation h² s⃛ / 6 ~ 1e-12 (s⃛ ≤ 60 / d³ = 7.5),
+            // round-off a few ε / h ~ 1e-10 on values O(1) (measured up to 4.7e-10 and 2.1e-10):
+            // 5e-9.
+            assert!(((sp - sm) / (2.0 * h) - ds).abs() < 5e-9);
+            assert!(((dsp - dsm) / (2.0 * h) - dds).abs() < 5e-9);
             assert!((0.0..=1.0).contains(&s));
         }
         // Symmetric about the middle.
         let (a, _, _) = min_jerk(t0 + 0.3 * d, t0, d);
         let (b, _, _) = min_jerk(t0 + 0.7 * d, t0, d);
+        // The polynomial's symmetry, evaluated twice: round-off on O(1).
         assert!((a + b - 1.0).abs() < 1e-12);
     }
 
@@ -104,11 +108,13 @@ mod tests {
             duration: 1.0,
         };
         let (end, v, _) = seg.at(1.0);
+        // At s = 1 the geodesic's exponential lands on b: round-off of exp/log on O(1).
         assert!((end.trans - b.trans).norm() < 1e-12 && (end.rot - b.rot).norm() < 1e-12);
         assert!(v.iter().all(|x| *x == 0.0));
         let (mid, v, _) = seg.at(0.5);
         // Halfway in time is halfway in angle about z, and ω is along z.
         let angle = mid.rot[(1, 0)].atan2(mid.rot[(0, 0)]);
+        // Half of 0.8 rad through log/exp and atan2, and ω's x, y (zero about z): round-off.
         assert!((angle - 0.4).abs() < 1e-12, "{angle}");
         assert!(v[0].abs() < 1e-12 && v[1].abs() < 1e-12 && v[2] > 0.0);
         // Velocity equals the pose's finite difference.
@@ -116,6 +122,8 @@ mod tests {
         let (p1, _, _) = seg.at(0.5 + h);
         let (p0, _, _) = seg.at(0.5 - h);
         let fd = (p1.trans - p0.trans) / (2.0 * h);
-        assert!((fd - Vector3::new(v[3], v[4], v[5])).norm() < 1e-6);
+        // As for min_jerk above: positions O(0.5) m, round-off ε · 0.5 / h ~ 1e-10 (measured
+        // 1e-11), truncation ~1e-12: 1e-9.
+        assert!((fd - Vector3::new(v[3], v[4], v[5])).norm() < 1e-9);
     }
 }

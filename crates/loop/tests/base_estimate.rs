@@ -23,6 +23,8 @@ fn the_humanoid_base_estimate_follows_the_plant() {
     let q0 = b.lp.estimated_q().to_vec();
     let qt0 = b.lp.plant().q().to_vec();
     let start = (Vector3::new(q0[0], q0[1], q0[2]) - Vector3::new(qt0[0], qt0[1], qt0[2])).norm();
+    // The same placement computed by the plant and by the estimator from the same numbers:
+    // round-off on positions O(1) m.
     assert!(start < 1e-9, "start {start} m apart");
     let (mut pos, mut angle, mut vel_sq, mut n) = (0.0f64, 0.0f64, 0.0, 0.0);
     // Through the forward push (2 s to 3 s) and 0.5 s after it.

@@ -36,9 +36,10 @@ fn with_nothing_acting_the_held_hand_stays_put() {
     run_for(&mut lp, 1.0);
     // The IJUs cancel the drives' friction and the controller compensates gravity with its own
     // model (equal to the plant's here). What is left is the gear springs: the encoders sit on
-    // the motors, so the links sag by τ/k behind them unseen (joint 2 holds ~40 N m on
-    // 1e4 N m/rad, 4 mrad, about 2 mm at the hand 0.5 m out), downward and under 3 mm; the
-    // rest (encoder resolution, sensor noise) is well under that.
+    // the motors, so the links sag by τ/k behind them unseen (joint 4 holds ~22 N m on
+    // 1e4 N m/rad, 2.2 mrad, about 1 mm at the hand 0.5 m out; joint 2 ~4 N m, 0.4 mrad;
+    // measured 1.3 mm), downward and under 3 mm; the rest (encoder resolution 7.9 µrad a
+    // count, sensor noise) is well under that.
     let d = hand(&mut lp) - h0;
     assert!(
         d.norm() < 3e-3 && d.z < 0.0 && d.z.abs() > d.x.abs().max(d.y.abs()),
@@ -72,10 +73,11 @@ fn a_wrench_on_the_hand_moves_it_along_the_force_and_is_reported_applied() {
     let (f, _) = lp.interaction_wrench("push").unwrap();
     assert_eq!(f, Vector3::new(20.0, 0.0, 0.0));
     let d = hand(&mut lp) - h0;
-    // Static deflection F / (Λ k) with Λ ≈ 4.5 kg, k = 150: about 3 cm; along the force
+    // Static deflection F / (Λ k) with Λ ≈ 4.5 kg, k = 150: about 3 cm (measured 2.8 cm), to
+    // within a third either way for Λ's estimate and the gear springs' mm; along the force
     // mostly (the hand's operational inertia is not isotropic, hence the loose side bound).
     assert!(
-        d.x > 0.015 && d.x > 3.0 * d.y.abs() && d.x > 3.0 * d.z.abs(),
+        d.x > 0.02 && d.x < 0.04 && d.x > 3.0 * d.y.abs() && d.x > 3.0 * d.z.abs(),
         "{d:?}"
     );
     // Removed, it no longer acts; the hand comes back.
@@ -83,7 +85,10 @@ fn a_wrench_on_the_hand_moves_it_along_the_force_and_is_reported_applied() {
     assert!(!lp.remove_interaction("push"));
     assert!(lp.interaction_wrench("push").is_none());
     run_for(&mut lp, 3.0);
-    assert!((hand(&mut lp) - h0).norm() < 5e-3);
+    // Back where the hand stood with nothing acting: the gear springs' sag (under 3 mm, as in
+    // the test above) plus what is left of the return, the hand's critically damped
+    // ω = √150 = 12 /s leaving e^{-37} of the 3 cm: 3 mm.
+    assert!((hand(&mut lp) - h0).norm() < 3e-3);
 }
 
 #[test]
@@ -112,11 +117,16 @@ fn a_spring_drags_the_hand_toward_its_target() {
     run_for(&mut lp, 2.0);
     let d = hand(&mut lp) - h0;
     // Two springs in series toward +y: the person's 200 N/m and the hand's Λk ≈ 700 N/m, so
-    // the hand settles about 0.1 × 200 / 900 ≈ 2 cm toward the target, not past it.
-    assert!(d.y > 0.01 && d.y < 0.1, "{d:?}");
+    // the hand settles about 0.1 × 200 / 900 ≈ 2 cm toward the target (measured 3.0 cm: Λ_y is
+    // lower than Λ_x); 1.5 cm to 5 cm is the same series spring with Λ k from 1100 N/m down to
+    // 200 N/m, and 10 cm would be past the target.
+    assert!(d.y > 0.015 && d.y < 0.05, "{d:?}");
     let (f, _) = lp.interaction_wrench("drag").unwrap();
+    // The reported force is the person's spring on the hand's offset: what differs is its
+    // damping, 10 N s/m times the hand's speed 2 s in (settled: well under 5 mm/s; measured
+    // 2e-4 N in all), and a tick's motion: 0.05 N.
     assert!(
-        f.y > 0.0 && (f.y - 200.0 * (0.1 - d.y)).abs() < 3.0,
+        f.y > 0.0 && (f.y - 200.0 * (0.1 - d.y)).abs() < 0.05,
         "{f:?} {d:?}"
     );
 }
@@ -133,10 +143,13 @@ fn the_controller_sees_the_encoders_not_the_plant() {
     let class = robot.actuator_of("panda_joint2").unwrap();
     let per_count = std::f64::consts::TAU / (class.encoder_counts as f64 * class.gear_ratio);
     let counts = est[1] / per_count;
-    assert!((counts - counts.round()).abs() < 1e-6, "{counts}");
+    // ~1e5 counts: the product and quotient round to ~1e-11 of a count; 1e-9 leaves margin.
+    assert!((counts - counts.round()).abs() < 1e-9, "{counts}");
     assert_ne!(est[1], truth[1]);
+    // The gear spring's twist τ/k, at most the rated 87 N m over 1e4 N m/rad = 8.7 mrad in any
+    // posture (here ~4 N m, 0.4 mrad), plus a count (7.9 µrad): 1e-2.
     assert!((est[1] - truth[1]).abs() < 1e-2);
-    // The counts read are the sensors'.
+    // The counts read are the sensors': one product's rounding on 0.8 rad.
     let c = lp.sensors().encoder_counts[1] as f64;
     assert!((c * per_count - est[1]).abs() < 1e-12);
 }
@@ -216,8 +229,15 @@ fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
     run_for(&mut lp, 1.5);
     let q = lp.plant().q().to_vec();
     let e = lp.estimated_q().to_vec();
-    assert!(q[0] > 0.02, "the base moved: {}", q[0]);
-    // Rolling without slipping: odometry within 2 mm of the truth after centimetres of travel.
+    // The push's 36 N s (40 N, trapezoid 0.1 s to 1.1 s) on the 19.2 kg robot would carry a
+    // free point mass 1.69 m by 1.5 s; the wheels' spin inertia (~0.8 kg at the rim) and the
+    // drives' friction left uncompensated (30 % of 0.1 N m, ~1 N at the rims) take a few per
+    // cent (measured 1.58 m). Between 1.4 m and 1.7 m: a base braked or pushed by the
+    // controller would not be.
+    assert!(q[0] > 1.4 && q[0] < 1.7, "the base moved: {}", q[0]);
+    // Rolling without slipping: odometry within 2 mm of the truth after 1.6 m of travel. The
+    // gear springs twist by τ/k ≤ 5 N m / 2000 N m/rad, 0.18 mm at the rim, a count is
+    // 5.5 µm; measured 0.4 mm along x: 2 mm, ~1e-3 of the travel.
     assert!(
         (q[0] - e[0]).abs() < 2e-3 && (q[1] - e[1]).abs() < 2e-3,
         "{e:?} vs {q:?}"

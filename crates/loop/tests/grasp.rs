@@ -93,18 +93,22 @@ fn pad_wrenches_balance_weight_and_commanded_acceleration_inside_the_cones() {
             let at = Vector3::new(0.0, if k == 0 { HALF_Y } else { -HALF_Y }, 0.0);
             sum += w.lin;
             moment += w.ang + at.cross(&w.lin);
-            // Inside the cone the GID was told (μ 0.5 × 0.8) and the squeeze limits.
+            // Inside the cone the GID was told (μ 0.5 × 0.8) and the squeeze limits: the QP holds
+            // each row to 1e-10 of its norm (`QpSettings`' tolerance, forces O(10) N), so 1e-9 N.
             let n = Vector3::new(0.0, if k == 0 { -1.0 } else { 1.0 }, 0.0);
             let fn_ = w.lin.dot(&n);
             let ft = (w.lin - n * fn_).norm();
             assert!(
-                (2.0 - 1e-6..=18.0 + 1e-6).contains(&fn_),
+                (2.0 - 1e-9..=18.0 + 1e-9).contains(&fn_),
                 "pad {k}: f_n = {fn_}"
             );
-            assert!(ft <= 0.4 * fn_ + 1e-6, "pad {k}: f_t = {ft}, f_n = {fn_}");
+            assert!(ft <= 0.4 * fn_ + 1e-9, "pad {k}: f_t = {ft}, f_n = {fn_}");
         }
-        assert!((sum - expected).norm() < 1e-6, "{sum:?} vs {expected:?}");
-        assert!(moment.norm() < 1e-6, "moment about the centre {moment:?}");
+        // Newton's law on the 0.3 kg box: the QP's equality rows hold to round-off on forces
+        // O(1..10) N (measured 1e-15 N); 1e-9 leaves margin.
+        assert!((sum - expected).norm() < 1e-9, "{sum:?} vs {expected:?}");
+        // Euler's law about the centre, lever arms 0.15 m: round-off, as above.
+        assert!(moment.norm() < 1e-9, "moment about the centre {moment:?}");
     };
     check(&sup, Vector3::new(0.0, 0.0, mass * G));
     // Lift 10 cm in 2 s. A quarter in, the target accelerates up; with the pads (the estimate)
@@ -134,6 +138,8 @@ fn pad_wrenches_balance_weight_and_commanded_acceleration_inside_the_cones() {
         let w = sup.object().object_wrench(k).unwrap();
         let n = Vector3::new(0.0, if k == 0 { -1.0 } else { 1.0 }, 0.0);
         let (cn, ct) = sup.commanded_force(k);
+        // The ramp's factor times the same wrench: a product's rounding on O(1) N; 1e-9 allows
+        // the squeeze's time arithmetic too.
         assert!((cn - 0.5 * w.lin.dot(&n)).abs() < 1e-9, "{cn}");
         assert!(
             (ct - 0.5 * (w.lin - n * w.lin.dot(&n)).norm()).abs() < 1e-9,

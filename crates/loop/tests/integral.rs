@@ -26,6 +26,8 @@ fn the_shift_integrates_the_error_then_stops_at_its_limit() {
     // One step: rate · e · dt on each position row, nothing on the orientation rows (rate 0).
     let s = integral.shift();
     for i in 0..3 {
+        // e from the same poses as the supervisor's (O(1) m, rounded to ~1e-16 m) times
+        // rate · dt = 2e-3: ~1e-18 on a shift of ~1e-5; 1e-15 leaves margin.
         assert!((s[3 + i] - 2.0 * e[i] * dt).abs() < 1e-15, "{s:?} {e:?}");
         assert_eq!(s[i], 0.0);
     }
@@ -92,6 +94,8 @@ fn a_position_only_task_integrates_its_translation() {
         let rate = [0.0, 0.0, 0.0, 1.0, 2.0, 3.0];
         let mut integral = PoseIntegral::new(&mut ctrl, id, &q0, rate, [0.0, 1.0]).unwrap();
         let e = ctrl.task_pose(id, &q0).unwrap().trans - ctrl.task_pose(id, &q).unwrap().trans;
+        // 0.02 rad and 0.03 rad of joints 1 and 2 move these points by centimetres: 1 mm is
+        // far below that and far above round-off.
         assert!(e.norm() > 1e-3, "{name}: the test needs an error, {e:?}");
         let dt = 1e-3;
         for _ in 0..10 {
@@ -101,6 +105,7 @@ fn a_position_only_task_integrates_its_translation() {
         let s = integral.shift();
         for i in 0..3 {
             let want = 10.0 * rate[3 + i] * e[i] * dt;
+            // Ten sums of the step above, rate ≤ 3: ~1e-17 of round-off; 1e-15 leaves margin.
             assert!((s[3 + i] - want).abs() < 1e-15, "{name}: {s:?} {e:?}");
             assert_eq!(s[i], 0.0);
         }

@@ -102,6 +102,7 @@ fn a_check_whose_window_holds_no_sample_fails_as_not_exercised() {
         );
     }
     let c = get("hand_push_hand_travel_m");
+    // The file's own threshold (`at_least = 0.02`): the check passes by its rule.
     assert!(c.value.is_some_and(|v| v > 0.02) && c.pass, "{c:?}");
     // The log holds the declared signals, one row per 10 ms.
     assert!(r
@@ -110,6 +111,8 @@ fn a_check_whose_window_holds_no_sample_fails_as_not_exercised() {
         .iter()
         .any(|h| h == "panda_hand position_error [m]"));
     let rows = r.log.rows().count();
+    // 3.5 s at 10 ms is 350 intervals, 351 rows with t = 0; one row either way for where the
+    // last tick of a 0.25 ms board rounds.
     assert!((350..=352).contains(&rows), "{rows}");
 }
 

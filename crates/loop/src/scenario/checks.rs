@@ -601,7 +601,8 @@ mod tests {
         );
         assert_eq!(m.value, Some(0.05));
         assert!(m.pass);
-        // A sample off the floor has no support at all.
+        // A sample off the floor has no support at all: the metric's −∞ (any margin a real
+        // foot could have is far above −1e300).
         let m = run(
             "metric = \"support_margin\"\nphase = \"all\"\nat_least = 0.0",
             &s,
@@ -613,6 +614,7 @@ mod tests {
             &s,
             &phases,
         );
+        // Two 0.01 s intervals lifted: the sum of sample times, round-off on O(1) s.
         assert!((l.value.unwrap() - 0.02).abs() < 1e-12 && !l.pass, "{l:?}");
         let l = run(
             "metric = \"sole_lift\"\nphase = \"early\"\nat_most = 0.0",
@@ -636,13 +638,15 @@ mod tests {
             &s,
             &phases,
         );
-        // In the face's plane only: the 1 mm press along the face's normal is not slip.
+        // In the face's plane only: the 1 mm press along the face's normal is not slip. The
+        // 3 mm from differences of positions O(0.1) m: round-off.
         assert!((slip.value.unwrap() - 0.003).abs() < 1e-12, "{slip:?}");
         let lost = run(
             "metric = \"contact_lost\"\nphase = \"hold\"\nat_most = 0.0",
             &s,
             &phases,
         );
+        // Two samples lost, 0.01 s each: round-off of the times.
         assert!((lost.value.unwrap() - 0.02).abs() < 1e-12 && !lost.pass);
         let cone = run(
             "metric = \"friction_use\"\nphase = \"hold\"\nat_most = 1.0",
@@ -655,6 +659,7 @@ mod tests {
             &s,
             &phases,
         );
+        // The largest error from 1.015 s on, 0.001 · 4: exact up to a rounding.
         assert!((err.value.unwrap() - 0.004).abs() < 1e-12 && err.pass);
         for m in ["slip", "contact_lost", "friction_use", "object_error"] {
             let c = run(
@@ -768,6 +773,7 @@ mod polygon_tests {
                 pts.push([dx, y + dy]);
             }
         }
+        // Distances to edges of coordinates O(0.1) m: round-off only, 1e-12 below.
         let m = |x: f64, y: f64| polygon_margin(&pts, [x, y]).unwrap();
         assert!((m(0.0, 0.0) - 0.12).abs() < 1e-12); // nearest: the toe/heel edges
         assert!((m(0.1, 0.0) - 0.02).abs() < 1e-12);
