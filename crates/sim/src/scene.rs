@@ -236,6 +236,7 @@ mod tests {
     #[test]
     fn penetration_picks_the_nearest_face() {
         let half = Vector3::new(0.1, 0.2, 0.3);
+        // Depths are differences of coordinates O(0.1): round-off only, 1e-12 below.
         let (d, n) = penetration(&Vector3::new(0.0, -0.19, 0.0), &half).unwrap();
         assert!((d - 0.01).abs() < 1e-12);
         assert_eq!(n, -Vector3::y());
@@ -249,6 +250,7 @@ mod tests {
     #[test]
     fn normal_force_never_pulls() {
         assert_eq!(normal_force(-1e-3, 0.0, 1e4, 20.0), 0.0);
+        // k d = 1e4 × 1e-3: one product's rounding.
         assert!((normal_force(1e-3, 0.0, 1e4, 20.0) - 10.0).abs() < 1e-12);
         // Separating fast: the damper would pull; the contact lets go instead.
         assert_eq!(normal_force(1e-3, -1.0, 1e4, 20.0), 0.0);
@@ -257,6 +259,7 @@ mod tests {
     #[test]
     fn corners_and_tangents() {
         let c = box_corners(&Vector3::new(1.0, 2.0, 3.0));
+        // Corners at ±1, ±2, ±3 and unit tangents: every check below is round-off on O(1).
         let sum: Vector3<f64> = c.iter().sum();
         assert!(sum.norm() < 1e-12);
         assert!(c
@@ -275,6 +278,7 @@ mod tests {
         }
         let (c8, s8) = (std::f64::consts::PI / 8.0).sin_cos();
         let _ = c8;
+        // The constant against cos(π/8) computed here: a rounding of 0.92.
         assert!((s8 - OCTAGON_APOTHEM).abs() < 1e-15);
     }
 }

@@ -52,6 +52,10 @@ fn angle_error(mode: Mode, friction: f64) -> f64 {
 fn hidden_friction_changed_by_half_leaves_eq11_error_small() {
     for friction in [0.5, 1.0, 1.5] {
         let e = angle_error(Mode::Iju, friction);
+        // What the observer leaves: each disturbance (the hidden friction, the plant's 0.022 vs
+        // the unit's 0.020 kg m² nominal inertia, the sensor spring's ringing) acts for ~1/g =
+        // 1.6 ms before it is cancelled, so the error grows with the friction (measured 0.5 %,
+        // 0.7 %, 0.9 % for ×0.5, ×1, ×1.5): 2 %, ten times under the > 20 % without it.
         assert!(e < 0.02, "friction x{friction}: relative RMS error {e}");
     }
 }
@@ -60,6 +64,9 @@ fn hidden_friction_changed_by_half_leaves_eq11_error_small() {
 fn without_the_observer_the_joint_misses_eq11() {
     let off = angle_error(Mode::ObserverOff, 1.0);
     let plain = angle_error(Mode::FeedForward, 1.0);
+    // Without the observer the plant's own inertia (0.022 kg m² against eq. 11's 0.015) and
+    // its friction (0.2 N m against the 1 N m command) show in full: ~25 % (measured 27 % and
+    // 24 %); 20 % is ten times the bound with it.
     assert!(off > 0.2, "observer off: {off}");
     assert!(plain > 0.2, "plain feed-forward: {plain}");
 }
@@ -114,6 +121,7 @@ fn nan_torque_sensor_on_the_plant_brakes_the_joint() {
     let mut iju = Iju::new(Params::paper()).unwrap();
     assert_eq!(run(&mut iju, &mut bench, 1.0, 800), None);
     let v = bench.truth().qd;
+    // Moving fast enough for braking to show: eq. 11 gives 7.4 rad/s after 0.2 s of 1 N m.
     assert!(v > 2.0);
     bench.inject(SensorFault::TorqueNaN);
     assert_eq!(
@@ -123,8 +131,10 @@ fn nan_torque_sensor_on_the_plant_brakes_the_joint() {
     for _ in 0..400 {
         run(&mut iju, &mut bench, 1.0, 1);
     }
+    // The safe state's 0.5 N m s/rad on the plant's 0.022 kg m² alone leaves e^{−c t / J} =
+    // 0.10 of the speed after the 0.1 s; the friction brakes it further (measured 0.04): 0.15.
     assert!(
-        bench.truth().qd < 0.5 * v,
+        bench.truth().qd < 0.15 * v,
         "damping safe state slows the joint"
     );
 }

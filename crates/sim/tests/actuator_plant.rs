@@ -46,13 +46,20 @@ fn constant_torque_accelerates_rotor_and_link_together() {
     let impulse = tau * (t - (1.0 - (-p.current_bandwidth * t).exp()) / p.current_bandwidth);
     let truth = bench.truth();
     let momentum = p.reflected_inertia() * truth.theta_d + load_inertia * truth.qd;
+    // No friction, the spring internal: momentum is the impulse exactly (the current loop's
+    // exponential is integrated exactly), up to 400 steps' round-off, ~1e-13 (measured 4e-15).
     assert!(
-        (momentum - impulse).abs() < 1e-6 * impulse,
+        (momentum - impulse).abs() < 1e-12 * impulse,
         "momentum {momentum}, impulse {impulse}"
     );
     let mean_v = momentum / total;
+    // The link rings about the mean on the sensor spring: the rotor–link mode (ω = √(k / μ) =
+    // 660 rad/s, μ = 6.9e-3 kg m², ζ = c / 2√(k μ) = 0.022) started by the torque step with a
+    // deflection I_l a / k = 1e-4 rad, left at e^{−ζωt} = 0.23 after 0.1 s: the link's share
+    // (0.69) of 1e-4 × 660 × 0.23 is 0.011 rad/s, 3.6e-3 of the 3.1 rad/s (measured 1.8e-4,
+    // by its phase): 0.5 %.
     assert!(
-        (truth.qd - mean_v).abs() < 0.02 * mean_v,
+        (truth.qd - mean_v).abs() < 0.005 * mean_v,
         "link {} vs {mean_v}",
         truth.qd
     );
@@ -65,6 +72,7 @@ fn current_loop_is_first_order_with_its_bandwidth() {
     let tc = 1.0 / p.current_bandwidth;
     bench.step(1.0, tc);
     let reached = bench.actuator().current();
+    // One step of the exact first-order solution, 1 − e^{−1}: round-off.
     assert!(
         (reached - (1.0 - (-1.0f64).exp())).abs() < 1e-12,
         "{reached}"
@@ -85,7 +93,8 @@ fn stiction_holds_below_breakaway_and_releases_above() {
     }
     assert_eq!(held.truth().theta_d, 0.0);
     assert!(held.actuator().is_stuck());
-    // The rotor is held, so the link (free, no external torque) stays at rest too.
+    // The rotor is held, so the link (free, no external torque) stays at rest too: no torque
+    // reaches it (measured exactly 0); 1e-9 rad would allow round-off.
     assert!(held.truth().q.abs() < 1e-9);
 
     let mut moving = SingleJoint::new(p, load, 1).unwrap();
@@ -126,9 +135,12 @@ fn coulomb_friction_decelerates_and_sticks() {
         / (p.coulomb_friction * p.gear_ratio
             + 0.5 * p.viscous_friction * p.gear_ratio.powi(2) * v0);
     let t = stop_time.expect("never stopped");
-    // Viscous friction shortens it, approximated by its mean over the deceleration above.
+    // Viscous friction shortens it, approximated by its mean over the deceleration above: for
+    // these numbers (B v₀ / C = 0.5) 1.3 % short of the exact J / B · ln(1 + B v₀ / C); the
+    // stiction's capture near zero speed and the 250 µs step move it by less (measured
+    // +0.35 %): 3 %.
     assert!(
-        (t - expected).abs() < 0.1 * expected,
+        (t - expected).abs() < 0.03 * expected,
         "stopped after {t} s, expected about {expected}"
     );
     assert_eq!(bench.truth().theta_d, 0.0);
@@ -151,10 +163,10 @@ fn back_emf_limits_speed_below_no_load_speed() {
     }
     let v = bench.truth().theta_d;
     let v0 = p.joint_no_load_speed();
-    assert!(
-        v <= v0 * (1.0 + 1e-9) && v > 0.97 * v0,
-        "speed {v}, no-load {v0}"
-    );
+    // Near v₀ the voltage-limited torque N τ_stall (1 − v / v₀) drives the speed to v₀ with
+    // the time constant J v₀ / (N τ_stall) = 8.3 ms: 2 s is 240 of them, so the speed is v₀
+    // to round-off (measured 4e-14); never above it.
+    assert!((v / v0 - 1.0).abs() < 1e-9, "speed {v}, no-load {v0}");
 }
 
 #[test]
@@ -165,13 +177,16 @@ fn locked_output_spring_balances_motor_torque() {
         bench.step(0.2, DT);
     }
     let t = bench.truth();
-    // Static balance k θ = τ_m (the sensor damping lets the resonance die out).
+    // Static balance k θ = τ_m (the sensor damping lets the resonance die out): the rotor on
+    // the spring (ω = √(k / N² J_m) = 369 rad/s, ζ = 0.012) decays by e^{−ζωt} = 1.4e-10 in
+    // 5 s, ~3e-11 N m of the 0.2 N m step (measured 6e-13): 1e-9 N m.
     assert!(
-        (t.spring_torque - 0.2).abs() < 1e-4,
+        (t.spring_torque - 0.2).abs() < 1e-9,
         "spring {}",
         t.spring_torque
     );
-    assert!((t.theta - 0.2 / p.sensor_stiffness).abs() < 1e-7);
+    // The same residual over k = 3000 N m/rad: 3e-13 rad; 1e-12.
+    assert!((t.theta - 0.2 / p.sensor_stiffness).abs() < 1e-12);
     assert_eq!(bench.read().joint_torque, t.spring_torque.clamp(-5.0, 5.0));
 }
 
@@ -193,6 +208,7 @@ fn encoder_counts_motor_turns_at_its_resolution() {
     let theta = bench.truth().theta;
     let counts = bench.read().encoder_counts as f64;
     let per_rad = p.joint_counts_per_rev() / std::f64::consts::TAU;
+    // The counts are the angle's floor: within one count below it, exactly.
     assert!(counts <= theta * per_rad && theta * per_rad < counts + 1.0);
 }
 
@@ -204,9 +220,12 @@ fn sensor_noise_has_its_bias_and_deviation_and_is_seeded() {
     let xs: Vec<f64> = (0..n).map(|_| bench.read().joint_torque).collect();
     let mean = xs.iter().sum::<f64>() / n as f64;
     let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    // Five standard errors of the mean, σ / √n (seeded: the draw is fixed; measured 2.3).
     assert!((mean - p.sensor_bias).abs() < 5.0 * p.sensor_noise / (n as f64).sqrt());
     // The ADC step adds step²/12 of variance.
     let expected = p.sensor_noise.powi(2) + p.sensor_resolution.powi(2) / 12.0;
+    // The sample variance's relative standard error √(2 / (n − 1)) = 1 %: five of them
+    // (measured 0.66 %).
     assert!(
         (var / expected - 1.0).abs() < 0.05,
         "variance {var}, expected {expected}"
@@ -230,6 +249,8 @@ fn uniform_generator_is_uniform() {
         bins[(u * 10.0) as usize] += 1;
     }
     for b in bins {
+        // A bin's binomial standard deviation √(0.1 · 0.9 / n) = 9.5e-4: 0.005 is 5.3 of them
+        // (measured at most 1.9).
         assert!((b as f64 / n as f64 - 0.1).abs() < 0.005, "{bins:?}");
     }
 }

@@ -29,15 +29,25 @@ fn standing_robot_rests_on_its_wheels_and_casters() {
     }
     eprintln!("{steps} steps in {:?}", t0.elapsed());
     let normal: f64 = p.contact_forces().iter().map(|f| f.x).sum();
+    // Newton on the whole robot: Σ F_n = M (g + c̈_z). Started at the preload's equilibrium it
+    // stays at rest (measured 7e-8 of the weight): 1e-4 of it (c̈_z ~ 1 mm/s²) leaves margin,
+    // and any weight the floor does not carry (a body's mass missed, a caster's force not
+    // counted) is far more.
     assert!(
-        (normal - mass * 9.81).abs() < 0.02 * mass * 9.81,
+        (normal - mass * 9.81).abs() < 1e-4 * mass * 9.81,
         "floor carries {normal} N of {} N",
         mass * 9.81
     );
     let q = p.q().to_vec();
-    assert!((q[2] - 0.07).abs() < 2e-3, "base height {}", q[2]);
+    // The wheels' contacts are hard (velocity level, the gap corrected over a step): the axle
+    // stays at R = 0.07 m to the contact QP's regularization (measured 3e-9 m); 1 µm. A wheel
+    // sinking into the floor, or one lifted by the casters' springs, is off by far more.
+    assert!((q[2] - 0.07).abs() < 1e-6, "base height {}", q[2]);
+    // Nothing pushes it: the base creeps only while the drives' springs and the casters'
+    // suspension settle from the start (measured 13 µm along x, 1e-20 m along y, the robot
+    // being mirror-symmetric); 0.1 mm leaves margin, 1 mm would let a 2 mm/s creep pass.
     assert!(
-        q[0].abs() < 1e-3 && q[1].abs() < 1e-3,
+        q[0].abs() < 1e-4 && q[1].abs() < 1e-4,
         "base drifted to {:?}",
         &q[..2]
     );
@@ -143,13 +153,17 @@ fn a_push_rolls_the_base_forward_without_sideslip() {
     // The rigid model leaves out the casters' sprung contacts, the drives' spring twist and the
     // body's lean under the PD (1.4 mrad): 1.2 % seen, 3 % allowed. Without the wheel drives'
     // friction the prediction would be 20 % longer, so the friction the plant has is seen.
+    // The lean: the push's reaction on the body's PD of 300 N m/rad, measured 1.4 mrad; 5 mrad
+    // bounds it, the lean the 3 % above allows for.
     assert!(lean < 5e-3, "the body leaned by {lean} rad");
     assert!(
         (q[0] - x_pred).abs() < 0.03 * x_pred,
         "the push moved the base to x = {}, the rigid robot on its wheels goes {x_pred}",
         q[0]
     );
-    assert!(q[1].abs() < 2e-3, "no sideslip: y = {}", q[1]);
+    // The robot is mirror-symmetric about its x-z plane and pushed in that plane: y is
+    // round-off (measured 1e-18 m); 1 µm. A wheel slipping sideways moves it by millimetres.
+    assert!(q[1].abs() < 1e-6, "no sideslip: y = {}", q[1]);
     assert_eq!(p.contact_failures(), 0);
 }
 
@@ -210,6 +224,8 @@ fn wheel_encoders_agree_with_the_rolling_base() {
         y += ds * (th + 0.5 * dth).sin();
         th += dth;
     }
+    // The contact QP's regularization εI leaves each contact point a residual speed of order
+    // ε λ (measured 1.4e-6 m/s): 1e-5 m/s, against speeds of 1 m/s.
     assert!(
         worst < 1e-5,
         "contact points slip: forward speed differs from R·ω by {worst} m/s"
@@ -217,14 +233,21 @@ fn wheel_encoders_agree_with_the_rolling_base() {
     let q = p.q();
     let yaw = 2.0 * q[5].atan2(q[6]);
     let err = ((q[0] - x).powi(2) + (q[1] - y).powi(2)).sqrt();
+    // 40 N for 1 s on ~20 kg: about 1 m (measured 1.1 m); half of it is a push that moved it.
     assert!(q[0] > 0.5, "the push moves the robot: x = {}", q[0]);
+    // Odometry's errors: a count (5.5 µm at the rim; positions telescope, counts do not add
+    // up), the yaw's error below times the 1.1 m path (~4e-5 m), the base's pitch on its
+    // caster springs, which turns the wheels against the base (R × 0.5 mrad, 4e-5 m), and the
+    // contacts' residual slip (~2 µm): measured 0.12 mm, 0.5 mm allowed.
     assert!(
-        err < 2e-3,
+        err < 5e-4,
         "odometry ({x}, {y}) vs true ({}, {})",
         q[0],
         q[1]
     );
-    assert!((yaw - th).abs() < 2e-3, "odometry yaw {th} vs true {yaw}");
+    // The yaw is R (n_r − n_l) per_count / 2W of the total counts: a count on each wheel is
+    // 2 × 5.5 µm / 0.24 m = 4.6e-5 rad, the slip above adds ~1e-5 (measured 3.2e-5): 1e-4.
+    assert!((yaw - th).abs() < 1e-4, "odometry yaw {th} vs true {yaw}");
 }
 
 #[test]
@@ -243,11 +266,14 @@ fn the_wrist_force_sensor_reads_the_hand_weight_and_a_pull() {
     }
     let pose = p.frame_pose(hand);
     let w = pose.rot * p.force_sensor(hand).lin;
+    // Statics of the 0.365 kg subtree at rest: m (g + a), with the residual accelerations of
+    // the robot standing still (see above; measured 1.5e-10 of the weight, 8e-7 N sideways).
+    // 1e-4 of the weight, and 1e-4 N sideways (a ~ 3e-4 m/s²), leave margin.
     assert!(
-        (w.z - mass * 9.81).abs() < 0.02 * mass * 9.81,
+        (w.z - mass * 9.81).abs() < 1e-4 * mass * 9.81,
         "wrist carries {w:?} for {mass} kg"
     );
-    assert!(w.x.abs() < 0.05 && w.y.abs() < 0.05, "{w:?}");
+    assert!(w.x.abs() < 1e-4 && w.y.abs() < 1e-4, "{w:?}");
     p.add_interaction(&Interaction {
         link: "r_palm".into(),
         point: Vector3::zeros(),
@@ -268,9 +294,12 @@ fn the_wrist_force_sensor_reads_the_hand_weight_and_a_pull() {
     let pose = p.frame_pose(hand);
     let w2 = pose.rot * p.force_sensor(hand).lin;
     // The hand accelerates with the arm, so the wrist passes the pull less the hand's own
-    // inertial force: most of it, against the pull's direction.
+    // inertial force: most of it, against the pull's direction. 15 (1 − m / Λ) with the
+    // palm's operational mass Λ (measured 11.1 N: Λ ≈ 1.4 kg); half the pull is Λ = 2 m =
+    // 0.73 kg. Never more than the pull (world x: the weight has no part in it), which would
+    // take the subtree's centre of mass accelerating against it; 0.1 N for the hand's swing.
     assert!(
-        w2.x < -0.5 * 15.0 && w2.x > -15.0 - 1.0,
+        w2.x < -0.5 * 15.0 && w2.x > -15.0 - 0.1,
         "the wrist resists the pull: {w2:?}"
     );
 }
@@ -325,7 +354,9 @@ fn light_links_on_stiff_gear_springs_stay_still_at_a_long_step() {
         assert!(!p.has_diverged(), "diverged at t = {}", p.time());
     }
     let ke = p.kinetic_energy();
-    assert!(ke < 1e-3, "kinetic energy after 1 s standing: {ke} J");
+    // Held at its equilibrium the robot stays at rest to round-off (measured 1e-19 J); an
+    // unstable mode grows by orders of magnitude a step. 1e-9 J is ~10 µm/s on 20 kg.
+    assert!(ke < 1e-9, "kinetic energy after 1 s standing: {ke} J");
 }
 
 /// A spring toward a moving target (a person walking off with the robot in tow): once the
@@ -373,8 +404,10 @@ fn a_spring_toward_a_moving_target_tows_the_base_at_its_speed() {
         }
     }
     let vx = (p.q()[0] - x_prev) / dt;
+    // The tow's transient: k = 400 N/m, c = 60 N s/m on ~20 kg, ζ = 0.34 at ω = 4.5 /s,
+    // decays by e^{−ζωt} = 3e-3 in the 3.9 s after the start (measured 0.34 %): 1 %.
     assert!(
-        (vx - speed).abs() < 0.05 * speed,
+        (vx - speed).abs() < 0.01 * speed,
         "the base rolls at {vx} m/s behind a target at {speed} m/s"
     );
     // The force the plant applied in its last step, from the target's position then.
@@ -384,8 +417,10 @@ fn a_spring_toward_a_moving_target_tows_the_base_at_its_speed() {
     let (f, m) = p.interaction_wrench(0).unwrap();
     let lag = target - here.x;
     assert!(lag > 0.0 && f.x > 0.0, "lag {lag} m, force {f:?}");
+    // f = k · lag + c (v̄ − ẋ): the damping term is 60 N s/m times the speed error the check
+    // above allows, 1 mm/s, 0.06 N (measured 0.018 N); 0.1 N with the point's pitch motion.
     assert!(
-        (f.x - k * lag).abs() < 0.02 * f.x + 0.5,
+        (f.x - k * lag).abs() < 0.1,
         "force {} N against k · lag = {} N",
         f.x,
         k * lag

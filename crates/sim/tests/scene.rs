@@ -70,26 +70,31 @@ fn a_box_rests_on_the_table_and_the_table_carries_its_weight() {
     let mut p = plant(scene(resting(), c));
     run(&mut p, 0.5);
     let pose = p.object_pose().unwrap();
-    // Four corners share the weight: each spring is pressed by m g / (4 k).
+    // Four corners share the weight: each spring is pressed by m g / (4 k). Its ringing
+    // (ω = √(4k / m) = 365 rad/s, ζ = 4c / 2√(4k m) = 0.27) is down by e^{−ζωt} = e^{−49} after
+    // 0.5 s: what is left is round-off (measured 1e-16 m of a 74 µm sag); 1e-9 m.
     let sag = MASS * 9.81 / (4.0 * c.support_stiffness);
     assert!(
-        (pose.trans.z - (resting().z - sag)).abs() < 1e-5,
+        (pose.trans.z - (resting().z - sag)).abs() < 1e-9,
         "box at z = {}, expected {}",
         pose.trans.z,
         resting().z - sag
     );
     let f = p.support_force();
+    // At rest, as above: the table carries m g to round-off (measured exactly), and no
+    // friction acts (measured 2e-15 N).
     assert!(
-        (f.z - MASS * 9.81).abs() < 1e-3 * MASS * 9.81,
+        (f.z - MASS * 9.81).abs() < 1e-9 * MASS * 9.81,
         "table pushes {f:?}"
     );
     assert!(
-        f.xy().norm() < 1e-6,
+        f.xy().norm() < 1e-9,
         "table friction {f:?} on a box at rest"
     );
     let v = p.object_velocity().unwrap();
+    // The ringing's e^{−49} of the sag's ω · 74 µm ≈ 27 mm/s: round-off (measured 6e-14 m/s).
     assert!(
-        v.lin.norm() < 1e-5 && v.ang.norm() < 1e-4,
+        v.lin.norm() < 1e-9 && v.ang.norm() < 1e-9,
         "box moves: {v:?}"
     );
     assert_eq!(p.contact_failures(), 0);
@@ -137,6 +142,9 @@ fn a_push_below_the_friction_limit_does_not_slide_the_box() {
     // 90 % of what the inscribed octagon holds along an edge direction (x is one).
     let f = 0.9 * mu * MASS * 9.81 * gid_sim::scene::OCTAGON_APOTHEM;
     let (dx, _) = push_box(f);
+    // It sticks; what moves is the box tilting on its corner springs under the push's moment
+    // about the bottom face, F (0.07 − 0.05) / (4 k · 0.08²) = 7.7e-5 rad, which carries its
+    // centre 0.07 m up by 5.4 µm (measured 5.4 µm): 2e-5 m. A slide would be centimetres.
     assert!(dx.abs() < 2e-5, "box slid {dx} m under {f} N");
 }
 
@@ -147,9 +155,17 @@ fn a_push_past_the_friction_limit_slides_the_box_at_coulombs_rate() {
     let (dx, a) = push_box(f);
     // Sliding along x, a facet direction of the octagon: the friction is μ cos(π/8) m g.
     let expected = (f - mu * gid_sim::scene::OCTAGON_APOTHEM * MASS * 9.81) / MASS;
-    assert!(dx > 0.01, "box moved only {dx} m");
+    // 0.3 s of sliding from rest at `expected` (4.2 m/s²): ½ a t² = 19 cm; semi-implicit
+    // Euler is ahead by h v / 2 = 0.16 mm and breaking away takes a step or two (measured
+    // 0.09 mm short): 1 mm.
     assert!(
-        (a - expected).abs() < 0.02 * expected,
+        (dx - 0.5 * expected * 0.3 * 0.3).abs() < 1e-3,
+        "box moved {dx} m"
+    );
+    // Constant force against constant Coulomb friction: the velocity grows linearly, exact in
+    // Euler's update; round-off (measured 3e-11 relative), 1e-8.
+    assert!(
+        (a - expected).abs() < 1e-8 * expected,
         "sliding acceleration {a}, Coulomb gives {expected}"
     );
 }
@@ -161,16 +177,21 @@ fn a_box_nobody_holds_falls_freely_and_lands_on_the_floor() {
     run(&mut p, 0.3);
     let z = p.object_pose().unwrap().trans.z;
     let free = 1.0 - 0.5 * 9.81 * 0.3 * 0.3;
-    // Semi-implicit Euler drops h g t / 2 ahead of the exact parabola.
-    assert!((z - free).abs() < 1e-3, "z = {z}, free fall gives {free}");
+    // Semi-implicit Euler drops h g t / 2 ahead of the exact parabola, exactly (the sum of
+    // n (n + 1) / 2 steps): 0.37 mm, and the rest is round-off (nothing else acts).
+    let euler = free - 0.5 * p.dt() * 9.81 * 0.3;
+    assert!((z - euler).abs() < 1e-9, "z = {z}, free fall gives {euler}");
     run(&mut p, 1.2);
     let pose = p.object_pose().unwrap();
+    // Half its height up, less the floor springs' sag m g / 4k = 74 µm (measured so: the
+    // landing's ringing, ω = 365 rad/s at ζ = 0.27, is gone in the second on the floor):
+    // 0.1 mm, and at rest to round-off (measured 1e-14 m/s).
     assert!(
-        (pose.trans.z - SIZE[2] / 2.0).abs() < 1e-3,
+        (pose.trans.z - SIZE[2] / 2.0).abs() < 1e-4,
         "box at z = {} on the floor",
         pose.trans.z
     );
-    assert!(p.object_velocity().unwrap().lin.norm() < 1e-3);
+    assert!(p.object_velocity().unwrap().lin.norm() < 1e-9);
 }
 
 #[test]
@@ -217,6 +238,8 @@ fn squeezed_box(squeeze: f64, seconds: f64) -> RobotPlant {
     assert_eq!(probe.pad_centres(&mut centres), 2);
     let gap = (centres[0] - centres[1]).norm();
     let mid = 0.5 * (centres[0] + centres[1]);
+    // The arms are mirror images at the zero posture: their palms differ along y only, to
+    // round-off (measured exactly).
     assert!(
         (centres[0].y - centres[1].y - gap).abs() < 1e-9,
         "palms face along y"
@@ -270,7 +293,8 @@ fn the_pads_hold_the_box_only_while_the_squeeze_can_carry_it() {
     let start = squeezed_box(3.0, 0.0).object_pose().unwrap().trans;
     // Held: it may slip while the squeeze builds up (the drives answer in ~10 ms, in which a
     // free box falls 0.5 mm), then stops (the arms settle within the second; at 0.5 s it still
-    // creeps at 9 mm/s): within 5 mm of where it started, at rest.
+    // creeps at 9 mm/s): within 5 mm of where it started, at rest (measured 3.5 mm down at
+    // 0.5 s, 0.5 mm up at 1 s, 3e-7 m/s; 1 mm/s tells rest from that creep).
     assert!(
         (pose.trans.z - start.z).abs() < 5e-3,
         "box moved from z = {} to {}",
@@ -304,9 +328,9 @@ fn the_pads_hold_the_box_only_while_the_squeeze_can_carry_it() {
     let p = squeezed_box(0.0, 1.0);
     let pose = p.object_pose().unwrap();
     // On the floor its centre is half its height up, less the floor springs' sag (m g / 4k,
-    // 0.07 mm): 1e-3 as in the free-fall test.
+    // 0.07 mm): 0.1 mm as in the free-fall test.
     assert!(
-        (pose.trans.z - 0.05).abs() < 1e-3,
+        (pose.trans.z - 0.05).abs() < 1e-4,
         "box at z = {}, on the floor at 0.05",
         pose.trans.z
     );

@@ -67,23 +67,29 @@ fn sole_forces(p: &RobotPlant) -> Vec<Vector3<f64>> {
 #[test]
 fn a_box_at_rest_on_its_four_corners_carries_its_weight() {
     let mut p = box_plant("");
-    // Placed with its lowest corner on the floor.
+    // Placed with its lowest corner on the floor: the half height from the sole's geometry,
+    // round-off.
     assert!((p.q()[2] - 0.05).abs() < 1e-12, "start height {}", p.q()[2]);
     run(&mut p, 1.0);
     let f = sole_forces(&p);
     assert_eq!(f.len(), 4, "corners touching");
     let total: Vector3<f64> = f.iter().sum();
     let w = MASS * G;
+    // The bounce (200 rad/s at ζ = 0.5) is down by e^{−100} after 1 s: Newton's law at rest,
+    // to round-off; 1e-6 of the weight is well above it.
     assert!(
         (total.z - w).abs() < 1e-6 * w,
         "floor carries {} N of {w} N",
         total.z
     );
+    // Nothing pushes sideways: round-off of the friction rows.
     assert!(total.xy().norm() < 1e-9 * w, "tangential {:?}", total.xy());
+    // The centre of mass over the sole's centre: a quarter each by symmetry, as above.
     for c in &f {
         assert!((c.z - w / 4.0).abs() < 1e-6 * w, "corner carries {} N", c.z);
     }
     let sink = 0.05 - p.q()[2];
+    // m g / 4k = 0.25 mm, the bounce gone as above: round-off on positions O(0.05 m).
     assert!((sink - w / (4.0 * K)).abs() < 1e-8, "sank {sink} m");
     assert_eq!(p.contact_name(&p.contacts()[0]), "bottom");
     assert_eq!(p.contact_link(&p.contacts()[0]), "box");
@@ -143,7 +149,11 @@ fn a_box_pushed_above_the_friction_bound_slides_as_coulomb_says() {
     let mu_eff = MU * (std::f64::consts::PI / 8.0).cos();
     let expected = (ratio - 1.0) * mu_eff * G;
     let a = (v2 - v1) / 0.5;
+    // Sliding at `expected` (0.91 m/s²) for the second after the push's 0.05 s ramp: about
+    // ½ a t² = 0.43 m; 5 cm is a slide, not the rocking's micrometres.
     assert!(dx > 0.05, "moved only {dx} m");
+    // Between 1.0 s and 1.5 s force and friction are constant: the velocity grows linearly,
+    // up to the QP's softness (the creep ε λ / h above); 1 %.
     assert!(
         (a - expected).abs() < 0.01 * expected,
         "acceleration {a} m/s², Coulomb {expected}"
@@ -169,10 +179,17 @@ fn the_imu_reads_the_link_with_its_bias_and_noise() {
         sq += r.angular_velocity.norm_squared() / n as f64;
         tilt = tilt.max((r.orientation * Vector3::z() - Vector3::z()).norm());
     }
+    // The bias is drawn within ±0.01; the mean of 2000 samples of 0.002 noise is off it by
+    // σ / √n = 4.5e-5 (seeded: the draw is fixed): 1e-4.
     assert!(mean.iter().all(|b| b.abs() <= 0.01 + 1e-4), "bias {mean:?}");
+    // A drawn bias: a norm under 1e-3 from three uniform ±0.01 axes is a 5e-4 chance, and
+    // the seed fixes the draw.
     assert!(mean.norm() > 1e-3, "no bias drawn: {mean:?}");
     let spread = (sq - mean.norm_squared()).max(0.0).sqrt() / 3f64.sqrt();
+    // The spread of 3 × 2000 samples has a relative standard error 1 / √(2 · 6000) = 0.9 %;
+    // 15 % (3e-4) is loose.
     assert!((spread - 0.002).abs() < 0.0003, "gyro noise {spread}");
+    // Two tilt axes of 1 mrad noise each: 6 σ of their norm over the 2000 samples.
     assert!(tilt < 6.0 * 0.001 * 2f64.sqrt(), "tilt {tilt}");
 }
 
@@ -182,6 +199,7 @@ fn the_centre_of_mass_of_the_box_is_its_centre() {
     run(&mut p, 0.2);
     let c = p.center_of_mass();
     let q = p.q().to_vec();
+    // A uniform box's centre of mass at its origin: round-off of the placement.
     assert!(
         (c - Vector3::new(q[0], q[1], q[2])).norm() < 1e-12,
         "{c:?} vs {:?}",
