@@ -111,13 +111,16 @@ mod tests {
         for (s, &b) in page.bodies().iter().enumerate() {
             let x = &data.o_m_i[b];
             let p = &pos[3 * s..3 * s + 3];
+            // Copied from the placement: exact; 1e-12 m would allow a rounding.
             assert!((x.trans - nalgebra::Vector3::from_column_slice(p)).norm() < 1e-12);
             let u = &quat[4 * s..4 * s + 4];
             let uq = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
                 u[3], u[0], u[1], u[2],
             ));
             let err = (uq.to_rotation_matrix().matrix() - x.rot).norm();
-            assert!(err < 1e-9, "body {b}: rotation off by {err}");
+            // Rotation → quaternion → rotation: a few roundings on entries O(1) (measured 0);
+            // 1e-12.
+            assert!(err < 1e-12, "body {b}: rotation off by {err}");
         }
     }
 }

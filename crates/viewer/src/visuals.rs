@@ -487,9 +487,13 @@ mod tests {
         };
         let mut s = *size;
         s.sort_by(f64::total_cmp);
+        // The edges √(6 (I_b + I_c − I_a) / m) of the inertia written from them, through the
+        // URDF's decimal text and the principal axes of a diagonal tensor: a few roundings on
+        // O(0.1) m (measured 6e-17); 1e-12.
         for (got, want) in s.iter().zip([a, b, c]) {
-            assert!((got - want).abs() < 1e-9, "edges {size:?}");
+            assert!((got - want).abs() < 1e-12, "edges {size:?}");
         }
+        // The inertial origin's z as written: exact up to parsing.
         assert!((v.visuals[0].origin.trans.z - 0.5).abs() < 1e-12);
         assert_eq!(v.notes.len(), 1);
         assert!(v.notes[0].contains("inertia box"), "{}", v.notes[0]);

@@ -62,6 +62,9 @@ fn replay_of_mobile21_loads_offline_shows_every_visual_and_plays() {
     let ta = b.eval("gidReplay.time()").as_f64().expect("time");
     std::thread::sleep(Duration::from_millis(1500));
     let tb = b.eval("gidReplay.time()").as_f64().expect("time");
+    // 1.5 s of wall time at 1x: the page's clock steps with the frames a headless browser on
+    // a loaded machine draws (measured 0.6 s of replay time in 15 frames); 0.05 s, five of
+    // the replay's 10 ms frames, says only that it moves.
     assert!(
         tb > ta + 0.05,
         "animation time did not advance: {ta} then {tb}"
@@ -70,11 +73,14 @@ fn replay_of_mobile21_loads_offline_shows_every_visual_and_plays() {
         .eval("gidReplay.framesRendered()")
         .as_u64()
         .expect("frames");
+    // Two frames: one drawn after another (15 measured in the 1.5 s).
     assert!(frames >= 2, "only {frames} WebGL frames drawn");
 
     // Jumping to a check seeks to its window's start.
     b.eval("gidReplay.pause(), gidReplay.jumpToCheck(0)");
     let t = b.eval("gidReplay.time()").as_f64().expect("time");
+    // The window's start as written (4.0 in the synthetic replay), exact in the page's f64
+    // (measured 0); 1e-6 s is far below the 10 ms between frames a wrong seek would show.
     assert!(
         (t - 4.0).abs() < 1e-6,
         "jumpToCheck(0) went to {t}, not 4.0"
@@ -98,6 +104,8 @@ fn replay_of_mobile21_loads_offline_shows_every_visual_and_plays() {
     }
     let (var, w, h) = png_variance(&png);
     assert_eq!((w, h), (1280, 800));
+    // A blank or one-colour canvas has a luminance variance of ~0; the drawn robot, floor and
+    // overlays 3400 (measured): 100 tells the two apart with a factor 30 to spare.
     assert!(
         var > 100.0,
         "screenshot looks blank: luminance variance {var:.1}"

@@ -23,6 +23,7 @@ fn a_16_5_s_100_hz_mobile21_replay_is_under_5_mb() {
         replay.len(),
         visuals.visuals.len()
     );
+    // Issue 15's budget itself, not a physical size.
     assert!(html.len() < 5_000_000, "{} bytes", html.len());
     // Every frame is kept at this rate (no thinning note).
     assert!(!html.contains("frames is shown"));
@@ -35,6 +36,7 @@ fn a_1_khz_replay_is_thinned_to_the_budget() {
     let visuals = UrdfVisuals::read(common::mobile21()).expect("visuals");
     let html = render_html(&replay, &model, &visuals).expect("render");
     eprintln!("16.5 s x 1 kHz mobile21 replay: {} bytes", html.len());
+    // The same budget, met by thinning.
     assert!(html.len() < 5_000_000, "{} bytes", html.len());
     assert!(html.contains("frames is shown"));
 }
