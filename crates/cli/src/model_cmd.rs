@@ -733,8 +733,11 @@ mod tests {
         );
         // Every result was written: the output grows with the states...
         let ratio = large.bytes as f64 / small.bytes as f64;
+        // The same state repeated: every result has the same bytes, so only the fixed opening
+        // and closing (tens of bytes against ~225 kB a result) move the ratio off 20, by ~1e-4
+        // (measured −1.4e-4); a result lost or doubled would move it by 0.05 or more: 0.01.
         assert!(
-            (ratio - 20.0).abs() < 0.5,
+            (ratio - 20.0).abs() < 0.01,
             "{} vs {} bytes",
             large.bytes,
             small.bytes

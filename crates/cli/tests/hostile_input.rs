@@ -259,6 +259,8 @@ fn a_closed_loop_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
     assert!(reached > 0.0 && reached < 3600.0, "{reached}");
     let rows = assert_log_is_numbers(&out);
     let last = rows.last().unwrap()[0];
+    // The log's rows are 10 ms apart: the last is within one of them, and a board tick, of
+    // where the run stopped.
     assert!((last - reached).abs() < 0.011, "{last} vs {reached}");
     std::fs::remove_dir_all(&out).ok();
 }
@@ -275,6 +277,8 @@ fn a_bench_run_shows_progress_on_a_terminal_and_stops_on_sigint() {
     let rows = assert_log_is_numbers(&out);
     let dt = 250e-6;
     assert_eq!(rows.len(), (reached / dt).round() as usize);
+    // Every tick is logged: the last row is one tick before the time reached, to the
+    // round-off of k · dt on ~10 s.
     assert!((rows.last().unwrap()[0] - (reached - dt)).abs() < 1e-9);
     for c in s["checks"].as_array().unwrap() {
         assert!(

@@ -25,7 +25,9 @@ fn info_json_has_the_contract_shape() {
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["nv"], 21);
     assert_eq!(v["nq"], 22);
-    assert!(v["mass"].as_f64().unwrap() > 10.0);
+    // The sum of mobile21.urdf's 24 <mass> values, 19.217235 kg (added up outside gid); the
+    // file's decimals summed: round-off.
+    assert!((v["mass"].as_f64().unwrap() - 19.217235).abs() < 1e-9);
     let joints = v["joints"].as_array().unwrap();
     assert_eq!(joints[0]["name"], "root_joint");
     assert_eq!(joints[0]["kind"], "planar");
@@ -51,6 +53,7 @@ fn info_json_has_the_contract_shape() {
     }
     let links = v["links"].as_array().unwrap();
     let sum: f64 = links.iter().map(|l| l["mass"].as_f64().unwrap()).sum();
+    // The same masses summed in another order: round-off on ~20 kg.
     assert!((sum - v["mass"].as_f64().unwrap()).abs() < 1e-12);
 }
 
@@ -78,6 +81,9 @@ fn eval_through_the_command_line_agrees_with_pinocchio() {
     let got: Value = serde_json::from_str(&out).unwrap();
     let results = got["results"].as_array().unwrap();
     assert_eq!(results.len(), fx["results"].as_array().unwrap().len());
+    // As crates/rbd/tests/pinocchio.rs: both tools evaluate the same expressions in another
+    // order (round-off, ~1e-11 relative on the largest entries); 1e-9 relative is far below
+    // any modelling error. The JSON carries shortest round-trip floats: no loss in transit.
     let close = |a: &Value, b: &Value, what: &str| {
         let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
         assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{what}: {a} vs {b}");

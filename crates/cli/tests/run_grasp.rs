@@ -85,11 +85,19 @@ fn nominal_grasp_passes_every_check_and_writes_its_log_plots_and_scene() {
             + (r[bx + 1] - r[tx + 1]).powi(2)
             + (r[bx + 2] - r[tx + 2]).powi(2))
         .sqrt();
-        assert!((r[e] - d).abs() < 1e-6, "t = {}: {} vs {d}", r[t], r[e]);
+        // log.csv writes shortest round-trip floats, so this is the same distance computed
+        // twice from the same numbers: round-off on O(1) m (measured 0); 1e-12.
+        assert!((r[e] - d).abs() < 1e-12, "t = {}: {} vs {d}", r[t], r[e]);
     }
     assert_no_null_or_nan(&s, "summary");
     let row = rows.iter().find(|r| r[t] >= 13.0).unwrap();
-    assert!(row[z] > 0.333 + 0.09, "box at z = {}", row[z]);
+    // Held between the lift's end (11 s) and the first push (14 s): at the lift's target,
+    // 0.333 m + 0.1 m, to the file's 1 cm (lifted_object_error_max_m; measured 0.4 mm low).
+    assert!(
+        (row[z] - (0.333 + 0.1)).abs() < 0.01,
+        "box at z = {}",
+        row[z]
+    );
     assert_eq!(row[table], 0.0);
     // The replay shows the table (static) and the box (moving, lifted).
     let replay: Value =
@@ -105,7 +113,10 @@ fn nominal_grasp_passes_every_check_and_writes_its_log_plots_and_scene() {
         .map(|c| c[2].as_f64().unwrap())
         .collect();
     assert_eq!(zs.len(), rows.len());
-    assert!(zs.iter().cloned().fold(0.0, f64::max) > 0.42);
+    // Its highest: lifted to within the hold's 1 cm of 0.433 m, and never more than the
+    // pushes' 2 cm object error above it (measured 0.434 m).
+    let top = zs.iter().cloned().fold(0.0, f64::max);
+    assert!(top > 0.423 && top < 0.453, "box at most at z = {top}");
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -160,7 +171,10 @@ fn a_box_too_heavy_for_the_friction_is_let_go_before_the_lift_and_never_dropped(
     // Never lifted, never dropped: the box stays on the table.
     let rise = metric(&s, "box_rise_after_lift_m");
     let drop = metric(&s, "box_drop_after_lift_m");
-    assert!(rise.abs() < 2e-3 && drop.abs() < 2e-3, "{rise} {drop}");
+    // Let go before any pad pressed: the box rests on the table's springs, their ringing long
+    // gone, and moves by round-off (measured 6e-15 m). A pad's touch of 1 N would move it by
+    // 25 µm on the 4e4 N/m of its corners: 1 µm.
+    assert!(rise.abs() < 1e-6 && drop.abs() < 1e-6, "{rise} {drop}");
     let failing = failing(&s);
     assert!(
         !failing

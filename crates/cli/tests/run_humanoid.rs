@@ -43,7 +43,9 @@ fn the_humanoid_stands_through_both_pushes() {
     ] {
         assert!(check(&s, name)["value"].is_number(), "{name} has no value");
     }
-    // The pushes are felt: the centre of mass moves along each.
+    // The pushes are felt: the centre of mass moves along each. Its impedance (k = 39.5 /s²)
+    // yields F / (M k) to a push of F on the 90.7 kg robot: 8.4 mm for the 30 N, 5.6 mm for
+    // the 20 N; 1 mm, a sixth of the smaller, says only that the push reached the CoM.
     for m in ["push_forward_com_travel_m", "push_side_com_travel_m"] {
         let x = s["metrics"][m].as_f64().unwrap();
         assert!(x > 1e-3, "{m} = {x}");

@@ -119,6 +119,9 @@ fn iju_angle_follows_eq11_and_writes_its_outputs() {
     let s = summary(&dir);
     assert_summary_shape(&s, "iju-angle");
     assert_all_pass(&s);
+    // The file's own thresholds (scenarios/iju-angle.toml [checks]: 2 % with the observer,
+    // 20 % without), read back from the summary's values; crates/sim/tests/actuator_iju.rs
+    // says where they come from (measured there 0.7 % and 27 %).
     assert!(metric(&s, "angle_rms_error") < 0.02);
     assert!(metric(&s, "observer_off_rms_error") > 0.2);
     assert_log(
@@ -150,10 +153,13 @@ fn iju_torque_step_tracks_the_target_and_writes_its_outputs() {
     let s = summary(&dir);
     assert_summary_shape(&s, "iju-torque-step");
     assert_all_pass(&s);
+    // The file's own thresholds (scenarios/iju-torque-step.toml [checks]: 1 %, 10 ms, 50 ms),
+    // read back from the summary's values.
     assert!(metric(&s, "steady_state_error") < 0.01);
     assert!(metric(&s, "time_constant_s") <= 0.010);
     assert!(metric(&s, "settling_time_s") <= 0.050);
-    // Without the observer the stalled motor never breaks away: the sensor stays near zero.
+    // Without the observer the stalled motor never breaks away: the sensor stays near zero,
+    // an error near 100 % of the step; 50 % tells the two apart.
     assert!(metric(&s, "feed_forward_steady_state_error") > 0.5);
     assert_log(&dir, &["t [s]", "tau_target [N·m]", "tau_sensor_iju [N·m]"]);
     for f in ["torque.png", "torque_step.png"] {
@@ -173,6 +179,8 @@ fn hidden_friction_changed_by_half_keeps_the_iju_angle_error_within_bounds() {
         assert!(matches!(out.status.code(), Some(0 | 1)));
         let s = summary(&dir);
         let e = metric(&s, "angle_rms_error");
+        // The file's 2 % (measured on the bench, crates/sim/tests/actuator_iju.rs: 0.5 % and
+        // 0.9 % for ×0.5 and ×1.5).
         assert!(e < 0.02, "friction x{scale}: relative RMS error {e}");
         let scenario = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
         assert!(

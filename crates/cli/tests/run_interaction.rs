@@ -67,6 +67,8 @@ fn interaction_runs_writes_its_files_and_is_deterministic() {
         .unwrap()["value"]
         .as_f64()
         .unwrap();
+    // The push cut to 0.6 s (40 N): a tenth of the file's 5 cm check for the 2 s push says only
+    // that the plant and the controller are connected.
     assert!(travel > 0.005, "{travel}");
     for png in [
         "task_errors.png",
@@ -338,7 +340,11 @@ fn three_minutes_of_the_closed_loop_stay_still_and_bounded() {
             continue;
         }
         rows += 1;
+        // 7 s after the last event, standing still on 19.2 kg: 1e-4 J is 3 mm/s for the whole
+        // robot; a drift or a limit cycle growing over the minutes would exceed it.
         assert!(r[ke] < 1e-4, "t = {} s: kinetic energy {} J", r[0], r[ke]);
+        // The file's own return checks allow the hands 5 mm after an event: the same bound,
+        // held for the 160 s after.
         assert!(
             r[lh] < 0.005 && r[rh] < 0.005,
             "t = {} s: hands {} m and {} m from their targets",
@@ -347,5 +353,6 @@ fn three_minutes_of_the_closed_loop_stay_still_and_bounded() {
             r[rh]
         );
     }
+    // The run reached its 180 s (rows every 10 ms: 16 000 after 20 s).
     assert!(t_last > 179.0 && rows > 10_000, "log ends at {t_last} s");
 }

@@ -193,6 +193,7 @@ fn sigint_stops_a_long_run_which_writes_what_it_ran_and_exits_130() {
         .unwrap()
         .parse()
         .unwrap();
+    // Rows every 10 ms: the last within one of them, and a board tick, of the time reached.
     assert!((last - reached).abs() < 0.011, "{last} vs {reached}");
     std::fs::remove_dir_all(&out).ok();
 }

@@ -188,6 +188,8 @@ fn dragging_the_right_palm_in_the_page_moves_the_plant_and_it_returns() {
     let target: [f64; 3] = [0, 1, 2].map(|i| grab["target"][i].as_f64().expect("target"));
     let toward = sub(target, p0);
     let n = dot(toward, toward).sqrt();
+    // 60 px by 20 px at this view put the target 13 cm out (measured); 3 cm keeps the drag
+    // spring's pull (300 N/m) at 9 N or more, the size of the scenario's pushes.
     assert!(n > 0.03, "the drag's target is only {n} m from the palm");
     let dir = toward.map(|c| c / n);
     let travel = dot(sub(palm(&s1), p0), dir);
@@ -196,6 +198,9 @@ fn dragging_the_right_palm_in_the_page_moves_the_plant_and_it_returns() {
         "drag: target {n:.3} m away, palm moved {travel:.4} m toward it, spring force {:.1} N",
         dot(force, force).sqrt()
     );
+    // The palm follows the spring against the hands' impedance, the base coming along (as in
+    // the interaction scenario's pull, which yields at least 3 cm to 21 N): measured 7.0 cm of
+    // the 13.1 cm. 2 cm is far above a palm that did not follow (millimetres of sway).
     assert!(
         travel >= 0.02,
         "the palm moved {travel} m toward the drag (want >= 0.02)"
@@ -222,8 +227,10 @@ fn dragging_the_right_palm_in_the_page_moves_the_plant_and_it_returns() {
     let back = sub(palm(&s2), p0);
     let off = dot(back, back).sqrt();
     eprintln!("released: palm {off:.4} m from where it started after 3 s");
+    // Released, it returns as after the scenario's events: their checks allow the hands 5 mm
+    // 3 s after (interaction.toml, *_error_after_return_m; measured 0.9 mm here).
     assert!(
-        off < 0.01 && off < 0.5 * travel,
+        off < 0.005 && off < 0.5 * travel,
         "the palm did not return: {off} m off"
     );
 

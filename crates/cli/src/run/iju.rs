@@ -605,16 +605,21 @@ mod tests {
             let (q1, v1) = eq11_from_rest(i, nu, tau, t + h);
             let (_, v) = eq11_from_rest(i, nu, tau, t);
             let acc = (v1 - v0) / (2.0 * h);
-            assert!((i * acc - (tau - nu * v)).abs() < 1e-6);
-            assert!(((q1 - q0) / (2.0 * h) - v).abs() < 1e-6);
+            // Central differences, h = 1e-6: round-off a few ε / h on v ≤ 10 rad/s and q ≤ 3 rad
+            // (~1e-9 rad/s² times I = 0.015, ~1e-9 rad/s), truncation h² / 6 times the third
+            // derivative (≤ 3e3): 1e-9 N m and 1e-8 rad/s.
+            assert!((i * acc - (tau - nu * v)).abs() < 1e-9);
+            assert!(((q1 - q0) / (2.0 * h) - v).abs() < 1e-8);
         }
         assert_eq!(eq11_from_rest(i, nu, tau, 0.0), (0.0, 0.0));
         let (q, _) = eq11_from_rest(i, 0.0, tau, 0.1);
+        // No viscosity: the parabola τ t² / 2I, round-off.
         assert!((q - 0.5 * 0.01 / i).abs() < 1e-12);
     }
 
     #[test]
     fn relative_rms_and_trailing_mean() {
+        // 10 % on both samples, exactly up to the decimals' rounding.
         assert!((relative_rms(&[1.1, 2.2], &[1.0, 2.0], 2) - 0.1).abs() < 1e-12);
         assert!(relative_rms(&[1.0], &[0.0], 1).is_nan());
         assert_eq!(

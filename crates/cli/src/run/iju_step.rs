@@ -413,19 +413,23 @@ mod tests {
             })
             .collect();
         let f = step_figures(&t, &y, 0.1, 0.05, 0.02);
+        // Before the step y is 1 exactly: a mean's round-off.
         assert!((f.initial - 1.0).abs() < 1e-12);
-        assert!((f.final_value - 3.0).abs() < 1e-6);
+        // The last 50 ms start 0.15 s = 18.75 τ after the step: 2 e^{−18.75} = 1.4e-8 left; 1e-7.
+        assert!((f.final_value - 3.0).abs() < 1e-7);
+        // The 63.2 % crossing found on the 10 µs grid: within a sample or two.
         assert!(
             (f.time_constant - tau).abs() < 2.0 * dt,
             "{}",
             f.time_constant
         );
-        // 2 % band of a first-order step: ln(50) time constants.
+        // 2 % band of a first-order step: ln(50) time constants, on the grid (three samples).
         assert!(
             (f.settling_time - tau * 50f64.ln()).abs() < 3.0 * dt,
             "{}",
             f.settling_time
         );
+        // A first-order response has none: what shows is the final value's 1e-8 above.
         assert!(f.overshoot.abs() < 1e-6);
     }
 }
