@@ -61,9 +61,10 @@ def venv_python(pin_version: str) -> Path:
     return py
 
 
-def wheel_paths(py: Path) -> dict:
+def wheel_paths(py: Path, eigen_dir: str | None = None) -> dict:
     """Include and library directories of the `pin` wheel and of the cmeel wheels it depends on
-    (eigen, boost, urdfdom, console_bridge, ...), all under site-packages/cmeel.prefix."""
+    (eigen, boost, urdfdom, console_bridge, ...), all under site-packages/cmeel.prefix; Eigen's
+    from `eigen_dir` when given (a directory with Eigen/Core)."""
     code = (
         "import json, sysconfig, pinocchio;"
         "print(json.dumps({'site': sysconfig.get_paths()['purelib'],"
@@ -77,7 +78,10 @@ def wheel_paths(py: Path) -> dict:
         inc / "pinocchio" / "multibody.hpp",
         inc / "boost" / "version.hpp",
     ]
-    eigen = [d for d in [inc / "eigen3", inc] if (d / "Eigen" / "Core").exists()]
+    eigen_dirs = [Path(eigen_dir)] if eigen_dir else [inc / "eigen3", inc]
+    eigen = [d for d in eigen_dirs if (d / "Eigen" / "Core").exists()]
+    if eigen_dir and not eigen:
+        sys.exit(f"--eigen {eigen_dir}: no Eigen/Core there")
     missing = [str(p) for p in needed if not p.exists()]
     if missing or not eigen:
         # Fall back on the system's headers (Debian: apt-get install libeigen3-dev libboost-dev).
@@ -163,6 +167,9 @@ def main() -> None:
     ap.add_argument("--baseline", help="a second gid binary (e.g. a build of an older commit), "
                     "timed in the same runs for before/after ratios")
     ap.add_argument("--python", help="an interpreter with `pin` (default: target/pinbench/venv)")
+    ap.add_argument("--eigen", help="an Eigen include directory (with Eigen/Core), for an "
+                    "interpreter whose wheels have none (e.g. `pip install --no-deps --target DIR "
+                    "cmeel-eigen`, then DIR/cmeel.prefix/include/eigen3)")
     ap.add_argument("--pin-version", default="4.1.0")
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--budget", type=float, default=1.0, help="seconds per algorithm per run")
@@ -174,7 +181,7 @@ def main() -> None:
     if not gid.exists():
         sys.exit(f"{gid} does not exist: build it with `cargo build --release -p gid`")
     py = Path(args.python) if args.python else venv_python(args.pin_version)
-    paths = wheel_paths(py)
+    paths = wheel_paths(py, args.eigen)
     exe = build(paths)
     report = []
     for spec in args.models:
