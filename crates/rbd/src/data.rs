@@ -41,6 +41,13 @@ pub struct Data {
     pub composite: Vec<Inertia>,
     /// Composite inertia of the subtree of body `i` about the world origin, world axes (`crba`).
     pub(crate) world_composite: Vec<crate::crba::WorldInertia>,
+    /// For each body, one past the last DOF of its subtree, whose DOFs are then
+    /// `v_index..subtree_dof_end[i]`; empty when some subtree's DOFs are not one such range
+    /// (`crba` then walks the DOF parent chains). Fixed by the model's topology.
+    pub(crate) subtree_dof_end: Vec<usize>,
+    /// `Iᶜ S` of each DOF, world (`crba`), stored by rows: component `k` of DOF `c` at
+    /// `k nv + c`, so that a row over a subtree's DOFs is contiguous.
+    pub(crate) crba_force: Vec<f64>,
     /// Centre of mass of the subtree of body `i`, world (`center_of_mass`).
     pub subtree_com: Vec<Vector3<f64>>,
     /// Mass of the subtree of body `i` (`center_of_mass`).
@@ -99,6 +106,8 @@ impl Data {
             joint_jacobian: Matrix6xX::zeros(nv),
             composite: vec![Inertia::zero(); nb],
             world_composite: vec![crate::crba::WorldInertia::zero(); nb],
+            subtree_dof_end: crate::crba::subtree_dof_ranges(model),
+            crba_force: vec![0.0; 6 * nv],
             subtree_com: vec![Vector3::zeros(); nb],
             subtree_mass: vec![0.0; nb],
             com: Vector3::zeros(),
