@@ -107,8 +107,9 @@ pub fn crba_from_kinematics<'d>(model: &Model, data: &'d mut Data) -> &'d DMatri
 /// contiguous, DOFs `c..subtree_dof_end[i]`, and column `c` of `H` from the diagonal down is one
 /// sweep over them, `H[r, c] = S_cᵀ F_r`: contiguous reads, contiguous writes (`H` is column
 /// major), `S_c` held in registers, mirrored into row `c`. The ancestor chains of
-/// [`fill_by_dof_chains`] load an index and a scattered Jacobian column per entry instead
-/// (about 7 % slower on humanoid38, measured).
+/// [`fill_by_dof_chains`] load an index and a scattered Jacobian column per entry instead (that
+/// whole `crba` took about 7 % longer on humanoid38, 1 % on Panda, timed in one process). Forces
+/// stored by rows instead, so that the sweep is six scaled row sums, timed 15-20 % slower.
 fn fill_by_subtree_ranges(model: &Model, data: &mut Data) {
     let n = model.nv;
     let nb = model.nbodies();

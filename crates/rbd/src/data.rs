@@ -45,8 +45,8 @@ pub struct Data {
     /// `v_index..subtree_dof_end[i]`; empty when some subtree's DOFs are not one such range
     /// (`crba` then walks the DOF parent chains). Fixed by the model's topology.
     pub(crate) subtree_dof_end: Vec<usize>,
-    /// `Iᶜ S` of each DOF, world (`crba`), stored by rows: component `k` of DOF `c` at
-    /// `k nv + c`, so that a row over a subtree's DOFs is contiguous.
+    /// The spatial force `Iᶜ S` of each DOF, world (`crba`): six values per DOF, DOF `c` at
+    /// `6 c..6 c + 6`, so that the forces of a subtree's DOFs are contiguous.
     pub(crate) crba_force: Vec<f64>,
     /// Centre of mass of the subtree of body `i`, world (`center_of_mass`).
     pub subtree_com: Vec<Vector3<f64>>,
