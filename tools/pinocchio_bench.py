@@ -12,11 +12,12 @@ the layout of the wheel's compile flags, not -march=native's).
 Setup (once; nothing here is needed to build or test gid, and CI never runs it):
     creates target/pinbench/venv and `pip install pin==4.1.0 cmeel-eigen` into it (the pin wheel
     has Pinocchio's and Boost's headers, cmeel-eigen Eigen's), unless --python names an
-    interpreter that already has them.
+    interpreter that already has them (add --eigen DIR when it has `pin` but not cmeel-eigen:
+    `pip install --no-deps --target T cmeel-eigen`, then DIR = T/cmeel.prefix/include/eigen3).
 
 Usage:
     python3 tools/pinocchio_bench.py [--gid target/release/gid] [--runs 3] [--budget 1.0]
-        [--batches 200] [URDF:fixed|free ...]
+        [--batches 200] [--python PY [--eigen DIR]] [--baseline GID] [URDF:fixed|free ...]
 Default models: robots/humanoid38.urdf:free and robots/panda.urdf:fixed. Each run times gid, then
 Pinocchio, alternately; the table gives the median over runs of gid/Pinocchio per algorithm and
 the spread (min-max) of the per-run ratios. --json prints every run's numbers as well.
