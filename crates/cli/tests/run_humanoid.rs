@@ -62,12 +62,15 @@ fn pushed_ten_times_harder_it_falls_and_the_checks_see_it() {
         ],
     );
     assert_ne!(code, 0);
-    for name in [
-        "sole_corner_lifted_s",
-        "com_support_margin_min_m",
-        "push_forward_com_error_after_3s_m",
-    ] {
+    for name in ["sole_corner_lifted_s", "push_forward_com_error_after_3s_m"] {
         let c = check(&s, name);
         assert!(c["value"].is_number() && c["pass"] == false, "{name}: {c}");
     }
+    // Fallen, the robot lies on its body with no sole corner loaded: no support polygon, so
+    // no margin (no -1.8e308 standing for one), and the check says so.
+    let c = check(&s, "com_support_margin_min_m");
+    assert!(c["value"].is_null() && c["pass"] == false, "{c}");
+    let note = c["note"].as_str().unwrap_or_default();
+    assert!(note.starts_with("no support"), "{c}");
+    common::assert_no_null_or_nan(&s["metrics"], "metrics");
 }

@@ -44,8 +44,11 @@ pub enum Metric {
     ContactLost,
     /// The smallest distance of the robot's centre of mass, projected on the floor, inside
     /// the support polygon (the convex hull of the `[[sole]]` corners carrying load) in the
-    /// window [m]; negative outside, and a sample with no loaded corner counts as −∞ (the
-    /// robot is off the floor). Needs soles.
+    /// window [m]; negative outside. A sample with no loaded corner at all (the robot off the
+    /// floor, or fallen on something that is not a sole) has no support polygon and so no
+    /// margin, and the window's smallest margin is not defined: the check has no value and
+    /// fails as "no support", its note saying in how many samples and from when (the log's
+    /// `support_margin [m]` column is empty there). Needs soles.
     SupportMargin,
     /// Time in the window with some corner of some `[[sole]]` carrying no load (lifted off
     /// the floor) [s]. Needs soles.
@@ -131,7 +134,8 @@ pub struct CheckOutcome {
     pub window: [f64; 2],
     /// The frame read, if any.
     pub link: Option<String>,
-    /// Why there is no value, when there is none.
+    /// Why there is no value, when there is none (not exercised, or `support_margin`'s "no
+    /// support").
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
 }
@@ -467,12 +471,42 @@ pub(crate) fn evaluate(
             Some(&k0) => slip(s, k0, &in_window),
             None => None,
         },
-        Metric::SupportMargin => in_window
-            .iter()
-            .filter_map(|&k| s.support.get(k))
-            .map(|m| m.unwrap_or(f64::NEG_INFINITY))
-            .reduce(f64::min)
-            .map(|m| if m == f64::NEG_INFINITY { f64::MIN } else { m }),
+        Metric::SupportMargin => {
+            let sampled: Vec<usize> = in_window
+                .iter()
+                .copied()
+                .filter(|&k| k < s.support.len())
+                .collect();
+            let unsupported: Vec<usize> = sampled
+                .iter()
+                .copied()
+                .filter(|&k| s.support[k].is_none())
+                .collect();
+            if let Some(&k0) = unsupported.first() {
+                // No polygon, no margin: the window's smallest margin is not defined.
+                return CheckOutcome {
+                    name: name.into(),
+                    value: None,
+                    threshold,
+                    comparison,
+                    pass: false,
+                    window,
+                    link,
+                    note: Some(format!(
+                        "no support: no sole corner carried load in {} of the window's {} \
+                         samples ({:.3} s), the first at {:.3} s",
+                        unsupported.len(),
+                        sampled.len(),
+                        unsupported.len() as f64 * s.dt,
+                        s.t[k0]
+                    )),
+                };
+            }
+            sampled
+                .iter()
+                .filter_map(|&k| s.support[k])
+                .reduce(f64::min)
+        }
         Metric::SoleLift => {
             let k: Vec<usize> = in_window
                 .iter()
@@ -601,13 +635,26 @@ mod tests {
         );
         assert_eq!(m.value, Some(0.05));
         assert!(m.pass);
-        // A sample off the floor has no support at all.
+        // A sample off the floor has no support at all: the window has no smallest margin,
+        // and the check fails as "no support", saying how long and from when.
         let m = run(
-            "metric = \"support_margin\"\nphase = \"all\"\nat_least = 0.0",
+            "metric = \"support_margin\"\nphase = \"all\"\nat_least = -1.0",
             &s,
             &phases,
         );
-        assert!(m.value.is_some_and(|v| v < -1e300) && !m.pass, "{m:?}");
+        assert!(m.value.is_none() && !m.pass, "{m:?}");
+        let note = m.note.as_deref().unwrap_or_default();
+        assert!(
+            note.starts_with("no support")
+                && note.contains("1 of the window's 5")
+                && note.contains("1.030 s"),
+            "{note}"
+        );
+        let json = serde_json::to_string(&m).unwrap();
+        assert!(
+            json.contains("\"value\":null") && !json.contains("e308"),
+            "{json}"
+        );
         let l = run(
             "metric = \"sole_lift\"\nphase = \"all\"\nat_most = 0.0",
             &s,
