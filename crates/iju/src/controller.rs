@@ -173,6 +173,13 @@ impl Iju {
             self.prev_counts = input.encoder_counts;
             self.position_counts = input.encoder_counts as i64;
             self.initialized = true;
+            // Bumpless start: a joint switched on under load (an arm held against gravity,
+            // a leg carrying the body) starts with its observer already holding the sensed
+            // torque, instead of dropping the load for the observer's 1/g.
+            if input.joint_torque.is_finite() && input.joint_torque.abs() < p.torque_sensor_range {
+                self.observer.start_at_rest(input.joint_torque);
+                self.last_torque = input.joint_torque;
+            }
         }
         // Wrapping difference of the hardware counter: exact while |Δ| < 2^31 per period.
         let delta = input.encoder_counts.wrapping_sub(self.prev_counts) as i64;

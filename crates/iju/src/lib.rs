@@ -37,6 +37,9 @@
 //!   it by `Q` discretized with a matched pole: `τ̂_k = a τ̂_{k−1} + (1 − a) d_k`, `a = exp(−g dt)`
 //!   (unit DC gain, the continuous pole exactly). The torques `τ` in it are the commands *after*
 //!   saturation, so a saturated actuator does not wind the observer up.
+//! * Start: the first period's torque reading seeds the observer (estimate and torque history),
+//!   the steady state of a joint at rest carrying that torque, so a joint switched on under
+//!   load does not drop it for the observer's `1/g` (a humanoid's legs carry the body).
 //! * The velocity used in eq. 11, in the velocity limit and in the output is `ω_k` through a first
 //!   order low-pass of cutoff `velocity_filter_cutoff` (matched pole as above). The observer uses
 //!   the raw `ω_k`: its own `Q` filters the quantization, and filtering only one of its two inputs

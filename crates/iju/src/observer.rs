@@ -76,6 +76,17 @@ impl DisturbanceObserver {
         self.estimate
     }
 
+    /// Starts the observer in the steady state of a joint at rest transmitting `torque`
+    /// [N·m]: the estimate and the last two applied torques set to it (a rotor at rest
+    /// carries its load's torque as disturbance, and the motor has been supplying it). Call
+    /// before the first [`update`](Self::update); without it the estimate starts at zero and
+    /// a loaded joint drops its load for the observer's time constant `1/g`.
+    pub fn start_at_rest(&mut self, torque: f64) {
+        self.tau1 = torque;
+        self.tau2 = torque;
+        self.estimate = torque;
+    }
+
     /// Records the torque applied during the coming period (after saturation) [N·m].
     pub fn push_torque(&mut self, applied: f64) {
         self.tau2 = self.tau1;
