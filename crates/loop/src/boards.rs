@@ -16,11 +16,30 @@ pub(crate) struct Board {
     pub friction: [f64; 2],
     /// Joint angle per encoder count.
     pub rad_per_count: f64,
+    /// Compliance `1/k` of the gear and sensor [rad/(N·m)] whose wind-up `τ_s/k` the joint
+    /// estimate takes off the encoder's angle; 0: the encoder's angle as it is.
+    pub compliance: f64,
+    /// The joint angle estimated last period [rad].
+    pub prev_angle: f64,
     pub prev_counts: i32,
     /// Angle increment of the last period [rad].
     pub increment: f64,
     /// Filtered joint speed [rad/s].
     pub velocity: f64,
+}
+
+impl Board {
+    /// The joint angle from the encoder's `counts` and the torque sensor's reading `tau_s`:
+    /// `counts × angle per count − τ_s/k` (the encoder's angle when `compliance` is 0 or the
+    /// reading is not finite).
+    pub fn link_angle(&self, counts: i32, tau_s: f64) -> f64 {
+        let theta = counts as f64 * self.rad_per_count;
+        if self.compliance > 0.0 && tau_s.is_finite() {
+            theta - self.compliance * tau_s
+        } else {
+            theta
+        }
+    }
 }
 
 /// Controller-side odometry of two wheels: the wheel-equivalent joint's state (eq. 8).

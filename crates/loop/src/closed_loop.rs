@@ -33,6 +33,16 @@ pub struct LoopSettings {
     /// Joint speed over which that compensation blends in, `tanh(ω̂ / ω_s)` [rad/s]: it keeps
     /// encoder quantisation at rest from toggling the compensation's sign.
     pub friction_compensation_speed: f64,
+    /// The joints whose angle and velocity the controller gets from the link side: the motor
+    /// encoder's angle less the wind-up of the gear and sensor compliance, `θ − τ_s/k`, with
+    /// `τ_s` the joint torque sensor's reading and `k` the class's catalogue `stiffness`
+    /// (each must have a torque sensor); the others get the encoder's angle. The encoder sits
+    /// on the motor: its angle moves with the rotor on that compliance, a motion the
+    /// controller's rigid model does not have. Where the links are held (both feet on the
+    /// floor close the legs into a chain), the wind-up is all the encoders see, and the
+    /// controller's task feedback, read through the leg kinematics of the base estimate,
+    /// acts on it as on a motion of the whole body (see `scenarios/humanoid-stand.toml`).
+    pub link_side_joints: Vec<String>,
     /// The plant.
     pub plant: PlantSettings,
 }
@@ -43,6 +53,7 @@ impl Default for LoopSettings {
             observer: true,
             friction_compensation: 0.0,
             friction_compensation_speed: 0.05,
+            link_side_joints: Vec::new(),
             plant: PlantSettings::default(),
         }
     }
@@ -134,6 +145,16 @@ impl ClosedLoop {
             })
             .map(|j| (j.name.clone(), q0[j.q_index]))
             .collect();
+        if let Some(j) = settings
+            .link_side_joints
+            .iter()
+            .find(|j| !robot.joints.contains_key(j.as_str()))
+        {
+            return Err(LoopError::invalid(
+                "link_side_joints",
+                format!("'{j}' is not a joint of {}", robot.path.display()),
+            ));
+        }
         let plant = RobotPlant::new(robot, settings.plant.clone(), &initial)
             .map_err(|e| LoopError::invalid("plant", e))?;
         let board_dt = robot.rates.board_dt();
@@ -210,6 +231,21 @@ impl ClosedLoop {
                 ctrl_v: ctrl_joint.map(|j| cm.joints[j].v_index),
                 ctrl_q: ctrl_joint.map(|j| cm.joints[j].q_index),
                 rad_per_count: std::f64::consts::TAU / counts_per_rev,
+                compliance: if settings.link_side_joints.iter().any(|j| j == name) {
+                    if !class.torque_sensor {
+                        return Err(LoopError::invalid(
+                            "link_side_joints",
+                            format!(
+                                "joint '{name}' has no torque sensor (class '{}'): its wind-up cannot be measured",
+                                entry.actuator
+                            ),
+                        ));
+                    }
+                    1.0 / class.stiffness
+                } else {
+                    0.0
+                },
+                prev_angle: 0.0,
                 prev_counts: 0,
                 increment: 0.0,
                 velocity: 0.0,
@@ -289,9 +325,11 @@ impl ClosedLoop {
             },
             ctrl,
         };
-        let counts = lp.plant.sensors().encoder_counts.clone();
-        for (b, c) in lp.boards.iter_mut().zip(counts) {
+        let sensors = lp.plant.sensors();
+        for (k, b) in lp.boards.iter_mut().enumerate() {
+            let c = sensors.encoder_counts[k];
             b.prev_counts = c;
+            b.prev_angle = b.link_angle(c, sensors.joint_torque[k]);
         }
         // Start from the holding torques the plant was preloaded with.
         let hold: Vec<f64> = lp.plant.drive_torques().collect();
@@ -466,10 +504,18 @@ impl ClosedLoop {
             let delta = c.wrapping_sub(b.prev_counts) as f64;
             b.prev_counts = c;
             b.increment = delta * b.rad_per_count;
-            b.velocity = a * b.velocity + (1.0 - a) * delta * b.rad_per_count / dt;
+            // The encoders are absolute after homing: counts × angle per count (less the
+            // wind-up with `link_side_joints`).
+            let angle = b.link_angle(c, sensors.joint_torque[k]);
+            let step = if b.compliance > 0.0 {
+                angle - b.prev_angle
+            } else {
+                b.increment
+            };
+            b.prev_angle = angle;
+            b.velocity = a * b.velocity + (1.0 - a) * step / dt;
             if let (Some(iq), Some(iv)) = (b.ctrl_q, b.ctrl_v) {
-                // The encoders are absolute after homing: counts × angle per count.
-                self.q[iq] = c as f64 * b.rad_per_count;
+                self.q[iq] = angle;
                 self.v[iv] = b.velocity;
             }
         }

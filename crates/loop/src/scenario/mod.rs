@@ -9,6 +9,7 @@
 //! [loop]                              # optional
 //! observer = true                     # the IJUs' disturbance observers
 //! friction_compensation = 0.0         # of the catalogue friction, on boards without an IJU
+//! link_side_joints = []               # joints estimated less their drive's wind-up (τ_s / k)
 //!
 //! [plant]                             # optional: dt, wheel_friction, mass_scale, friction_scale, seed
 //!
@@ -96,6 +97,8 @@ pub struct LoopSpec {
     /// Fraction of the catalogue friction the boards without an IJU compensate along the
     /// estimated joint velocity (see `LoopSettings::friction_compensation`).
     pub friction_compensation: f64,
+    /// The joints whose estimate is the link side's (see `LoopSettings::link_side_joints`).
+    pub link_side_joints: Vec<String>,
 }
 
 impl Default for LoopSpec {
@@ -103,6 +106,7 @@ impl Default for LoopSpec {
         LoopSpec {
             observer: true,
             friction_compensation: 0.0,
+            link_side_joints: Vec::new(),
         }
     }
 }

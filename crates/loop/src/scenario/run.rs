@@ -302,6 +302,7 @@ pub fn build(sc: &Scenario) -> Result<(RobotFile, Built), LoopError> {
     let settings = LoopSettings {
         observer: sc.loop_.observer,
         friction_compensation: sc.loop_.friction_compensation,
+        link_side_joints: sc.loop_.link_side_joints.clone(),
         plant: gid_sim::plant::PlantSettings {
             scene: scene.clone(),
             ..sc.plant.settings()
