@@ -33,7 +33,7 @@ pub(crate) enum ObjKind {
     Acceleration,
     Velocity,
     Gains,
-    /// Gains in physical units: a spring force turned into accelerations through `Λ⁻¹`.
+    /// Gains in physical units, scaled by each row's mobility every cycle.
     Stiffness,
     /// A physical spring-damper: a force objective, no target acceleration.
     Spring,
@@ -77,13 +77,11 @@ pub(crate) struct LevelState {
     pub(crate) jac: DMatrix<f64>,
     pub(crate) jdot: DVector<f64>,
     pub(crate) xdd: DVector<f64>,
-    /// Per row, the force `K e + D (v̄ − ẋ)` of a `Stiffness` row (0 for others), turned into
-    /// accelerations of the level's rows through `Λ⁻¹` once it is computed.
+    /// Per row, the part of `ẍ` still to be multiplied by the row's mobility (the diagonal of
+    /// `Λ⁻¹`): `K e + D (v̄ − ẋ)` for a `Stiffness` row, 0 for others.
     pub(crate) xdd_per_mobility: DVector<f64>,
     /// Whether any task of the level has a `Stiffness` objective.
     pub(crate) stiffness_rows: bool,
-    /// Per row, whether it belongs to a `Stiffness` task.
-    pub(crate) stiff: Vec<bool>,
     pub(crate) lower: DVector<f64>,
     pub(crate) upper: DVector<f64>,
     pub(crate) lo_eff: DVector<f64>,

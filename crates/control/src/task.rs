@@ -219,18 +219,18 @@ impl PerAxis {
 /// | `Velocity { gain }` | `ẍ = ā + K_v (v̄ − ẋ)` |
 /// | `Position { bandwidth: ω }` | `ẍ = ā + ω² e + 2ω (v̄ − ẋ)` (critically damped tracking) |
 /// | `Impedance { stiffness, damping }` | `ẍ = ā + K_p e + K_v (v̄ − ẋ)`, eq. 4 when `v̄ = ā = 0` |
-/// | `Stiffness { stiffness, damping }` | `ẍ = ā + Λ⁻¹_ss f_s`, `f_s = K e + D (v̄ − ẋ)` over the level's stiffness rows |
+/// | `Stiffness { stiffness, damping }` | `ẍ = ā + m(q) (K e + D (v̄ − ẋ))`, `m` the row's mobility |
 /// | `Spring { stiffness, damping }` | none: the rows' force objective is `f + K e + D (v̄ − ẋ)` |
 ///
 /// Gains of the acceleration objectives are per unit of operational inertia (s⁻² and s⁻¹): the
 /// apparent stiffness in N/m is `Λ(q) K_p`, which changes with the pose (an arm folding toward
 /// the body has a smaller `Λ` along its length, so it yields more). `Stiffness` takes its gains
-/// in N/m and N·s/m (N·m/rad and N·m·s/rad on rotations) and turns the spring force `f_s` into
-/// target accelerations through the block of the level's `Λ⁻¹ = J H⁻¹ Jᵀ` between its
-/// stiffness rows, so a force on those rows balances each row's spring alone (`K e = −f`, the
-/// same N/m in every pose, no coupling through the off-diagonal mobilities). A `Spring` is a physical spring-damper
-/// applied as a force objective instead (N/m and N·s/m): no row is held, and the levels above it
-/// treat its force as they treat every lower level's force.
+/// in N/m and N·s/m (N·m/rad and N·m·s/rad on rotations) and scales them each cycle by the row's
+/// mobility `m(q)`, the diagonal of its level's `Λ⁻¹ = J H⁻¹ Jᵀ`: the row holds a force on it
+/// with `K` N/m in every pose, at the task's priority like any motion objective. A `Spring` is a
+/// physical spring-damper applied as a force instead (N/m and N·s/m, N·m/rad and N·m·s/rad on rotations): its force is
+/// applied as a known force, the same whatever the pose, and the levels above it treat it as
+/// they treat every lower level's force.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Objective {
     /// No motion objective: the task's rows carry only the force objective set on them.
@@ -255,12 +255,10 @@ pub enum Objective {
         damping: PerAxis,
     },
     /// Eq. 4 with physical gains: stiffness `K` [N/m or N·m/rad] and damping `D` [N·s/m or
-    /// N·m·s/rad] per axis: each cycle the spring force `f_s = K e + D (v̄ − ẋ)` becomes the
-    /// target acceleration `ẍ = ā + Λ⁻¹_ss f_s`, with `Λ⁻¹_ss` the block of the level's
-    /// `J H⁻¹ Jᵀ` between all its stiffness rows. A force `f` on the rows then moves them
-    /// `f / K` whatever the pose, where an `Impedance` of gain `k` gives `Λ⁻¹ f / k`, which
-    /// changes as the arm folds or extends and couples the rows through the off-diagonal
-    /// mobilities.
+    /// N·m·s/rad] per axis, turned into a target acceleration each cycle through the row's
+    /// mobility `m(q)` (the diagonal of its level's `J H⁻¹ Jᵀ`): `ẍ = ā + m(q) (K e + D (v̄ −
+    /// ẋ))`. A force `f` on the row alone then moves it `f / K` whatever the pose, where an
+    /// `Impedance` of gain `k` gives `f m(q) / k`, which changes as the arm folds or extends.
     Stiffness {
         /// `K` per axis.
         stiffness: PerAxis,

@@ -223,7 +223,6 @@ impl Controller {
                 stiffness_rows: task_states
                     .iter()
                     .any(|t| t.level == k && t.objective == ObjKind::Stiffness),
-                stiff: vec![false; rows],
                 lower: DVector::from_element(rows, f64::NEG_INFINITY),
                 upper: DVector::from_element(rows, f64::INFINITY),
                 lo_eff: DVector::zeros(rows),
@@ -246,9 +245,6 @@ impl Controller {
             let mut support = vec![Vec::new(); rows];
             for t in task_states.iter().filter(|t| t.level == k) {
                 set_row_bounds(t, &mut lvl);
-                for i in 0..t.select.len() {
-                    lvl.stiff[t.row0 + i] = t.objective == ObjKind::Stiffness;
-                }
                 for (i, &s) in t.select.iter().enumerate() {
                     let r = t.row0 + i;
                     support[r] = match &t.space {

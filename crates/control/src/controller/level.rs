@@ -7,7 +7,7 @@ use std::time::Instant;
 use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 
 use super::joint_level::solve_joint_level;
-use super::objective::{apply_stiffness, force_objective};
+use super::objective::{force_objective, scale_by_mobility};
 use super::{elapsed, Controller};
 use crate::state::LevelState;
 
@@ -48,7 +48,7 @@ impl Controller {
             self.force_tmp.as_slice(),
             &lvl.jdot,
         );
-        apply_stiffness(lvl);
+        scale_by_mobility(lvl);
         let (tol, weak) = (
             self.settings.singular_tolerance,
             self.settings.weak_row_tolerance,

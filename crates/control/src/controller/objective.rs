@@ -31,29 +31,14 @@ pub(super) fn force_objective(t: &TaskState, s: usize) -> f64 {
     }
 }
 
-/// The `Stiffness` rows' forces `f_s = K e + D (v̄ − ẋ)` as their target accelerations,
-/// `ẍ_s += Λ⁻¹_ss f_s`, through the block of the level's `Λ⁻¹` (computed this cycle) that
-/// couples the stiffness rows with each other. Under a force `f` on the stiffness rows their
-/// accelerations vanish where `Λ⁻¹_ss (f_s + f) = 0`, i.e. `K e = −f`: each row balances its own
-/// spring, whatever the pose and whatever the other stiffness rows' mobilities. The level's
-/// other rows keep their own objectives and resist what those forces do to them.
-pub(super) fn apply_stiffness(lvl: &mut LevelState) {
+/// A `Stiffness` row's target: `ẍ = ā + m K e + m D (v̄ − ẋ)`, with the row's mobility `m`, the
+/// diagonal of the level's `Λ⁻¹` (once it is computed this cycle).
+pub(super) fn scale_by_mobility(lvl: &mut LevelState) {
     if !lvl.stiffness_rows {
         return;
     }
-    let n = lvl.rows;
-    let lam = lvl.os.lambda_inv.as_slice();
-    for c in 0..n {
-        let f = lvl.xdd_per_mobility[c];
-        if !lvl.stiff[c] || f == 0.0 {
-            continue;
-        }
-        // Column c of the symmetric Λ⁻¹, contiguous.
-        for r in 0..n {
-            if lvl.stiff[r] {
-                lvl.xdd[r] += lam[c * n + r] * f;
-            }
-        }
+    for r in 0..lvl.rows {
+        lvl.xdd[r] += lvl.os.lambda_inv[(r, r)] * lvl.xdd_per_mobility[r];
     }
 }
 
