@@ -225,16 +225,36 @@ impl OpSpace {
     ) {
         self.x.as_mut_slice().copy_from_slice(f);
         solve_mass_matrix(model, data, self.x.as_mut_slice());
-        let nr = jac.nrows();
-        let jac = jac.as_slice();
-        let x = self.x.as_slice();
-        for (r, sup) in self.support.iter().enumerate() {
-            let mut acc = jdot[r];
-            for &k in sup {
-                acc += jac[r + k * nr] * x[k];
-            }
-            self.bias[r] = acc;
+        bias_rows(&self.support, jac, self.x.as_slice(), jdot, &mut self.bias);
+    }
+
+    /// `c = J x + J̇q̇` with `x = H⁻¹ f` already known (left by an earlier stage).
+    pub(crate) fn bias_from_acceleration(
+        &mut self,
+        jac: &DMatrix<f64>,
+        x: &[f64],
+        jdot: &DVector<f64>,
+    ) {
+        bias_rows(&self.support, jac, x, jdot, &mut self.bias);
+    }
+}
+
+/// `c_r = J̇q̇_r + Σ_{k ∈ support r} J_rk x_k`.
+fn bias_rows(
+    support: &[Vec<usize>],
+    jac: &DMatrix<f64>,
+    x: &[f64],
+    jdot: &DVector<f64>,
+    bias: &mut DVector<f64>,
+) {
+    let nr = jac.nrows();
+    let jac = jac.as_slice();
+    for (r, sup) in support.iter().enumerate() {
+        let mut acc = jdot[r];
+        for &k in sup {
+            acc += jac[r + k * nr] * x[k];
         }
+        bias[r] = acc;
     }
 }
 

@@ -368,6 +368,7 @@ impl Controller {
         };
 
         let mut ctrl = Controller {
+            cache: super::CycleCache::new(&model, &task_states),
             data,
             settings,
             tasks: task_states,

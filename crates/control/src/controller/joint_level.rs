@@ -4,9 +4,11 @@
 //! With `S` the level's DOFs and `R` the others, `Λ⁻¹ = P H⁻¹ Pᵀ = (H⁻¹)_SS`, whose inverse is
 //! the Schur complement `Λ = H_SS − H_SR H_RR⁻¹ H_RS` (`Λ = H` when the level covers every DOF).
 //! When no row has a finite force bound, the level's LCP is the linear solve `Λ⁻¹ f = ẍ − c`,
-//! so `f = Λ (ẍ − c)`: `O(|S|² + |S| |R|)` with one small Cholesky factorization of `H_RR`,
-//! instead of forming the dense `Λ⁻¹` (`O(|S|² depth)`) and factorizing it again
-//! (`O(|S|³)`).
+//! whose solution makes `q̈_S = ẍ` with no force on `R`: `f` and `q̈` then follow from `H`
+//! itself in `O(|S| nv)` with one small Cholesky factorization of `H_RR` (not even `c` is
+//! needed), instead of forming the dense `Λ⁻¹` (`O(|S|² depth)`) and factorizing it again
+//! (`O(|S|³)`). The resulting `q̈ = H⁻¹ (τ − b)` (with this level's forces) is what the next
+//! level's `c` needs, so that level skips its own solve.
 //!
 //! **Same rows kept.** The general path sets rows aside as dependent or weak (see
 //! [`Controller`](super::Controller)); here `Λ⁻¹` is positive definite whenever `H` is, and
@@ -24,16 +26,20 @@ use gid_solve::{ActiveBound, LcpStatus};
 use crate::report::LevelReport;
 use crate::state::LevelState;
 
-/// Level `lvl` (a joint level, every row unbounded, its packed columns and `c` current) by
-/// `f = Λ (ẍ − c)`, when every row passes the weak-row and dependence tests with a factor of two
-/// to spare; fills `f_v`, `w` and the report. `false` (nothing decided) sends the level down
-/// the general path.
+/// Level `lvl` (a joint level, every row unbounded, its packed columns current) by
+/// `Λ⁻¹ f = ẍ − c` solved through `H` (see [`JointLevel::solve`]), when every row passes the
+/// weak-row and dependence tests with a factor of two to spare; fills `f_v`, `w`, the report,
+/// and `qdd = H⁻¹ (τ − b + Pᵀ f)` (`tb = τ − b` with the lower levels' forces). `false`
+/// (nothing decided, `qdd` unspecified) sends the level down the general path.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn solve_joint_level(
     model: &Model,
     data: &Data,
     lvl: &mut LevelState,
     tol: f64,
     weak: f64,
+    tb: &[f64],
+    qdd: &mut [f64],
     rep: &mut LevelReport,
 ) -> bool {
     let Some(jl) = lvl.joint.as_mut() else {
@@ -54,9 +60,10 @@ pub(super) fn solve_joint_level(
         model,
         data,
         lvl.xdd.as_slice(),
-        lvl.os.bias.as_slice(),
+        tb,
         lvl.fv.as_mut_slice(),
         lvl.w.as_mut_slice(),
+        qdd,
     );
     if !ok {
         return false;
@@ -87,12 +94,8 @@ pub(crate) struct JointLevel {
     rest: Vec<usize>,
     /// `H_RR`, then its Cholesky factor (column-major, lower).
     hrr: Vec<f64>,
-    /// `H_RS y`, then `H_RR⁻¹ H_RS y`.
+    /// `(τ − b)_R − H_RS ẍ`, then `q̈_R`.
     t: Vec<f64>,
-    /// `ẍ − c` per row.
-    y: Vec<f64>,
-    /// An nv scratch vector.
-    x: Vec<f64>,
 }
 
 impl JointLevel {
@@ -108,12 +111,10 @@ impl JointLevel {
         let rest: Vec<usize> = (0..nv).filter(|&k| !seen[k]).collect();
         let nr = rest.len();
         Some(JointLevel {
-            y: vec![0.0; dofs.len()],
             dofs,
             hrr: vec![0.0; nr * nr],
             t: vec![0.0; nr],
             rest,
-            x: vec![0.0; nv],
         })
     }
 
@@ -122,42 +123,38 @@ impl JointLevel {
         self.dofs[r]
     }
 
-    /// `f = Λ (ẍ − c)` and `w = Λ⁻¹ f + c − ẍ` (zero to round-off). Returns `false`, leaving
-    /// `f` and `w` unspecified, when `H_RR` is not positive definite (non-finite data).
+    /// The level's forces from `H` itself, without `c = (H⁻¹ (τ − b))_S`: the rows ask
+    /// `q̈_S = ẍ` and no force acts on the other DOFs, so `H_RS ẍ + H_RR q̈_R = (τ − b)_R` gives
+    /// `q̈_R` (one small Cholesky factorization of `H_RR`), and the rows of `S` give
+    /// `f = H_SS ẍ + H_SR q̈_R − (τ − b)_S`: the solution of `Λ⁻¹ f = ẍ − c` with
+    /// `Λ = H_SS − H_SR H_RR⁻¹ H_RS` (`Λ = H` when the level covers every DOF), by other
+    /// arithmetic. Then `qdd = H⁻¹ (τ − b + Pᵀ f)` (one sparse solve: what the next level's `c`
+    /// needs) and `w = qdd_S − ẍ` (zero to round-off). Returns `false`, leaving `f`, `w` and
+    /// `qdd` unspecified, when `H_RR` is not positive definite (non-finite data).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn solve(
         &mut self,
         model: &Model,
         data: &Data,
         xdd: &[f64],
-        c: &[f64],
+        tb: &[f64],
         f: &mut [f64],
         w: &mut [f64],
+        qdd: &mut [f64],
     ) -> bool {
         let nv = model.nv;
         let h = data.mass_matrix.as_slice();
         let rows = self.dofs.len();
-        for r in 0..rows {
-            self.y[r] = xdd[r] - c[r];
-        }
-        // f = H_SS y (H symmetric: row d is column d, contiguous).
-        for r in 0..rows {
-            let col = &h[self.dofs[r] * nv..(self.dofs[r] + 1) * nv];
-            let mut acc = 0.0;
-            for (&d, &y) in self.dofs.iter().zip(&self.y) {
-                acc += col[d] * y;
-            }
-            f[r] = acc;
-        }
         let nr = self.rest.len();
         if nr > 0 {
-            // f −= H_SR H_RR⁻¹ H_RS y.
+            // H_RR q̈_R = (τ − b)_R − H_RS ẍ (H symmetric: row d is column d, contiguous).
             for (i, &ri) in self.rest.iter().enumerate() {
                 let col = &h[ri * nv..(ri + 1) * nv];
                 let mut acc = 0.0;
-                for (&d, &y) in self.dofs.iter().zip(&self.y) {
+                for (&d, &y) in self.dofs.iter().zip(xdd) {
                     acc += col[d] * y;
                 }
-                self.t[i] = acc;
+                self.t[i] = tb[ri] - acc;
                 for (j, &rj) in self.rest.iter().enumerate() {
                     self.hrr[i + j * nr] = col[rj];
                 }
@@ -165,23 +162,28 @@ impl JointLevel {
             if !cholesky_solve(&mut self.hrr, nr, &mut self.t) {
                 return false;
             }
-            for r in 0..rows {
-                let col = &h[self.dofs[r] * nv..(self.dofs[r] + 1) * nv];
-                let mut acc = 0.0;
-                for (&ri, &t) in self.rest.iter().zip(&self.t) {
-                    acc += col[ri] * t;
-                }
-                f[r] -= acc;
-            }
         }
-        // w = (H⁻¹ Pᵀ f)_S + c − ẍ.
-        self.x.fill(0.0);
-        for (&d, &fr) in self.dofs.iter().zip(f.iter()) {
-            self.x[d] = fr;
-        }
-        solve_mass_matrix(model, data, &mut self.x);
+        // f = H_SS ẍ + H_SR q̈_R − (τ − b)_S.
         for r in 0..rows {
-            w[r] = self.x[self.dofs[r]] + c[r] - xdd[r];
+            let d = self.dofs[r];
+            let col = &h[d * nv..(d + 1) * nv];
+            let mut acc = 0.0;
+            for (&e, &y) in self.dofs.iter().zip(xdd) {
+                acc += col[e] * y;
+            }
+            for (&ri, &t) in self.rest.iter().zip(&self.t) {
+                acc += col[ri] * t;
+            }
+            f[r] = acc - tb[d];
+        }
+        // qdd = H⁻¹ (τ − b + Pᵀ f), w = qdd_S − ẍ.
+        qdd.copy_from_slice(tb);
+        for (&d, &fr) in self.dofs.iter().zip(f.iter()) {
+            qdd[d] += fr;
+        }
+        solve_mass_matrix(model, data, qdd);
+        for r in 0..rows {
+            w[r] = qdd[self.dofs[r]] - xdd[r];
         }
         true
     }

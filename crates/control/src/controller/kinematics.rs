@@ -5,7 +5,8 @@
 use gid_rbd::{
     body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
     centroidal_momentum_bias, centroidal_momentum_matrix, fill_joint_jacobians,
-    forward_kinematics_with, jacobian_center_of_mass, Data, Force, Model, ReferenceFrame, Se3,
+    forward_kinematics_with, jacobian_center_of_mass, Data, Force, Model, Motion, ReferenceFrame,
+    Se3,
 };
 use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -26,12 +27,14 @@ impl Controller {
         let data = &mut self.data;
         forward_kinematics_with(model, data, q, v, self.zeros.as_slice());
         fill_joint_jacobians(model, data);
-        for t in self.tasks.iter_mut() {
+        let points = &mut self.cache.points;
+        points.update(model, data);
+        for (ti, t) in self.tasks.iter_mut().enumerate() {
             let lvl = &mut self.levels[t.level];
             match t.space {
-                Resolved::Frame { .. } => frame_task(model, data, t, &mut self.scratch6, lvl),
+                Resolved::Frame { .. } => frame_task(model, data, t, points.of(ti), lvl),
                 Resolved::Joints { .. } => joint_task(model, t, q, v, lvl),
-                Resolved::Points(_) => points_task(model, data, t, &mut self.scratch6, lvl),
+                Resolved::Points(_) => points_task(model, data, t, points.of(ti), lvl),
                 _ => {}
             }
         }
@@ -76,11 +79,116 @@ fn copy_rows<F: Fn(usize, usize) -> f64>(t: &TaskState, lvl: &mut LevelState, nv
     }
 }
 
+/// The reference frame of a frame task's rows.
+fn frame_rf(axes: Axes) -> ReferenceFrame {
+    match axes {
+        Axes::World => ReferenceFrame::LocalWorldAligned,
+        Axes::Local => ReferenceFrame::Local,
+    }
+}
+
+/// One point's Jacobian, `J̇q̇` and velocity in one reference frame, for this cycle.
+#[derive(Clone, Debug)]
+struct PointKinematics {
+    body: usize,
+    placement: Se3,
+    rf: ReferenceFrame,
+    jac: Matrix6xX<f64>,
+    bias: Motion,
+    vel: Motion,
+}
+
+/// The kinematics of every distinct point that the frame and points tasks use, each computed
+/// once per cycle: two tasks on the same point (a hand's pose and a pair of hands, say) share
+/// it.
+#[derive(Clone, Debug)]
+pub(crate) struct PointCache {
+    points: Vec<PointKinematics>,
+    /// Per task (handle order), its points' indices in `points`, in the task's order.
+    of_task: Vec<Vec<usize>>,
+}
+
+impl PointCache {
+    /// The distinct points of `tasks` (same body, placement and reference frame, bit for bit).
+    pub(crate) fn new(model: &Model, tasks: &[TaskState]) -> PointCache {
+        let mut points: Vec<PointKinematics> = Vec::new();
+        let mut index = |body: usize, placement: &Se3, rf: ReferenceFrame| {
+            let same = |p: &PointKinematics| {
+                p.body == body
+                    && p.rf == rf
+                    && p.placement.rot == placement.rot
+                    && p.placement.trans == placement.trans
+            };
+            match points.iter().position(same) {
+                Some(i) => i,
+                None => {
+                    points.push(PointKinematics {
+                        body,
+                        placement: *placement,
+                        rf,
+                        jac: Matrix6xX::zeros(model.nv),
+                        bias: Motion::zero(),
+                        vel: Motion::zero(),
+                    });
+                    points.len() - 1
+                }
+            }
+        };
+        let of_task = tasks
+            .iter()
+            .map(|t| match &t.space {
+                Resolved::Frame {
+                    body,
+                    placement,
+                    axes,
+                    ..
+                } => vec![index(*body, placement, frame_rf(*axes))],
+                Resolved::Points(list) => list
+                    .iter()
+                    .map(|(body, placement, _)| {
+                        index(*body, placement, ReferenceFrame::LocalWorldAligned)
+                    })
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        PointCache { points, of_task }
+    }
+
+    /// Every point's Jacobian, bias and velocity from the cycle's kinematics.
+    fn update(&mut self, model: &Model, data: &Data) {
+        for p in &mut self.points {
+            body_point_jacobian(model, data, p.body, &p.placement, p.rf, &mut p.jac);
+            p.bias = body_point_bias_acceleration(data, p.body, &p.placement, p.rf);
+            p.vel = body_point_velocity(data, p.body, &p.placement, p.rf);
+        }
+    }
+
+    /// Task `ti`'s points.
+    fn of(&self, ti: usize) -> TaskPoints<'_> {
+        TaskPoints { cache: self, ti }
+    }
+}
+
+/// One task's view of the cache.
+#[derive(Clone, Copy)]
+struct TaskPoints<'a> {
+    cache: &'a PointCache,
+    ti: usize,
+}
+
+impl<'a> TaskPoints<'a> {
+    /// The task's `i`-th point.
+    fn get(&self, i: usize) -> &'a PointKinematics {
+        &self.cache.points[self.cache.of_task[self.ti][i]]
+    }
+}
+
 fn frame_task(
     model: &Model,
     data: &Data,
     t: &mut TaskState,
-    scratch: &mut Matrix6xX<f64>,
+    points: TaskPoints<'_>,
     lvl: &mut LevelState,
 ) {
     let Resolved::Frame {
@@ -92,13 +200,8 @@ fn frame_task(
     else {
         return;
     };
-    let rf = match axes {
-        Axes::World => ReferenceFrame::LocalWorldAligned,
-        Axes::Local => ReferenceFrame::Local,
-    };
-    body_point_jacobian(model, data, *body, placement, rf, scratch);
-    let bias = body_point_bias_acceleration(data, *body, placement, rf);
-    let vel = body_point_velocity(data, *body, placement, rf);
+    let pk = points.get(0);
+    let (scratch, bias, vel) = (&pk.jac, pk.bias, pk.vel);
     let m = data.o_m_i[*body].compose(placement);
     let (e_pos, e_rot) = match axes {
         Axes::World => (
@@ -138,22 +241,20 @@ fn points_task(
     model: &Model,
     data: &Data,
     t: &mut TaskState,
-    scratch: &mut Matrix6xX<f64>,
+    cached: TaskPoints<'_>,
     lvl: &mut LevelState,
 ) {
     let Resolved::Points(points) = &t.space else {
         return;
     };
-    let rf = ReferenceFrame::LocalWorldAligned;
     t.bias.fill(0.0);
     t.xd.fill(0.0);
     for i in 0..t.select.len() {
         lvl.jac.row_mut(t.row0 + i).fill(0.0);
     }
-    for (body, placement, w) in points {
-        body_point_jacobian(model, data, *body, placement, rf, scratch);
-        let bias = body_point_bias_acceleration(data, *body, placement, rf);
-        let vel = body_point_velocity(data, *body, placement, rf);
+    for (n, (_, _, w)) in points.iter().enumerate() {
+        let pk = cached.get(n);
+        let (scratch, bias, vel) = (&pk.jac, pk.bias, pk.vel);
         for i in 0..3 {
             t.bias[i] += w * bias.lin[i];
             t.xd[i] += w * vel.lin[i];

@@ -32,41 +32,65 @@ impl Controller {
             && !self.settings.always_lcp
             && (0..lvl.rows)
                 .all(|r| lvl.lower[r] == f64::NEG_INFINITY && lvl.upper[r] == f64::INFINITY);
-        if joint {
-            lvl.os
-                .sweep(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
-        } else {
-            lvl.os
-                .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
-        }
-        lvl.os.bias(
-            &self.model,
-            &self.data,
-            &lvl.jac,
-            self.force_tmp.as_slice(),
-            &lvl.jdot,
-        );
         let (tol, weak) = (
             self.settings.singular_tolerance,
             self.settings.weak_row_tolerance,
         );
-        let ok = if joint && solve_joint_level(&self.model, &self.data, lvl, tol, weak, rep) {
+        // q̈ = H⁻¹ (τ − b) with the lower levels' forces, when an earlier level left it.
+        let qdd_known = std::mem::replace(&mut self.cache.qdd_current, false);
+        let mut direct = false;
+        if joint {
+            lvl.os
+                .sweep(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+            direct = solve_joint_level(
+                &self.model,
+                &self.data,
+                lvl,
+                tol,
+                weak,
+                self.force_tmp.as_slice(),
+                self.cache.qdd.as_mut_slice(),
+                rep,
+            );
+            // On `false` the solve may have begun to overwrite q̈: not known any more.
+        }
+        let ok = if direct {
             true
         } else {
             if joint {
                 lvl.os.products();
+            } else {
+                lvl.os
+                    .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+            }
+            if qdd_known && !joint {
+                lvl.os
+                    .bias_from_acceleration(&lvl.jac, self.cache.qdd.as_slice(), &lvl.jdot);
+            } else {
+                lvl.os.bias(
+                    &self.model,
+                    &self.data,
+                    &lvl.jac,
+                    self.force_tmp.as_slice(),
+                    &lvl.jdot,
+                );
             }
             self.solve_general(k, t0)?
         };
         let lvl = &mut self.levels[k];
         let rep = &mut self.output.report.levels[k];
         // Force objectives are added to f_v after the LCP (paper III-A).
+        let mut objective_force = false;
         for t in self.tasks.iter().filter(|t| t.level == k && t.enabled) {
             for (i, &s) in t.select.iter().enumerate() {
                 lvl.fv[t.row0 + i] += t.force[s];
+                objective_force |= t.force[s] != 0.0;
             }
         }
         self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);
+        // The direct joint-space solve left q̈ = H⁻¹ (τ − b) for the τ just formed, unless a
+        // force objective has added to it.
+        self.cache.qdd_current = direct && !objective_force;
         rep.time_ns = elapsed(t0);
         if lvl.fv.iter().any(|x| !x.is_finite()) {
             return None;

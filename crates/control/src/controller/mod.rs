@@ -11,8 +11,7 @@
 use std::time::Instant;
 
 use gid_rbd::{
-    check_state, crba_from_kinematics, factorize_mass_matrix, gravity,
-    nonlinear_effects_from_kinematics, Data, Force, Model,
+    check_state, crba_from_kinematics, factorize_mass_matrix, gravity, Data, Force, Model,
 };
 use nalgebra::{DVector, Matrix6xX};
 
@@ -25,6 +24,7 @@ use crate::task::TaskId;
 use crate::wheels::WheelConfig;
 
 mod builder;
+mod dynamics;
 mod joint_level;
 mod kinematics;
 mod level;
@@ -88,7 +88,30 @@ pub struct Controller {
     dinv_sqrt: Vec<f64>,
     safe_damping: DVector<f64>,
     last_gravity: DVector<f64>,
+    pub(crate) cache: CycleCache,
     output: Output,
+}
+
+/// What one stage of a cycle leaves for a later one instead of recomputing it.
+#[derive(Clone, Debug)]
+pub(crate) struct CycleCache {
+    /// `H⁻¹ (τ − b)` for the current `τ`, when `qdd_current`: left by a joint-space level
+    /// (whose own solve computes it), so that the next level's `c` needs no solve.
+    pub(crate) qdd: DVector<f64>,
+    pub(crate) qdd_current: bool,
+    /// Each distinct task point's Jacobian, `J̇q̇` and velocity (kinematics.rs).
+    pub(crate) points: kinematics::PointCache,
+}
+
+impl CycleCache {
+    /// The buffers for `model` and its resolved tasks.
+    pub(crate) fn new(model: &Model, tasks: &[TaskState]) -> CycleCache {
+        CycleCache {
+            qdd: DVector::zeros(model.nv),
+            qdd_current: false,
+            points: kinematics::PointCache::new(model, tasks),
+        }
+    }
 }
 
 impl Controller {
@@ -177,11 +200,9 @@ impl Controller {
         for k in 0..self.model.nv {
             self.dinv_sqrt[k] = 1.0 / self.data.ltdl[(k, k)].sqrt();
         }
-        self.b.copy_from(nonlinear_effects_from_kinematics(
-            &self.model,
-            &mut self.data,
-            v,
-        ));
+        // b from the kinematics' velocities and velocity-product accelerations (dynamics.rs).
+        dynamics::nonlinear_effects_from_motion(&self.model, &mut self.data, v);
+        self.b.copy_from(&self.data.nle);
         match self.settings.compensation {
             Compensation::None => self.tau.fill(0.0),
             Compensation::Full => self.tau.copy_from(&self.b),
@@ -198,6 +219,7 @@ impl Controller {
         self.output.report.timings.dynamics_ns = (t_dyn - t_kin).as_nanos() as u64;
 
         // 3. Levels, lowest first.
+        self.cache.qdd_current = false;
         let mut degraded = false;
         for k in 0..self.levels.len() {
             match self.solve_level(k) {
