@@ -6,7 +6,7 @@
 mod common;
 
 use common::*;
-use gid_control::{ControllerBuilder, JointSet, Objective, Settings, Space, Task};
+use gid_control::{ControllerBuilder, JointSet, Objective, Settings, Space, Status, Task};
 use gid_rbd::{random_configuration, BaseKind, Model, Rng};
 
 fn posture_only(model: &Model, set: JointSet, always_lcp: bool) -> gid_control::Controller {
@@ -78,4 +78,61 @@ fn subset_level_agrees_with_the_general_path() {
         // but still fails a wrong force (O(scale)).
         assert!(fast.output().report.levels[0].max_residual < 1e-6 * scale);
     }
+}
+
+/// The humanoid on a fixed base with an assigned inertia on every joint (as IJUs give),
+/// seeded per joint.
+fn humanoid_with_armature(rng: &mut Rng) -> Model {
+    let mut model = humanoid(BaseKind::Fixed);
+    let names: Vec<String> = (1..model.nbodies())
+        .filter(|&j| model.joints[j].nv() > 0)
+        .map(|j| model.joints[j].name.clone())
+        .collect();
+    for n in names {
+        model = model
+            .with_joint_dynamics(&n, rng.uniform(0.01, 0.5), 0.0)
+            .unwrap();
+    }
+    model
+}
+
+#[test]
+fn armature_proved_level_agrees_with_the_general_path() {
+    // With armature on every row the joint-space path skips Λ⁻¹ altogether (its rows are
+    // proved kept from H's diagonal and the armature): the same torques as the dense Λ⁻¹
+    // through the box LCP, on seeded states. Posture on every joint but the torso's, so that
+    // the level is solved through H_RR of the two torso DOFs, ancestors of arms and head.
+    let mut rng = Rng::new(11);
+    let model = humanoid_with_armature(&mut rng);
+    let set = JointSet::Named(
+        (1..model.nbodies())
+            .map(|j| model.joints[j].name.clone())
+            .filter(|n| !n.starts_with("torso") && !n.is_empty())
+            .filter(|n| model.joint_id(n).is_some_and(|j| model.joints[j].nv() > 0))
+            .collect(),
+    );
+    let mut fast = posture_only(&model, set.clone(), false);
+    let mut general = posture_only(&model, set, true);
+    let target = gid_rbd::neutral(&model);
+    fast.set_targets_from_state(&target).unwrap();
+    general.set_targets_from_state(&target).unwrap();
+    let mut worst = 0.0f64;
+    for _ in 0..20 {
+        let q = random_configuration(&model, &mut rng);
+        let v = rng.vector(model.nv, -0.5, 0.5);
+        let a = fast.compute(&q, &v).unwrap().virtual_tau.clone();
+        let b = general.compute(&q, &v).unwrap().virtual_tau.clone();
+        assert_eq!(fast.output().report.status, Status::Ok);
+        assert_eq!(general.output().report.status, Status::Ok);
+        let scale = b.amax().max(1.0);
+        worst = worst.max((&a - &b).amax() / scale);
+        assert_eq!(fast.output().report.levels[0].iterations, 0);
+        assert_eq!(fast.output().report.levels[0].dependent_rows, 0);
+        assert!(general.output().report.levels[0].iterations > 0);
+        assert!(fast.output().report.levels[0].max_residual < 1e-9 * scale);
+    }
+    println!("armature-proved joint level vs general path: worst relative difference {worst:e}");
+    // Two exact ways to the same forces, differing by the round-off of their factorizations;
+    // a wrong force or a dropped row would be O(1).
+    assert!(worst <= 1e-12, "{worst:e}");
 }

@@ -26,16 +26,56 @@ use gid_solve::{ActiveBound, LcpStatus};
 use crate::report::LevelReport;
 use crate::state::LevelState;
 
-/// Level `lvl` (a joint level, every row unbounded, its packed columns current) by
-/// `Λ⁻¹ f = ẍ − c` solved through `H` (see [`JointLevel::solve`]), when every row passes the
-/// weak-row and dependence tests with a factor of two to spare; fills `f_v`, `w`, the report,
-/// and `qdd = H⁻¹ (τ − b + Pᵀ f)` (`tb = τ − b` with the lower levels' forces). `false`
-/// (nothing decided, `qdd` unspecified) sends the level down the general path.
+/// Whether the armature alone proves that the general path would keep every row of joint
+/// level `jl` (so that its packed columns, and their sweep, are not needed for the test).
+///
+/// `H = H_rb + A` with `H_rb ⪰ 0` (the rigid bodies' kinetic energy) and `A` the diagonal of
+/// the assigned inertias. The level's `Λ = H_SS − H_SR H_RR⁻¹ H_RS` is the Schur complement
+/// `min_y` of `[x; y]ᵀ H [x; y]`, which is superadditive: `Λ ⪰ Λ(H_rb) + A_S ⪰ A_S`. So
+/// `Λ⁻¹_kk ≤ 1 / a_k` on every row with `a_k > 0`, while `Λ⁻¹_kk ≥ 1 / Λ_kk ≥ 1 / H_kk` always.
+/// The tests of [`solve_joint_level`] with these bounds in place of `Λ⁻¹_kk` imply them with
+/// the exact diagonal: `1 / H_rr > 2 weak max_k (1 / a_k)` and `H_kk tol / a_k ≤ 0.5`.
+/// `false` (a row without armature, or a bound too loose) leaves the decision to the exact
+/// diagonal.
+pub(super) fn armature_proves_rows_kept(
+    model: &Model,
+    data: &Data,
+    lvl: &LevelState,
+    tol: f64,
+    weak: f64,
+) -> bool {
+    let Some(jl) = lvl.joint.as_ref() else {
+        return false;
+    };
+    let h = &data.mass_matrix;
+    let mut max_upper = 0.0f64;
+    for r in 0..lvl.rows {
+        let a = model.armature[jl.dof(r)];
+        if a.is_nan() || a <= 0.0 {
+            return false;
+        }
+        max_upper = max_upper.max(1.0 / a);
+    }
+    (0..lvl.rows).all(|r| {
+        let k = jl.dof(r);
+        let (hkk, a) = (h[(k, k)], model.armature[k]);
+        1.0 / hkk > 2.0 * weak * max_upper && hkk * tol / a <= 0.5
+    })
+}
+
+/// Level `lvl` (a joint level, every row unbounded) by `Λ⁻¹ f = ẍ − c` solved through `H`
+/// (see [`JointLevel::solve`]), when every row passes the weak-row and dependence tests with a
+/// factor of two to spare: proved by the armature (`proved`, see
+/// [`armature_proves_rows_kept`]), else tested on the diagonal of `Λ⁻¹` from the level's packed
+/// columns (which must then be current). Fills `f_v`, `w`, the report, and
+/// `qdd = H⁻¹ (τ − b + Pᵀ f)` (`tb = τ − b` with the lower levels' forces). `false` (nothing
+/// decided, `qdd` unspecified) sends the level down the general path.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn solve_joint_level(
     model: &Model,
     data: &Data,
     lvl: &mut LevelState,
+    proved: bool,
     tol: f64,
     weak: f64,
     tb: &[f64],
@@ -46,14 +86,16 @@ pub(super) fn solve_joint_level(
         return false;
     };
     let n = lvl.rows;
-    let h = &data.mass_matrix;
-    let max_diag = (0..n).fold(0.0f64, |m, r| m.max(lvl.os.diagonal(r)));
-    for r in 0..n {
-        let d = lvl.os.diagonal(r);
-        let k = jl.dof(r);
-        // Not weak (Λ⁻¹_rr > weak · max), and every pivot of the scaled Λ⁻¹ above tol.
-        if !(d > 2.0 * weak * max_diag && h[(k, k)] * d * tol <= 0.5) {
-            return false;
+    if !proved {
+        let h = &data.mass_matrix;
+        let max_diag = (0..n).fold(0.0f64, |m, r| m.max(lvl.os.diagonal(r)));
+        for r in 0..n {
+            let d = lvl.os.diagonal(r);
+            let k = jl.dof(r);
+            // Not weak (Λ⁻¹_rr > weak · max), and every pivot of the scaled Λ⁻¹ above tol.
+            if !(d > 2.0 * weak * max_diag && h[(k, k)] * d * tol <= 0.5) {
+                return false;
+            }
         }
     }
     let ok = jl.solve(
@@ -230,6 +272,53 @@ fn cholesky_solve(a: &mut [f64], n: usize, t: &mut [f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::cholesky_solve;
+    use gid_rbd::{
+        crba, factorize_mass_matrix, random_configuration, BaseKind, Data, Model, Rng, UrdfOptions,
+    };
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn armature_bounds_the_diagonal_of_the_levels_inverse() {
+        // The bounds behind `armature_proves_rows_kept`: 1 / H_kk ≤ (Λ⁻¹)_kk ≤ 1 / a_k for
+        // the actuated joints S of a free-base humanoid (R: the base), with Λ⁻¹ = (H⁻¹)_SS
+        // from a dense inverse.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/humanoid38.urdf");
+        let opts = UrdfOptions {
+            base: BaseKind::Free,
+            locked_joints: vec![],
+        };
+        let mut model = Model::from_urdf_file(path, &opts).unwrap();
+        let mut rng = Rng::new(3);
+        let names: Vec<String> = (1..model.nbodies())
+            .filter(|&j| model.parents[j] != 0)
+            .map(|j| model.joints[j].name.clone())
+            .collect();
+        for n in &names {
+            let a = rng.uniform(0.001, 0.5);
+            model = model.with_joint_dynamics(n, a, 0.0).unwrap();
+        }
+        let mut data = Data::new(&model);
+        let mut tight = 0.0f64;
+        for _ in 0..10 {
+            let q = random_configuration(&model, &mut rng);
+            crba(&model, &mut data, &q);
+            assert!(factorize_mass_matrix(&model, &mut data));
+            let h: DMatrix<f64> = data.mass_matrix.clone();
+            let hinv = h.clone().cholesky().unwrap().inverse();
+            for k in 6..model.nv {
+                let (d, a) = (hinv[(k, k)], model.armature[k]);
+                assert!(
+                    d >= (1.0 - 1e-12) / h[(k, k)],
+                    "dof {k}: {d} < 1 / {}",
+                    h[(k, k)]
+                );
+                assert!(d <= (1.0 + 1e-12) / a, "dof {k}: {d} > 1 / {a}");
+                tight = tight.max(d * a);
+            }
+        }
+        // Not vacuous: on light distal links the armature is most of the inertia.
+        assert!(tight > 0.5, "{tight}");
+    }
 
     #[test]
     fn cholesky_solves_a_known_system() {

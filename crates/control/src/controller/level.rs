@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 
-use super::joint_level::solve_joint_level;
+use super::joint_level::{armature_proves_rows_kept, solve_joint_level};
 use super::{elapsed, Controller};
 use crate::state::LevelState;
 
@@ -39,13 +39,21 @@ impl Controller {
         // q̈ = H⁻¹ (τ − b) with the lower levels' forces, when an earlier level left it.
         let qdd_known = std::mem::replace(&mut self.cache.qdd_current, false);
         let mut direct = false;
+        // Whether the packed columns of Yᵀ are current.
+        let mut swept = false;
         if joint {
-            lvl.os
-                .sweep(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+            // The armature may prove what the diagonal of Λ⁻¹ would (joint_level.rs).
+            let proved = armature_proves_rows_kept(&self.model, &self.data, lvl, tol, weak);
+            if !proved {
+                lvl.os
+                    .sweep(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+                swept = true;
+            }
             direct = solve_joint_level(
                 &self.model,
                 &self.data,
                 lvl,
+                proved,
                 tol,
                 weak,
                 self.force_tmp.as_slice(),
@@ -57,7 +65,7 @@ impl Controller {
         let ok = if direct {
             true
         } else {
-            if joint {
+            if swept {
                 lvl.os.products();
             } else {
                 lvl.os
