@@ -41,6 +41,9 @@ pub(crate) struct OpSpace {
     pairs: Vec<PairDot>,
     /// Position pairs `(in the shorter row, in the other)` of [`PairDot::List`].
     pair_pos: Vec<(usize, usize)>,
+    /// Runs of consecutive rows with the same support (a task's rows), as `(first, end)`: their
+    /// packed columns are swept together.
+    groups: Vec<(usize, usize)>,
     x: DVector<f64>,
     /// `Λ⁻¹`, rows × rows.
     pub(crate) lambda_inv: DMatrix<f64>,
@@ -101,7 +104,15 @@ impl OpSpace {
                 }
             }
         }
+        let mut groups: Vec<(usize, usize)> = Vec::new();
+        for r in 0..rows {
+            match groups.last_mut() {
+                Some((first, end)) if support[*first] == support[r] => *end = r + 1,
+                _ => groups.push((r, r + 1)),
+            }
+        }
         OpSpace {
+            groups,
             support,
             start,
             packed: vec![0.0; total],
@@ -144,28 +155,51 @@ impl OpSpace {
         dinv_sqrt: &[f64],
     ) {
         let l = data.ltdl.as_slice();
-        let rows = self.support.len();
         let nr = jac.nrows();
         let jac = jac.as_slice();
-        for r in 0..rows {
-            let sup = &self.support[r];
-            let base = self.start[r];
-            let col = &mut self.packed[base..base + sup.len()];
-            for (p, &k) in sup.iter().enumerate() {
-                col[p] = jac[r + k * nr];
+        for &(r0, r1) in &self.groups {
+            let sup = &self.support[r0];
+            let len = sup.len();
+            if len == 0 {
+                continue; // rows that move nothing: no column
             }
-            for p in (0..sup.len()).rev() {
-                let xi = col[p];
-                if xi == 0.0 {
-                    continue;
-                }
-                let range = self.sweep_start[base + p]..self.sweep_start[base + p + 1];
-                for &(pos, li) in &self.sweep[range] {
-                    col[pos] -= l[li] * xi;
+            let base = self.start[r0];
+            // The group's packed columns, one after the other (`start[r + 1] = start[r] + len`).
+            let blk = &mut self.packed[base..base + (r1 - r0) * len];
+            for (j, col) in blk.chunks_exact_mut(len).enumerate() {
+                for (p, &k) in sup.iter().enumerate() {
+                    col[p] = jac[r0 + j + k * nr];
                 }
             }
-            for (p, &k) in sup.iter().enumerate() {
-                col[p] *= dinv_sqrt[k];
+            if r1 - r0 == 1 {
+                for p in (0..len).rev() {
+                    let xi = blk[p];
+                    if xi == 0.0 {
+                        continue;
+                    }
+                    let range = self.sweep_start[base + p]..self.sweep_start[base + p + 1];
+                    for &(pos, li) in &self.sweep[range] {
+                        blk[pos] -= l[li] * xi;
+                    }
+                }
+            } else {
+                // Every row of the group pushes entry p to the same ancestors with the same
+                // factors: each row sees the operations, in the order, of the one-row sweep
+                // (which skips an exact zero entry; here it subtracts an exact zero).
+                for p in (0..len).rev() {
+                    let range = self.sweep_start[base + p]..self.sweep_start[base + p + 1];
+                    for &(pos, li) in &self.sweep[range] {
+                        let lv = l[li];
+                        for col in blk.chunks_exact_mut(len) {
+                            col[pos] -= lv * col[p];
+                        }
+                    }
+                }
+            }
+            for col in blk.chunks_exact_mut(len) {
+                for (x, &k) in col.iter_mut().zip(sup) {
+                    *x *= dinv_sqrt[k];
+                }
             }
         }
     }

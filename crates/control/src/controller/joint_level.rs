@@ -165,6 +165,11 @@ impl JointLevel {
         self.dofs[r]
     }
 
+    /// The DOF of each row.
+    pub(crate) fn dofs(&self) -> &[usize] {
+        &self.dofs
+    }
+
     /// The level's forces from `H` itself, without `c = (H⁻¹ (τ − b))_S`: the rows ask
     /// `q̈_S = ẍ` and no force acts on the other DOFs, so `H_RS ẍ + H_RR q̈_R = (τ − b)_R` gives
     /// `q̈_R` (one small Cholesky factorization of `H_RR`), and the rows of `S` give

@@ -32,9 +32,9 @@ impl Controller {
         for (ti, t) in self.tasks.iter_mut().enumerate() {
             let lvl = &mut self.levels[t.level];
             match t.space {
-                Resolved::Frame { .. } => frame_task(model, data, t, points.of(ti), lvl),
+                Resolved::Frame { .. } => frame_task(data, t, points.of(ti), lvl),
                 Resolved::Joints { .. } => joint_task(model, t, q, v, lvl),
-                Resolved::Points(_) => points_task(model, data, t, points.of(ti), lvl),
+                Resolved::Points(_) => points_task(data, t, points.of(ti), lvl),
                 _ => {}
             }
         }
@@ -91,6 +91,9 @@ fn frame_rf(axes: Axes) -> ReferenceFrame {
 #[derive(Clone, Debug)]
 struct PointKinematics {
     body: usize,
+    /// The DOFs that move the point (its body's and its ancestors'), ascending: the Jacobian's
+    /// other columns are zero.
+    dofs: Vec<usize>,
     placement: Se3,
     rf: ReferenceFrame,
     jac: Matrix6xX<f64>,
@@ -124,6 +127,7 @@ impl PointCache {
                 None => {
                     points.push(PointKinematics {
                         body,
+                        dofs: crate::opspace::body_support(model, body),
                         placement: *placement,
                         rf,
                         jac: Matrix6xX::zeros(model.nv),
@@ -184,13 +188,7 @@ impl<'a> TaskPoints<'a> {
     }
 }
 
-fn frame_task(
-    model: &Model,
-    data: &Data,
-    t: &mut TaskState,
-    points: TaskPoints<'_>,
-    lvl: &mut LevelState,
-) {
+fn frame_task(data: &Data, t: &mut TaskState, points: TaskPoints<'_>, lvl: &mut LevelState) {
     let Resolved::Frame {
         body,
         placement,
@@ -201,7 +199,7 @@ fn frame_task(
         return;
     };
     let pk = points.get(0);
-    let (scratch, bias, vel) = (&pk.jac, pk.bias, pk.vel);
+    let (jac, bias, vel) = (&pk.jac, pk.bias, pk.vel);
     let m = data.o_m_i[*body].compose(placement);
     let (e_pos, e_rot) = match axes {
         Axes::World => (
@@ -224,7 +222,15 @@ fn frame_task(
         t.xd[i] = vel.get(r6);
         t.err[i] = if r6 < 3 { e_rot[r6] } else { e_pos[r6 - 3] };
     }
-    copy_rows(t, lvl, model.nv, |s, k| scratch[(first + s, k)]);
+    // Only the columns of the DOFs that move the point: the others are zero from the build,
+    // and nothing else writes them.
+    for (i, &s) in t.select.iter().enumerate() {
+        let r = t.row0 + i;
+        for &k in &pk.dofs {
+            lvl.jac[(r, k)] = jac[(first + s, k)];
+        }
+        lvl.jdot[r] = t.bias[s];
+    }
 }
 
 /// `Σ wᵢ pᵢ` (world) from `data.o_m_i`.
@@ -237,13 +243,7 @@ pub(super) fn points_position(data: &Data, points: &[(usize, Se3, f64)]) -> Vect
 
 /// A points task: `J = Σ wᵢ Jᵢ`, `J̇q̇ = Σ wᵢ J̇ᵢq̇`, `ẋ = Σ wᵢ ṗᵢ` from each point's
 /// world-aligned linear rows.
-fn points_task(
-    model: &Model,
-    data: &Data,
-    t: &mut TaskState,
-    cached: TaskPoints<'_>,
-    lvl: &mut LevelState,
-) {
+fn points_task(data: &Data, t: &mut TaskState, cached: TaskPoints<'_>, lvl: &mut LevelState) {
     let Resolved::Points(points) = &t.space else {
         return;
     };
@@ -261,7 +261,7 @@ fn points_task(
         }
         for (i, &s) in t.select.iter().enumerate() {
             let r = t.row0 + i;
-            for k in 0..model.nv {
+            for &k in &pk.dofs {
                 lvl.jac[(r, k)] += w * scratch[(3 + s, k)];
             }
         }

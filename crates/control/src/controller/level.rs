@@ -95,7 +95,16 @@ impl Controller {
                 objective_force |= t.force[s] != 0.0;
             }
         }
-        self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);
+        match &lvl.joint {
+            // J = P: τ_k += f_r on row r's DOF, what the dense product gives bit for bit (its
+            // other terms are exact zeros).
+            Some(jl) => {
+                for (&k, &f) in jl.dofs().iter().zip(lvl.fv.iter()) {
+                    self.tau[k] += f;
+                }
+            }
+            None => self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0),
+        }
         // The direct joint-space solve left q̈ = H⁻¹ (τ − b) for the τ just formed, unless a
         // force objective has added to it.
         self.cache.qdd_current = direct && !objective_force;
