@@ -4,13 +4,16 @@
 Runs `gid control bench SCENARIO --json` and `gid model bench URDF --base B --lock ... --json`
 alternately, ROUNDS times, in one run, and prints per round the cycle median, the RNEA and CRBA
 medians and `cycle / (RNEA + CRBA)`, then the median of the rounds' ratios (alternating rounds,
-so that a load that comes and goes on a shared machine touches both sides alike).
+so that a load that comes and goes on a shared machine touches both sides alike), and the
+ratio of the smallest cycle median to the smallest RNEA + CRBA over the rounds (each side at its
+least disturbed: on a machine whose speed switches between modes, rounds that straddle a switch
+spoil their own ratio, never both minima).
 
 Defaults: the VI-B task set (`scenarios/interaction.toml`) on mobile21, whose controller model
 is the URDF on the wheel-equivalent planar base with both wheels locked into it (nv = 21).
 Needs `cargo build --release -p gid` first (or `--gid PATH`). Standard library only.
 
-    python3 tools/cycle_ratio.py [--rounds 5] [--budget 1.0] [--json]
+    python3 tools/cycle_ratio.py [--rounds 9] [--budget 0.3] [--json]
 """
 
 import argparse
@@ -40,8 +43,8 @@ def main():
     ap.add_argument("--urdf", default=os.path.join(ROOT, "robots", "mobile21.urdf"))
     ap.add_argument("--base", default="planar")
     ap.add_argument("--lock", default="l_wheel_joint,r_wheel_joint")
-    ap.add_argument("--rounds", type=int, default=5)
-    ap.add_argument("--budget", type=float, default=1.0, help="seconds per bench call")
+    ap.add_argument("--rounds", type=int, default=9)
+    ap.add_argument("--budget", type=float, default=0.3, help="seconds per bench call")
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     a = ap.parse_args()
     if a.rounds < 1 or not a.budget > 0:
@@ -68,8 +71,10 @@ def main():
                                  ("kinematics", "dynamics", "levels", "real_force")},
         })
     ratio = statistics.median(r["ratio"] for r in rounds)
+    best = min(r["cycle_ns"] for r in rounds) / min(r["rnea_ns"] + r["crba_ns"] for r in rounds)
     if a.json:
-        print(json.dumps({"nv": c["nv"], "rounds": rounds, "median_ratio": ratio}, indent=2))
+        print(json.dumps({"nv": c["nv"], "rounds": rounds, "median_ratio": ratio,
+                          "ratio_of_minima": best}, indent=2))
         return
     print(f"{os.path.relpath(a.scenario, ROOT)} on {os.path.relpath(a.urdf, ROOT)} "
           f"(nv = {c['nv']}), {a.rounds} alternating rounds:")
@@ -79,7 +84,7 @@ def main():
               f" + CRBA {r['crba_ns'] / 1e3:5.2f} us | ratio {r['ratio']:5.2f}   (stage medians us:"
               f" kin {s['kinematics'] / 1e3:.2f}, dyn {s['dynamics'] / 1e3:.2f},"
               f" levels {s['levels'] / 1e3:.2f}, rf {s['real_force'] / 1e3:.2f})")
-    print(f"median cycle / (RNEA + CRBA) = {ratio:.2f}")
+    print(f"median cycle / (RNEA + CRBA) = {ratio:.2f}; ratio of the minima = {best:.2f}")
 
 
 if __name__ == "__main__":

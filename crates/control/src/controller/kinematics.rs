@@ -33,7 +33,7 @@ impl Controller {
             let lvl = &mut self.levels[t.level];
             match t.space {
                 Resolved::Frame { .. } => frame_task(data, t, points.of(ti), lvl),
-                Resolved::Joints { .. } => joint_task(model, t, q, v, lvl),
+                Resolved::Joints { .. } => joint_task(model, t, q, v, &points.row_dofs[ti], lvl),
                 Resolved::Points(_) => points_task(data, t, points.of(ti), lvl),
                 _ => {}
             }
@@ -109,6 +109,8 @@ pub(crate) struct PointCache {
     points: Vec<PointKinematics>,
     /// Per task (handle order), its points' indices in `points`, in the task's order.
     of_task: Vec<Vec<usize>>,
+    /// Per joint-space task, the DOF of each selected row (empty for other tasks).
+    row_dofs: Vec<Vec<usize>>,
 }
 
 impl PointCache {
@@ -156,7 +158,18 @@ impl PointCache {
                 _ => Vec::new(),
             })
             .collect();
-        PointCache { points, of_task }
+        let row_dofs = tasks
+            .iter()
+            .map(|t| match &t.space {
+                Resolved::Joints { .. } => t.select.iter().map(|&s| row_dof(model, t, s)).collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        PointCache {
+            points,
+            of_task,
+            row_dofs,
+        }
     }
 
     /// Every point's Jacobian, bias and velocity from the cycle's kinematics.
@@ -275,7 +288,15 @@ fn points_task(data: &Data, t: &mut TaskState, cached: TaskPoints<'_>, lvl: &mut
     }
 }
 
-fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut LevelState) {
+/// A joint-space task, its selected rows on the DOFs `row_dofs`.
+fn joint_task(
+    model: &Model,
+    t: &mut TaskState,
+    q: &[f64],
+    v: &[f64],
+    row_dofs: &[usize],
+    lvl: &mut LevelState,
+) {
     let Resolved::Joints { joints } = &t.space else {
         return;
     };
@@ -296,9 +317,8 @@ fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut 
         iq += nq;
         iv += nv;
     }
-    for (i, &s) in t.select.iter().enumerate() {
+    for (i, &dof) in row_dofs.iter().enumerate() {
         let r = t.row0 + i;
-        let dof = row_dof(model, t, s);
         // The rest of the row is zero from the build, and nothing else writes it.
         lvl.jac[(r, dof)] = 1.0;
         lvl.jdot[r] = 0.0;
