@@ -4,9 +4,8 @@
 
 use gid_rbd::{
     body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
-    centroidal_momentum_bias, centroidal_momentum_matrix, fill_joint_jacobians,
-    forward_kinematics_with, jacobian_center_of_mass, Data, Force, Model, Motion, ReferenceFrame,
-    Se3,
+    centroidal_momentum_bias, centroidal_momentum_matrix, jacobian_center_of_mass, Data, Force,
+    JointKind, Model, Motion, ReferenceFrame, Se3,
 };
 use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -25,8 +24,7 @@ impl Controller {
     pub(super) fn kinematics(&mut self, q: &[f64], v: &[f64]) {
         let model = &self.model;
         let data = &mut self.data;
-        forward_kinematics_with(model, data, q, v, self.zeros.as_slice());
-        fill_joint_jacobians(model, data);
+        kinematics_pass(model, data, q, v);
         let points = &mut self.cache.points;
         points.update(model, data);
         for (ti, t) in self.tasks.iter_mut().enumerate() {
@@ -65,6 +63,42 @@ impl Controller {
         for t in self.tasks.iter_mut() {
             let lvl = &mut self.levels[t.level];
             target_acceleration(t, lvl);
+        }
+    }
+}
+
+/// `forward_kinematics_with(q, q̇, 0)` and `fill_joint_jacobians` of gid-rbd in one pass over
+/// the bodies, without the zero joint accelerations: placements, body velocities, the
+/// velocity-product accelerations (`J̇q̇` terms, gravity excluded) and each joint's world
+/// Jacobian columns, by the same operations in the same order (bit for bit, up to the sign of
+/// an exact zero).
+fn kinematics_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    data.v[0] = Motion::zero();
+    data.a[0] = Motion::zero();
+    for i in 1..model.nbodies() {
+        let j = &model.joints[i];
+        let (iq, iv, nv) = (j.q_index, j.v_index, j.nv());
+        let li = j.local_transform(&q[iq..iq + j.nq()]);
+        let p = model.parents[i];
+        data.li_m_i[i] = li;
+        let x = data.o_m_i[p].compose(&li);
+        data.o_m_i[i] = x;
+        let vj = j.kind.motion(&v[iv..iv + nv]);
+        let vi = li.inv_act_motion(&data.v[p]) + vj;
+        data.a[i] = li.inv_act_motion(&data.a[p]) + vi.cross_motion(&vj);
+        data.v[i] = vi;
+        for k in 0..nv {
+            // X S for S = [axis; 0] or [0; axis] without the products by the zero half, as
+            // gid-rbd's fill_joint_jacobians.
+            let col = match j.kind {
+                JointKind::Revolute { axis } => {
+                    let ang = x.rot * axis;
+                    Motion::new(ang, x.trans.cross(&ang))
+                }
+                JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
+                _ => x.act_motion(&j.kind.subspace_column(k)),
+            };
+            data.joint_jacobian.set_column(iv + k, &col.to_vector());
         }
     }
 }
