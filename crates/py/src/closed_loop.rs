@@ -286,6 +286,7 @@ impl ClosedLoop {
         let s = LoopSettings {
             observer: sc.loop_.observer,
             friction_compensation: sc.loop_.friction_compensation,
+            link_side_joints: sc.loop_.link_side_joints.clone(),
             plant: sc.plant.settings(),
             ..LoopSettings::default()
         };

@@ -4,8 +4,8 @@
 
 use gid_rbd::{
     body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
-    centroidal_momentum_bias, centroidal_momentum_matrix, fill_joint_jacobians,
-    forward_kinematics_with, jacobian_center_of_mass, Data, Force, Model, ReferenceFrame, Se3,
+    centroidal_momentum_bias, centroidal_momentum_matrix, jacobian_center_of_mass, Data, Force,
+    JointKind, Model, Motion, ReferenceFrame, Se3,
 };
 use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -24,14 +24,15 @@ impl Controller {
     pub(super) fn kinematics(&mut self, q: &[f64], v: &[f64]) {
         let model = &self.model;
         let data = &mut self.data;
-        forward_kinematics_with(model, data, q, v, self.zeros.as_slice());
-        fill_joint_jacobians(model, data);
-        for t in self.tasks.iter_mut() {
+        kinematics_pass(model, data, q, v);
+        let points = &mut self.cache.points;
+        points.update(model, data);
+        for (ti, t) in self.tasks.iter_mut().enumerate() {
             let lvl = &mut self.levels[t.level];
             match t.space {
-                Resolved::Frame { .. } => frame_task(model, data, t, &mut self.scratch6, lvl),
-                Resolved::Joints { .. } => joint_task(model, t, q, v, lvl),
-                Resolved::Points(_) => points_task(model, data, t, &mut self.scratch6, lvl),
+                Resolved::Frame { .. } => frame_task(data, t, points.of(ti), lvl),
+                Resolved::Joints { .. } => joint_task(model, t, q, v, &points.row_dofs[ti], lvl),
+                Resolved::Points(_) => points_task(data, t, points.of(ti), lvl),
                 _ => {}
             }
         }
@@ -66,6 +67,42 @@ impl Controller {
     }
 }
 
+/// `forward_kinematics_with(q, q̇, 0)` and `fill_joint_jacobians` of gid-rbd in one pass over
+/// the bodies, without the zero joint accelerations: placements, body velocities, the
+/// velocity-product accelerations (`J̇q̇` terms, gravity excluded) and each joint's world
+/// Jacobian columns, by the same operations in the same order (bit for bit, up to the sign of
+/// an exact zero).
+fn kinematics_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    data.v[0] = Motion::zero();
+    data.a[0] = Motion::zero();
+    for i in 1..model.nbodies() {
+        let j = &model.joints[i];
+        let (iq, iv, nv) = (j.q_index, j.v_index, j.nv());
+        let li = j.local_transform(&q[iq..iq + j.nq()]);
+        let p = model.parents[i];
+        data.li_m_i[i] = li;
+        let x = data.o_m_i[p].compose(&li);
+        data.o_m_i[i] = x;
+        let vj = j.kind.motion(&v[iv..iv + nv]);
+        let vi = li.inv_act_motion(&data.v[p]) + vj;
+        data.a[i] = li.inv_act_motion(&data.a[p]) + vi.cross_motion(&vj);
+        data.v[i] = vi;
+        for k in 0..nv {
+            // X S for S = [axis; 0] or [0; axis] without the products by the zero half, as
+            // gid-rbd's fill_joint_jacobians.
+            let col = match j.kind {
+                JointKind::Revolute { axis } => {
+                    let ang = x.rot * axis;
+                    Motion::new(ang, x.trans.cross(&ang))
+                }
+                JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
+                _ => x.act_motion(&j.kind.subspace_column(k)),
+            };
+            data.joint_jacobian.set_column(iv + k, &col.to_vector());
+        }
+    }
+}
+
 fn copy_rows<F: Fn(usize, usize) -> f64>(t: &TaskState, lvl: &mut LevelState, nv: usize, get: F) {
     for (i, &s) in t.select.iter().enumerate() {
         let r = t.row0 + i;
@@ -76,13 +113,129 @@ fn copy_rows<F: Fn(usize, usize) -> f64>(t: &TaskState, lvl: &mut LevelState, nv
     }
 }
 
-fn frame_task(
-    model: &Model,
-    data: &Data,
-    t: &mut TaskState,
-    scratch: &mut Matrix6xX<f64>,
-    lvl: &mut LevelState,
-) {
+/// The reference frame of a frame task's rows.
+fn frame_rf(axes: Axes) -> ReferenceFrame {
+    match axes {
+        Axes::World => ReferenceFrame::LocalWorldAligned,
+        Axes::Local => ReferenceFrame::Local,
+    }
+}
+
+/// One point's Jacobian, `J̇q̇` and velocity in one reference frame, for this cycle.
+#[derive(Clone, Debug)]
+struct PointKinematics {
+    body: usize,
+    /// The DOFs that move the point (its body's and its ancestors'), ascending: the Jacobian's
+    /// other columns are zero.
+    dofs: Vec<usize>,
+    placement: Se3,
+    rf: ReferenceFrame,
+    jac: Matrix6xX<f64>,
+    bias: Motion,
+    vel: Motion,
+}
+
+/// The kinematics of every distinct point that the frame and points tasks use, each computed
+/// once per cycle: two tasks on the same point (a hand's pose and a pair of hands, say) share
+/// it.
+#[derive(Clone, Debug)]
+pub(crate) struct PointCache {
+    points: Vec<PointKinematics>,
+    /// Per task (handle order), its points' indices in `points`, in the task's order.
+    of_task: Vec<Vec<usize>>,
+    /// Per joint-space task, the DOF of each selected row (empty for other tasks).
+    row_dofs: Vec<Vec<usize>>,
+}
+
+impl PointCache {
+    /// The distinct points of `tasks` (same body, placement and reference frame, bit for bit).
+    pub(crate) fn new(model: &Model, tasks: &[TaskState]) -> PointCache {
+        let mut points: Vec<PointKinematics> = Vec::new();
+        let mut index = |body: usize, placement: &Se3, rf: ReferenceFrame| {
+            let same = |p: &PointKinematics| {
+                p.body == body
+                    && p.rf == rf
+                    && p.placement.rot == placement.rot
+                    && p.placement.trans == placement.trans
+            };
+            match points.iter().position(same) {
+                Some(i) => i,
+                None => {
+                    points.push(PointKinematics {
+                        body,
+                        dofs: crate::opspace::body_support(model, body),
+                        placement: *placement,
+                        rf,
+                        jac: Matrix6xX::zeros(model.nv),
+                        bias: Motion::zero(),
+                        vel: Motion::zero(),
+                    });
+                    points.len() - 1
+                }
+            }
+        };
+        let of_task = tasks
+            .iter()
+            .map(|t| match &t.space {
+                Resolved::Frame {
+                    body,
+                    placement,
+                    axes,
+                    ..
+                } => vec![index(*body, placement, frame_rf(*axes))],
+                Resolved::Points(list) => list
+                    .iter()
+                    .map(|(body, placement, _)| {
+                        index(*body, placement, ReferenceFrame::LocalWorldAligned)
+                    })
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        let row_dofs = tasks
+            .iter()
+            .map(|t| match &t.space {
+                Resolved::Joints { .. } => t.select.iter().map(|&s| row_dof(model, t, s)).collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        PointCache {
+            points,
+            of_task,
+            row_dofs,
+        }
+    }
+
+    /// Every point's Jacobian, bias and velocity from the cycle's kinematics.
+    fn update(&mut self, model: &Model, data: &Data) {
+        for p in &mut self.points {
+            body_point_jacobian(model, data, p.body, &p.placement, p.rf, &mut p.jac);
+            p.bias = body_point_bias_acceleration(data, p.body, &p.placement, p.rf);
+            p.vel = body_point_velocity(data, p.body, &p.placement, p.rf);
+        }
+    }
+
+    /// Task `ti`'s points.
+    fn of(&self, ti: usize) -> TaskPoints<'_> {
+        TaskPoints { cache: self, ti }
+    }
+}
+
+/// One task's view of the cache.
+#[derive(Clone, Copy)]
+struct TaskPoints<'a> {
+    cache: &'a PointCache,
+    ti: usize,
+}
+
+impl<'a> TaskPoints<'a> {
+    /// The task's `i`-th point.
+    fn get(&self, i: usize) -> &'a PointKinematics {
+        &self.cache.points[self.cache.of_task[self.ti][i]]
+    }
+}
+
+fn frame_task(data: &Data, t: &mut TaskState, points: TaskPoints<'_>, lvl: &mut LevelState) {
     let Resolved::Frame {
         body,
         placement,
@@ -92,13 +245,8 @@ fn frame_task(
     else {
         return;
     };
-    let rf = match axes {
-        Axes::World => ReferenceFrame::LocalWorldAligned,
-        Axes::Local => ReferenceFrame::Local,
-    };
-    body_point_jacobian(model, data, *body, placement, rf, scratch);
-    let bias = body_point_bias_acceleration(data, *body, placement, rf);
-    let vel = body_point_velocity(data, *body, placement, rf);
+    let pk = points.get(0);
+    let (jac, bias, vel) = (&pk.jac, pk.bias, pk.vel);
     let m = data.o_m_i[*body].compose(placement);
     let (e_pos, e_rot) = match axes {
         Axes::World => (
@@ -121,7 +269,15 @@ fn frame_task(
         t.xd[i] = vel.get(r6);
         t.err[i] = if r6 < 3 { e_rot[r6] } else { e_pos[r6 - 3] };
     }
-    copy_rows(t, lvl, model.nv, |s, k| scratch[(first + s, k)]);
+    // Only the columns of the DOFs that move the point: the others are zero from the build,
+    // and nothing else writes them.
+    for (i, &s) in t.select.iter().enumerate() {
+        let r = t.row0 + i;
+        for &k in &pk.dofs {
+            lvl.jac[(r, k)] = jac[(first + s, k)];
+        }
+        lvl.jdot[r] = t.bias[s];
+    }
 }
 
 /// `Σ wᵢ pᵢ` (world) from `data.o_m_i`.
@@ -134,33 +290,25 @@ pub(super) fn points_position(data: &Data, points: &[(usize, Se3, f64)]) -> Vect
 
 /// A points task: `J = Σ wᵢ Jᵢ`, `J̇q̇ = Σ wᵢ J̇ᵢq̇`, `ẋ = Σ wᵢ ṗᵢ` from each point's
 /// world-aligned linear rows.
-fn points_task(
-    model: &Model,
-    data: &Data,
-    t: &mut TaskState,
-    scratch: &mut Matrix6xX<f64>,
-    lvl: &mut LevelState,
-) {
+fn points_task(data: &Data, t: &mut TaskState, cached: TaskPoints<'_>, lvl: &mut LevelState) {
     let Resolved::Points(points) = &t.space else {
         return;
     };
-    let rf = ReferenceFrame::LocalWorldAligned;
     t.bias.fill(0.0);
     t.xd.fill(0.0);
     for i in 0..t.select.len() {
         lvl.jac.row_mut(t.row0 + i).fill(0.0);
     }
-    for (body, placement, w) in points {
-        body_point_jacobian(model, data, *body, placement, rf, scratch);
-        let bias = body_point_bias_acceleration(data, *body, placement, rf);
-        let vel = body_point_velocity(data, *body, placement, rf);
+    for (n, (_, _, w)) in points.iter().enumerate() {
+        let pk = cached.get(n);
+        let (scratch, bias, vel) = (&pk.jac, pk.bias, pk.vel);
         for i in 0..3 {
             t.bias[i] += w * bias.lin[i];
             t.xd[i] += w * vel.lin[i];
         }
         for (i, &s) in t.select.iter().enumerate() {
             let r = t.row0 + i;
-            for k in 0..model.nv {
+            for &k in &pk.dofs {
                 lvl.jac[(r, k)] += w * scratch[(3 + s, k)];
             }
         }
@@ -174,7 +322,15 @@ fn points_task(
     }
 }
 
-fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut LevelState) {
+/// A joint-space task, its selected rows on the DOFs `row_dofs`.
+fn joint_task(
+    model: &Model,
+    t: &mut TaskState,
+    q: &[f64],
+    v: &[f64],
+    row_dofs: &[usize],
+    lvl: &mut LevelState,
+) {
     let Resolved::Joints { joints } = &t.space else {
         return;
     };
@@ -195,9 +351,8 @@ fn joint_task(model: &Model, t: &mut TaskState, q: &[f64], v: &[f64], lvl: &mut 
         iq += nq;
         iv += nv;
     }
-    for (i, &s) in t.select.iter().enumerate() {
+    for (i, &dof) in row_dofs.iter().enumerate() {
         let r = t.row0 + i;
-        let dof = row_dof(model, t, s);
         // The rest of the row is zero from the build, and nothing else writes it.
         lvl.jac[(r, dof)] = 1.0;
         lvl.jdot[r] = 0.0;

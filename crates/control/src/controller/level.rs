@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 
-use super::joint_level::solve_joint_level;
+use super::joint_level::{armature_proves_rows_kept, solve_joint_level};
 use super::objective::{force_objective, scale_by_mobility};
 use super::{elapsed, Controller};
 use crate::state::LevelState;
@@ -34,42 +34,84 @@ impl Controller {
             && !lvl.stiffness_rows
             && (0..lvl.rows)
                 .all(|r| lvl.lower[r] == f64::NEG_INFINITY && lvl.upper[r] == f64::INFINITY);
-        if joint {
-            lvl.os
-                .sweep(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
-        } else {
-            lvl.os
-                .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
-        }
-        lvl.os.bias(
-            &self.model,
-            &self.data,
-            &lvl.jac,
-            self.force_tmp.as_slice(),
-            &lvl.jdot,
-        );
-        scale_by_mobility(lvl);
         let (tol, weak) = (
             self.settings.singular_tolerance,
             self.settings.weak_row_tolerance,
         );
-        let ok = if joint && solve_joint_level(&self.model, &self.data, lvl, tol, weak, rep) {
+        // q̈ = H⁻¹ (τ − b) with the lower levels' forces, when an earlier level left it.
+        let qdd_known = std::mem::replace(&mut self.cache.qdd_current, false);
+        let mut direct = false;
+        // Whether the packed columns of Yᵀ are current.
+        let mut swept = false;
+        if joint {
+            // The armature may prove what the diagonal of Λ⁻¹ would (joint_level.rs).
+            let proved = armature_proves_rows_kept(&self.model, &self.data, lvl, tol, weak);
+            if !proved {
+                lvl.os
+                    .sweep(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
+                swept = true;
+            }
+            direct = solve_joint_level(
+                &self.model,
+                &self.data,
+                lvl,
+                proved,
+                tol,
+                weak,
+                self.force_tmp.as_slice(),
+                self.cache.qdd.as_mut_slice(),
+                rep,
+            );
+            // On `false` the solve may have begun to overwrite q̈: not known any more.
+        }
+        let ok = if direct {
             true
         } else {
-            if joint {
+            if swept {
                 lvl.os.products();
+            } else {
+                lvl.os
+                    .inverse_inertia(&self.model, &self.data, &lvl.jac, &self.dinv_sqrt);
             }
+            if qdd_known && !joint {
+                lvl.os
+                    .bias_from_acceleration(&lvl.jac, self.cache.qdd.as_slice(), &lvl.jdot);
+            } else {
+                lvl.os.bias(
+                    &self.model,
+                    &self.data,
+                    &lvl.jac,
+                    self.force_tmp.as_slice(),
+                    &lvl.jdot,
+                );
+            }
+            scale_by_mobility(lvl);
             self.solve_general(k, t0)?
         };
         let lvl = &mut self.levels[k];
         let rep = &mut self.output.report.levels[k];
         // Force objectives are added to f_v after the LCP (paper III-A).
+        let mut objective_force = false;
         for t in self.tasks.iter().filter(|t| t.level == k && t.enabled) {
             for (i, &s) in t.select.iter().enumerate() {
-                lvl.fv[t.row0 + i] += force_objective(t, s);
+                let f = force_objective(t, s);
+                lvl.fv[t.row0 + i] += f;
+                objective_force |= f != 0.0;
             }
         }
-        self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0);
+        match &lvl.joint {
+            // J = P: τ_k += f_r on row r's DOF, what the dense product gives bit for bit (its
+            // other terms are exact zeros).
+            Some(jl) => {
+                for (&k, &f) in jl.dofs().iter().zip(lvl.fv.iter()) {
+                    self.tau[k] += f;
+                }
+            }
+            None => self.tau.gemv_tr(1.0, &lvl.jac, &lvl.fv, 1.0),
+        }
+        // The direct joint-space solve left q̈ = H⁻¹ (τ − b) for the τ just formed, unless a
+        // force objective has added to it.
+        self.cache.qdd_current = direct && !objective_force;
         rep.time_ns = elapsed(t0);
         if lvl.fv.iter().any(|x| !x.is_finite()) {
             return None;
