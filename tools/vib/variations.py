@@ -103,6 +103,19 @@ VARIATIONS = [
     ("pull left sideways", pull([0.0, 15.0, 0.0], "l_palm"),
      {"pull_base_travel_m": SIDEWAYS}, "checks"),
     ("push right hand back", pull([-15.0, 0.0, 0.0]), {}, "checks"),
+    # Added after the stiffness objective (session 9), not tuned to: more directions on either
+    # hand, and pairs of extremes.
+    ("push left hand back", pull([-15.0, 0.0, 0.0], "l_palm"), {}, "checks"),
+    ("pull right 45 deg out", pull(deg(-45, 15.0)), {}, "checks"),
+    ("push right hand back 45 deg", pull(deg(-135, 15.0)), {}, "checks"),
+    ("pull left x1.25 fric x0.5", pull([18.75, 0.0, 0.0], "l_palm")
+     + s("plant.friction_scale", 0.5), {}, "checks"),
+    ("fric x2 f x0.75", s("plant.friction_scale", 2.0) + scale_forces(0.75), {}, "checks"),
+    ("fric x2 mass x1.1", s("plant.friction_scale", 2.0) + s("plant.mass_scale", 1.1), {},
+     "checks"),
+    ("mass x1.1 f x0.75", s("plant.mass_scale", 1.1) + scale_forces(0.75), {}, "checks"),
+    ("mass x0.9 f x1.25 twist back", s("plant.mass_scale", 0.9) + scale_forces(1.25)
+     + s("events.twist.torque", [0.0, 0.0, -7.5]), {}, "checks"),
     # Pushes on the base from several directions and points.
     ("push from behind", push([40.0, 0.0, 0.0], [-0.2, 0.0, 0.05]), {}, "checks"),
     ("push front backward", push([-40.0, 0.0, 0.0]), {}, "checks"),
