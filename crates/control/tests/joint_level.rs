@@ -6,14 +6,41 @@
 mod common;
 
 use common::*;
-use gid_control::{ControllerBuilder, JointSet, Objective, Settings, Space, Status, Task};
+use gid_control::{
+    Contact, ContactModel, ControllerBuilder, JointSet, Objective, Settings, Space, Status, Task,
+};
 use gid_rbd::{random_configuration, BaseKind, Model, Rng};
 
 fn posture_only(model: &Model, set: JointSet, always_lcp: bool) -> gid_control::Controller {
+    posture_with_feet(model, set, always_lcp, false)
+}
+
+/// A posture-only controller, on both soles as surface contacts when `feet` (so that a free
+/// base's real-force stage can realize the levels' torques instead of ending in the safe output).
+fn posture_with_feet(
+    model: &Model,
+    set: JointSet,
+    always_lcp: bool,
+    feet: bool,
+) -> gid_control::Controller {
     let mut b = ControllerBuilder::new(model.clone());
     b.add_task(
         Task::new("posture", Space::Joints(set)).objective(Objective::impedance(30.0, 11.0)),
     );
+    if feet {
+        for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
+            b.add_contact(Contact::new(
+                name,
+                frame,
+                ContactModel::Surface {
+                    mu_t: 0.7,
+                    mu_r: 0.02,
+                    dx: 0.12,
+                    dy: 0.065,
+                },
+            ));
+        }
+    }
     b.settings(Settings {
         always_lcp,
         compensation: gid_control::Compensation::Full,
@@ -56,18 +83,32 @@ fn subset_level_agrees_with_the_general_path() {
     // base): the same virtual torques as the dense Λ⁻¹ and its LCP.
     let model = humanoid(BaseKind::Free);
     let mut rng = Rng::new(5);
-    let mut fast = posture_only(&model, JointSet::Actuated, false);
-    let mut general = posture_only(&model, JointSet::Actuated, true);
+    // On both feet: without contacts a free base cannot realize any virtual torque, the cycle
+    // ends in the safe output and both would report zero virtual torques.
+    let mut fast = posture_with_feet(&model, JointSet::Actuated, false, true);
+    let mut general = posture_with_feet(&model, JointSet::Actuated, true, true);
     let mut target = gid_rbd::neutral(&model);
     target[2] = 1.0;
     fast.set_targets_from_state(&target).unwrap();
     general.set_targets_from_state(&target).unwrap();
     for _ in 0..5 {
-        let mut q = random_configuration(&model, &mut rng);
+        // Standing near the neutral posture (soles facing the floor, so the contacts can carry
+        // the body): the joints within ±0.05 rad of it, the base upright.
+        let mut q = gid_rbd::neutral(&model);
         q[..3].copy_from_slice(&[0.1, -0.2, 1.0]);
-        let v = rng.vector(model.nv, -0.5, 0.5);
+        for x in q[7..].iter_mut() {
+            *x += rng.uniform(-0.05, 0.05);
+        }
+        let v = rng.vector(model.nv, -0.05, 0.05);
         let a = fast.compute(&q, &v).unwrap().virtual_tau.clone();
         let b = general.compute(&q, &v).unwrap().virtual_tau.clone();
+        for c in [&fast, &general] {
+            let status = c.output().report.status;
+            assert!(!matches!(status, Status::Safe(_)), "{status:?}");
+        }
+        // Full compensation puts the legs' gravity torques in it, O(10..100 N m), and the
+        // posture's force on top, O(1 N m) for 0.05 rad at 30 /s²; zero only in the safe output.
+        assert!(b.amax() > 1.0, "no virtual torque: {b}");
         let scale = b.amax().max(1.0);
         // Two exact ways to the same torque (Schur complement vs dense Λ⁻¹ and LCP): round-off of
         // two factorizations, ~1e-12 relative; 1e-9 bounds it.
