@@ -441,18 +441,14 @@ fn task_from_spec(t: &TaskSpec) -> Result<Task, ConfigError> {
                 .bandwidth
                 .ok_or_else(|| bad("objective 'position' needs `bandwidth`".into()))?,
         },
-        Some("impedance") => Objective::Impedance {
-            stiffness: need(&t.stiffness, "stiffness")?,
-            damping: need(&t.damping, "damping")?,
-        },
-        Some("stiffness") => Objective::Stiffness {
-            stiffness: need(&t.stiffness, "stiffness")?,
-            damping: need(&t.damping, "damping")?,
-        },
-        Some("spring") => Objective::Spring {
-            stiffness: need(&t.stiffness, "stiffness")?,
-            damping: need(&t.damping, "damping")?,
-        },
+        Some(kind @ ("impedance" | "stiffness" | "spring")) => {
+            let (stiffness, damping) = (need(&t.stiffness, "stiffness")?, need(&t.damping, "damping")?);
+            match kind {
+                "impedance" => Objective::Impedance { stiffness, damping },
+                "stiffness" => Objective::Stiffness { stiffness, damping },
+                _ => Objective::Spring { stiffness, damping },
+            }
+        }
         Some(o) => {
             return Err(bad(format!(
             "objective '{o}': expected none, acceleration, velocity, position, impedance, stiffness or spring"
