@@ -8,13 +8,18 @@
 mod common;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
 use common::{assert_no_null_or_nan, gid, root, Terminal};
 use serde_json::Value;
 
+/// A fresh directory per call: the tests run in parallel threads of one process, and a
+/// directory shared by tag was removed by one test while another was writing into it.
 fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gid-hostile-{tag}-{}", std::process::id()));
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("gid-hostile-{tag}-{}-{n}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
