@@ -356,3 +356,69 @@ fn three_minutes_of_the_closed_loop_stay_still_and_bounded() {
     // The run reached its 180 s (rows every 10 ms: 16 000 after 20 s).
     assert!(t_last > 179.0 && rows > 10_000, "log ends at {t_last} s");
 }
+
+// Issue 13, "a pull on either hand, in any horizontal direction": 15 N at 45° outward on the
+// right palm, alone. Every check holds, the base's travel measured along the pull itself (it
+// can only roll along its heading, so it must roll 1.4 cm for 1 cm along the pull).
+#[test]
+fn a_pull_45_degrees_outward_moves_the_hand_and_the_base_along_it() {
+    assert_variation_passes(
+        "pull-45-out",
+        &["events.pull.force=[10.606602,-10.606602,0.0]"],
+    );
+}
+
+// Finding 9 of tools/vib/README.md: a sideways force on a palm, through the level's coupled
+// rows, turned the palm 39° (its orientation rows held 0.9 N m/rad) and the wrist's turn drove
+// the hand and the base back 2 cm. At 10 N m/rad it turns about 4°; the bounds leave room for
+// the plant's variations and none for the old behaviour: 10° (a quarter of it) and 5 mm of
+// backward roll (a quarter of it, and under the 7 mm the wheels' stiction band allows).
+#[test]
+fn a_sideways_pull_on_a_palm_neither_turns_it_nor_rolls_the_base_back() {
+    let (dir, summary) = full_run(
+        "pull-sideways",
+        &[
+            "--only",
+            "pull",
+            "--set",
+            "events.pull.force=[0.0,-15.0,0.0]",
+        ],
+    );
+    let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    let (turn, bx) = (col("r_palm orientation_error [deg]"), col("base_x [m]"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    assert!(rows.len() > 100, "{} log rows", rows.len());
+    let max_turn = rows.iter().map(|r| r[turn]).fold(0.0, f64::max);
+    let start_x = rows[0][bx];
+    let min_x = rows.iter().map(|r| r[bx] - start_x).fold(0.0, f64::min);
+    assert!(max_turn < 10.0, "the palm turned {max_turn:.1}°");
+    assert!(
+        min_x > -0.005,
+        "the base rolled back {:.1} mm",
+        -min_x * 1e3
+    );
+    // And the pull did act: the palm is held at 300 N/m sideways, so 15 N moves it ~5 cm.
+    let travel = summary["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "pull_hand_travel_m")
+        .and_then(|c| c["value"].as_f64())
+        .unwrap();
+    assert!(travel > 0.04, "the palm moved {travel} m along the pull");
+}
