@@ -116,6 +116,12 @@ VARIATIONS = [
     ("mass x1.1 f x0.75", s("plant.mass_scale", 1.1) + scale_forces(0.75), {}, "checks"),
     ("mass x0.9 f x1.25 twist back", s("plant.mass_scale", 0.9) + scale_forces(1.25)
      + s("events.twist.torque", [0.0, 0.0, -7.5]), {}, "checks"),
+    # Added in session 10, after the palms' orientation rows became 10 N m/rad: the pull
+    # directions between those above.
+    ("pull right 45 deg in", pull(deg(45, 15.0)), {}, "checks"),
+    ("pull left 45 deg in", pull(deg(-45, 15.0), "l_palm"), {}, "checks"),
+    ("pull right 60 deg out", pull(deg(-60, 15.0)), {}, "checks"),
+    ("push right hand back 60 deg out", pull(deg(-120, 15.0)), {}, "checks"),
     # Pushes on the base from several directions and points.
     ("push from behind", push([40.0, 0.0, 0.0], [-0.2, 0.0, 0.05]), {}, "checks"),
     ("push front backward", push([-40.0, 0.0, 0.0]), {}, "checks"),
