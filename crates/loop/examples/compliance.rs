@@ -24,11 +24,13 @@ use gid_rbd::{frame_jacobian, integrate, Data, ReferenceFrame};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 
 fn main() -> ExitCode {
-    let Some(path) = std::env::args().nth(1) else {
-        eprintln!("usage: compliance SCENARIO.toml");
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let joints = args.iter().any(|a| a == "--joints");
+    let Some(path) = args.iter().find(|a| !a.starts_with("--")) else {
+        eprintln!("usage: compliance SCENARIO.toml [--joints]");
         return ExitCode::from(2);
     };
-    match run(&path) {
+    match run(path, joints) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("compliance: {e}");
@@ -37,7 +39,9 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(path: &str) -> Result<(), Box<dyn std::error::Error>> {
+/// `joints`: also print each joint's static displacement under each event (linear and
+/// nonlinear), to see which joints carry a coupling.
+fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
     let sc = Scenario::from_file(path)?;
     let scenario::Start {
         robot,
@@ -195,6 +199,20 @@ fn run(path: &str) -> Result<(), Box<dyn std::error::Error>> {
             qn = next;
             if res < 1e-9 {
                 break;
+            }
+        }
+        if joints {
+            println!("  event '{name}': joint displacements, linear / nonlinear:");
+            for jt in &model.joints {
+                if jt.kind.nv() != 1 || jt.kind.nq() != 1 {
+                    continue;
+                }
+                println!(
+                    "    {:<20} {:+8.4} / {:+8.4}",
+                    jt.name,
+                    dq[jt.v_index],
+                    qn[jt.q_index] - q0[jt.q_index]
+                );
             }
         }
         let dir = e.direction();
