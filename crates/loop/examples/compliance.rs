@@ -202,6 +202,25 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         if joints {
+            // What the event alone does to each frame's rows at q₀: D = J H⁻¹ τ_e, and D / m,
+            // the acceleration per unit mobility (a row of the top level holds D / (m K) per
+            // row when its gains are per-row scaled).
+            println!("  event '{name}': row accelerations D = J H⁻¹ τ_e and D / m at q₀:");
+            let acc = &hinv * &tau_ext;
+            for fname in &frames {
+                let jf = jac(&data, fname)?;
+                let d = &jf * &acc;
+                let m = &jf * &hinv * jf.transpose();
+                let row = |k: usize| {
+                    if m[(k, k)] > 1e-9 {
+                        format!("{:+8.2}/{:+8.2}", d[k], d[k] / m[(k, k)])
+                    } else {
+                        format!("{:+8.2}/       -", d[k])
+                    }
+                };
+                let cells: Vec<String> = (0..6).map(row).collect();
+                println!("    {fname:<14} {}", cells.join(" "));
+            }
             println!("  event '{name}': joint displacements, linear / nonlinear:");
             for jt in &model.joints {
                 if jt.kind.nv() != 1 || jt.kind.nq() != 1 {
