@@ -207,11 +207,8 @@ impl OpSpace {
     /// `Λ⁻¹_rr` from the packed columns of [`sweep`](Self::sweep): the same sum, in the same
     /// order, as the diagonal that [`products`](Self::products) writes.
     pub(crate) fn diagonal(&self, r: usize) -> f64 {
-        let mut acc = 0.0;
-        for x in &self.packed[self.start[r]..self.start[r + 1]] {
-            acc += x * x;
-        }
-        acc
+        let c = &self.packed[self.start[r]..self.start[r + 1]];
+        dot(c, c)
     }
 
     /// `Λ⁻¹` from the packed columns of [`sweep`](Self::sweep).
@@ -230,11 +227,7 @@ impl OpSpace {
                 let cb = &self.packed[self.start[b]..self.start[b + 1]];
                 let mut acc = 0.0;
                 match self.pairs[idx] {
-                    PairDot::Prefix(m) => {
-                        for (x, y) in ca[..m].iter().zip(&cb[..m]) {
-                            acc += x * y;
-                        }
-                    }
+                    PairDot::Prefix(m) => acc = dot(&ca[..m], &cb[..m]),
                     PairDot::List(from, to) => {
                         for &(pa, pb) in &self.pair_pos[from..to] {
                             acc += ca[pa] * cb[pb];
@@ -271,6 +264,26 @@ impl OpSpace {
     ) {
         bias_rows(&self.support, jac, x, jdot, &mut self.bias);
     }
+}
+
+/// `Σ aᵢ bᵢ` over the common length, in two interleaved partial sums (even and odd `i`,
+/// added at the end) that the compiler keeps in one SIMD register: half the instructions of
+/// the sequential sum, which it may not reorder; the result differs from it by round-off.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (mut s0, mut s1) = (0.0, 0.0);
+    let (pa, pb) = (a.chunks_exact(2), b.chunks_exact(2));
+    let (ra, rb) = (pa.remainder(), pb.remainder());
+    for (x, y) in pa.zip(pb) {
+        s0 += x[0] * y[0];
+        s1 += x[1] * y[1];
+    }
+    if let (Some(x), Some(y)) = (ra.first(), rb.first()) {
+        s0 += x * y;
+    }
+    s0 + s1
 }
 
 /// `c_r = J̇q̇_r + Σ_{k ∈ support r} J_rk x_k`.

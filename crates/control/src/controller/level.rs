@@ -9,6 +9,7 @@ use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 use super::joint_level::{armature_proves_rows_kept, solve_joint_level};
 use super::objective::{force_objective, scale_by_mobility};
 use super::{elapsed, Controller};
+use crate::opspace::dot;
 use crate::state::LevelState;
 
 impl Controller {
@@ -248,14 +249,11 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
         let inv_lpp = 1.0 / best_r.sqrt();
         for pos in step + 1..m {
             let i = lvl.order[pos];
-            let mut x = a[i + p * n] * lvl.scale[i] * sp;
             let (li, lp) = (
                 &lvl.chol[i * n..i * n + step],
                 &lvl.chol[p * n..p * n + step],
             );
-            for (u, v) in li.iter().zip(lp) {
-                x -= u * v;
-            }
+            let x = a[i + p * n] * lvl.scale[i] * sp - dot(li, lp);
             let l = x * inv_lpp;
             lvl.chol[i * n + step] = l;
             lvl.resid[i] -= l * l;
@@ -287,10 +285,8 @@ fn solve_free(lvl: &mut LevelState) {
     lvl.fv.fill(0.0);
     for s in 0..m {
         let p = lvl.order[s];
-        let mut y = lvl.scale[p] * (lvl.xdd[p] - lvl.os.bias[p]);
-        for (l, yt) in lvl.chol[p * n..p * n + s].iter().zip(&lvl.y[..s]) {
-            y -= l * yt;
-        }
+        let y = lvl.scale[p] * (lvl.xdd[p] - lvl.os.bias[p])
+            - dot(&lvl.chol[p * n..p * n + s], &lvl.y[..s]);
         lvl.y[s] = y / lvl.chol[p * n + s];
     }
     for s in (0..m).rev() {
@@ -305,10 +301,6 @@ fn solve_free(lvl: &mut LevelState) {
     // Row r of the symmetric Λ⁻¹ is its column r, contiguous.
     let lam = lvl.os.lambda_inv.as_slice();
     for r in 0..n {
-        let mut w = lvl.os.bias[r] - lvl.xdd[r];
-        for (a, f) in lam[r * n..(r + 1) * n].iter().zip(lvl.fv.iter()) {
-            w += a * f;
-        }
-        lvl.w[r] = w;
+        lvl.w[r] = lvl.os.bias[r] - lvl.xdd[r] + dot(&lam[r * n..(r + 1) * n], lvl.fv.as_slice());
     }
 }
