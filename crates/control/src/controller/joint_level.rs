@@ -23,6 +23,7 @@
 use gid_rbd::{solve_mass_matrix, Data, Model};
 use gid_solve::{ActiveBound, LcpStatus};
 
+use crate::opspace::dot;
 use crate::report::LevelReport;
 use crate::state::LevelState;
 
@@ -132,6 +133,9 @@ pub(super) fn solve_joint_level(
 pub(crate) struct JointLevel {
     /// The DOF of each row.
     dofs: Vec<usize>,
+    /// `Some(d₀)` when the rows' DOFs are `d₀, d₀ + 1, …` in order (a contiguous run of `H`'s
+    /// columns, summed by [`dot`]).
+    run: Option<usize>,
     /// The DOFs no row of the level moves, ascending.
     rest: Vec<usize>,
     /// `H_RR`, then its Cholesky factor (column-major, lower).
@@ -152,7 +156,12 @@ impl JointLevel {
         }
         let rest: Vec<usize> = (0..nv).filter(|&k| !seen[k]).collect();
         let nr = rest.len();
+        let run = dofs
+            .first()
+            .copied()
+            .filter(|&d0| dofs.iter().enumerate().all(|(i, &d)| d == d0 + i));
         Some(JointLevel {
+            run,
             dofs,
             hrr: vec![0.0; nr * nr],
             t: vec![0.0; nr],
@@ -168,6 +177,20 @@ impl JointLevel {
     /// The DOF of each row.
     pub(crate) fn dofs(&self) -> &[usize] {
         &self.dofs
+    }
+
+    /// `Σ_r col[dof(r)] x_r`.
+    fn dot_rows(&self, col: &[f64], x: &[f64]) -> f64 {
+        match self.run {
+            Some(d0) => dot(&col[d0..d0 + self.dofs.len()], x),
+            None => {
+                let mut acc = 0.0;
+                for (&d, &y) in self.dofs.iter().zip(x) {
+                    acc += col[d] * y;
+                }
+                acc
+            }
+        }
     }
 
     /// The level's forces from `H` itself, without `c = (H⁻¹ (τ − b))_S`: the rows ask
@@ -197,11 +220,7 @@ impl JointLevel {
             // H_RR q̈_R = (τ − b)_R − H_RS ẍ (H symmetric: row d is column d, contiguous).
             for (i, &ri) in self.rest.iter().enumerate() {
                 let col = &h[ri * nv..(ri + 1) * nv];
-                let mut acc = 0.0;
-                for (&d, &y) in self.dofs.iter().zip(xdd) {
-                    acc += col[d] * y;
-                }
-                self.t[i] = tb[ri] - acc;
+                self.t[i] = tb[ri] - self.dot_rows(col, xdd);
                 for (j, &rj) in self.rest.iter().enumerate() {
                     self.hrr[i + j * nr] = col[rj];
                 }
@@ -214,10 +233,7 @@ impl JointLevel {
         for r in 0..rows {
             let d = self.dofs[r];
             let col = &h[d * nv..(d + 1) * nv];
-            let mut acc = 0.0;
-            for (&e, &y) in self.dofs.iter().zip(xdd) {
-                acc += col[e] * y;
-            }
+            let mut acc = self.dot_rows(col, xdd);
             for (&ri, &t) in self.rest.iter().zip(&self.t) {
                 acc += col[ri] * t;
             }

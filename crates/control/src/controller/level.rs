@@ -289,14 +289,17 @@ fn solve_free(lvl: &mut LevelState) {
             - dot(&lvl.chol[p * n..p * n + s], &lvl.y[..s]);
         lvl.y[s] = y / lvl.chol[p * n + s];
     }
+    // Lᵀ z = y by columns of Lᵀ (rows of L, contiguous): z_s is final once the later pivots
+    // have been subtracted from it.
     for s in (0..m).rev() {
         let p = lvl.order[s];
-        let mut z = lvl.y[s];
-        for t in s + 1..m {
-            z -= lvl.chol[lvl.order[t] * n + s] * lvl.y[t];
+        let lp = &lvl.chol[p * n..p * n + s + 1];
+        let z = lvl.y[s] / lp[s];
+        lvl.y[s] = z;
+        lvl.fv[p] = lvl.scale[p] * z;
+        for (yt, l) in lvl.y[..s].iter_mut().zip(&lp[..s]) {
+            *yt -= l * z;
         }
-        lvl.y[s] = z / lvl.chol[p * n + s];
-        lvl.fv[p] = lvl.scale[p] * lvl.y[s];
     }
     // Row r of the symmetric Λ⁻¹ is its column r, contiguous.
     let lam = lvl.os.lambda_inv.as_slice();
