@@ -3,9 +3,9 @@
 //! of mass and the centroidal momentum (and the contact Jacobians of the real-force stage).
 
 use gid_rbd::{
-    body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
-    centroidal_momentum_bias, centroidal_momentum_matrix, jacobian_center_of_mass, Data, Force,
-    JointKind, Model, Motion, ReferenceFrame, Se3,
+    body_point_bias_acceleration, body_point_velocity, centroidal_momentum_bias,
+    centroidal_momentum_matrix, jacobian_center_of_mass, Data, Force, JointKind, Model, Motion,
+    ReferenceFrame, Se3,
 };
 use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -26,7 +26,7 @@ impl Controller {
         let data = &mut self.data;
         kinematics_pass(model, data, q, v);
         let points = &mut self.cache.points;
-        points.update(model, data);
+        points.update(data);
         for (ti, t) in self.tasks.iter_mut().enumerate() {
             let lvl = &mut self.levels[t.level];
             match t.space {
@@ -207,9 +207,9 @@ impl PointCache {
     }
 
     /// Every point's Jacobian, bias and velocity from the cycle's kinematics.
-    fn update(&mut self, model: &Model, data: &Data) {
+    fn update(&mut self, data: &Data) {
         for p in &mut self.points {
-            body_point_jacobian(model, data, p.body, &p.placement, p.rf, &mut p.jac);
+            point_jacobian_on_support(data, p);
             p.bias = body_point_bias_acceleration(data, p.body, &p.placement, p.rf);
             p.vel = body_point_velocity(data, p.body, &p.placement, p.rf);
         }
@@ -218,6 +218,31 @@ impl PointCache {
     /// Task `ti`'s points.
     fn of(&self, ti: usize) -> TaskPoints<'_> {
         TaskPoints { cache: self, ti }
+    }
+}
+
+/// gid-rbd's `body_point_jacobian` of `p` on its support only, by the same operations: the
+/// other columns are zero from the build and nothing writes them, so they are not cleared.
+fn point_jacobian_on_support(data: &Data, p: &mut PointKinematics) {
+    let o_m_f = data.o_m_i[p.body].compose(&p.placement);
+    let jac = data.joint_jacobian.as_slice();
+    let out = p.jac.as_mut_slice();
+    for &k in &p.dofs {
+        let c = &jac[6 * k..6 * k + 6];
+        let m = Motion::new(
+            Vector3::new(c[0], c[1], c[2]),
+            Vector3::new(c[3], c[4], c[5]),
+        );
+        let col = match p.rf {
+            ReferenceFrame::World => m,
+            ReferenceFrame::LocalWorldAligned => {
+                Motion::new(m.ang, m.lin + m.ang.cross(&o_m_f.trans))
+            }
+            ReferenceFrame::Local => o_m_f.inv_act_motion(&m),
+        };
+        let dst = &mut out[6 * k..6 * k + 6];
+        dst[..3].copy_from_slice(col.ang.as_slice());
+        dst[3..].copy_from_slice(col.lin.as_slice());
     }
 }
 

@@ -15,14 +15,16 @@ use crate::state::LevelState;
 impl Controller {
     /// Level `k`: Λ⁻¹, c with everything chosen so far, dependent rows, the LCP, force
     /// objectives, τ += Jᵀ f_v. Returns whether the LCP solved, or `None` when the level's data
-    /// is not finite (absurd gains or targets).
-    pub(super) fn solve_level(&mut self, k: usize) -> Option<bool> {
-        let t0 = Instant::now();
+    /// is not finite (absurd gains or targets). `clock` is when the level began (the end of the
+    /// stage before, read once for both); it is left at when it ended.
+    pub(super) fn solve_level(&mut self, k: usize, clock: &mut Instant) -> Option<bool> {
+        let t0 = *clock;
         let nv = self.model.nv;
         let lvl = &mut self.levels[k];
         let rep = &mut self.output.report.levels[k];
         if lvl.rows == 0 {
-            rep.time_ns = elapsed(t0);
+            *clock = Instant::now();
+            rep.time_ns = (*clock - t0).as_nanos() as u64;
             return Some(true);
         }
         // c = J H⁻¹ (τ − b) + J̇q̇: lower levels' forces are known forces here.
@@ -113,7 +115,8 @@ impl Controller {
         // The direct joint-space solve left q̈ = H⁻¹ (τ − b) for the τ just formed, unless a
         // force objective has added to it.
         self.cache.qdd_current = direct && !objective_force;
-        rep.time_ns = elapsed(t0);
+        *clock = Instant::now();
+        rep.time_ns = (*clock - t0).as_nanos() as u64;
         if lvl.fv.iter().any(|x| !x.is_finite()) {
             return None;
         }

@@ -221,8 +221,9 @@ impl Controller {
         // 3. Levels, lowest first.
         self.cache.qdd_current = false;
         let mut degraded = false;
+        let mut clock = t_dyn;
         for k in 0..self.levels.len() {
-            match self.solve_level(k) {
+            match self.solve_level(k, &mut clock) {
                 Some(ok) => degraded |= !ok,
                 None => {
                     self.safe_output(q, v, SafeReason::NonFinite);
@@ -231,7 +232,8 @@ impl Controller {
                 }
             }
         }
-        let t_lev = Instant::now();
+        // The last level's end (or the dynamics' end without levels).
+        let t_lev = clock;
         self.output.report.timings.levels_ns = (t_lev - t_dyn).as_nanos() as u64;
 
         // 4. Real forces.
