@@ -273,14 +273,24 @@ fn frame_task(data: &Data, t: &mut TaskState, points: TaskPoints<'_>, lvl: &mut 
     let pk = points.get(0);
     let (jac, bias, vel) = (&pk.jac, pk.bias, pk.vel);
     let m = data.o_m_i[*body].compose(placement);
+    // The rotation error (a log of SO(3)) only when the part has orientation rows.
+    let rot = !matches!(part, FramePart::Position);
     let (e_pos, e_rot) = match axes {
         Axes::World => (
             t.target_pos - m.trans,
-            log3(&(t.target_rot * m.rot.transpose())),
+            if rot {
+                log3(&(t.target_rot * m.rot.transpose()))
+            } else {
+                Vector3::zeros()
+            },
         ),
         Axes::Local => (
             m.rot.tr_mul(&(t.target_pos - m.trans)),
-            log3(&(m.rot.transpose() * t.target_rot)),
+            if rot {
+                log3(&(m.rot.transpose() * t.target_rot))
+            } else {
+                Vector3::zeros()
+            },
         ),
     };
     // Rows of the 6D quantities used by this part: [angular; linear].
