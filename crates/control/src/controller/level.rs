@@ -9,19 +9,22 @@ use gid_solve::{ActiveBound, LcpProblem, LcpStatus};
 use super::joint_level::{armature_proves_rows_kept, solve_joint_level};
 use super::objective::{force_objective, scale_by_mobility};
 use super::{elapsed, Controller};
+use crate::opspace::dot;
 use crate::state::LevelState;
 
 impl Controller {
     /// Level `k`: Λ⁻¹, c with everything chosen so far, dependent rows, the LCP, force
     /// objectives, τ += Jᵀ f_v. Returns whether the LCP solved, or `None` when the level's data
-    /// is not finite (absurd gains or targets).
-    pub(super) fn solve_level(&mut self, k: usize) -> Option<bool> {
-        let t0 = Instant::now();
+    /// is not finite (absurd gains or targets). `clock` is when the level began (the end of the
+    /// stage before, read once for both); it is left at when it ended.
+    pub(super) fn solve_level(&mut self, k: usize, clock: &mut Instant) -> Option<bool> {
+        let t0 = *clock;
         let nv = self.model.nv;
         let lvl = &mut self.levels[k];
         let rep = &mut self.output.report.levels[k];
         if lvl.rows == 0 {
-            rep.time_ns = elapsed(t0);
+            *clock = Instant::now();
+            rep.time_ns = (*clock - t0).as_nanos() as u64;
             return Some(true);
         }
         // c = J H⁻¹ (τ − b) + J̇q̇: lower levels' forces are known forces here.
@@ -112,7 +115,8 @@ impl Controller {
         // The direct joint-space solve left q̈ = H⁻¹ (τ − b) for the τ just formed, unless a
         // force objective has added to it.
         self.cache.qdd_current = direct && !objective_force;
-        rep.time_ns = elapsed(t0);
+        *clock = Instant::now();
+        rep.time_ns = (*clock - t0).as_nanos() as u64;
         if lvl.fv.iter().any(|x| !x.is_finite()) {
             return None;
         }
@@ -248,14 +252,11 @@ fn find_dependent_rows(lvl: &mut LevelState, tol: f64, weak: f64) -> usize {
         let inv_lpp = 1.0 / best_r.sqrt();
         for pos in step + 1..m {
             let i = lvl.order[pos];
-            let mut x = a[i + p * n] * lvl.scale[i] * sp;
             let (li, lp) = (
                 &lvl.chol[i * n..i * n + step],
                 &lvl.chol[p * n..p * n + step],
             );
-            for (u, v) in li.iter().zip(lp) {
-                x -= u * v;
-            }
+            let x = a[i + p * n] * lvl.scale[i] * sp - dot(li, lp);
             let l = x * inv_lpp;
             lvl.chol[i * n + step] = l;
             lvl.resid[i] -= l * l;
@@ -287,28 +288,25 @@ fn solve_free(lvl: &mut LevelState) {
     lvl.fv.fill(0.0);
     for s in 0..m {
         let p = lvl.order[s];
-        let mut y = lvl.scale[p] * (lvl.xdd[p] - lvl.os.bias[p]);
-        for (l, yt) in lvl.chol[p * n..p * n + s].iter().zip(&lvl.y[..s]) {
-            y -= l * yt;
-        }
+        let y = lvl.scale[p] * (lvl.xdd[p] - lvl.os.bias[p])
+            - dot(&lvl.chol[p * n..p * n + s], &lvl.y[..s]);
         lvl.y[s] = y / lvl.chol[p * n + s];
     }
+    // Lᵀ z = y by columns of Lᵀ (rows of L, contiguous): z_s is final once the later pivots
+    // have been subtracted from it.
     for s in (0..m).rev() {
         let p = lvl.order[s];
-        let mut z = lvl.y[s];
-        for t in s + 1..m {
-            z -= lvl.chol[lvl.order[t] * n + s] * lvl.y[t];
+        let lp = &lvl.chol[p * n..p * n + s + 1];
+        let z = lvl.y[s] / lp[s];
+        lvl.y[s] = z;
+        lvl.fv[p] = lvl.scale[p] * z;
+        for (yt, l) in lvl.y[..s].iter_mut().zip(&lp[..s]) {
+            *yt -= l * z;
         }
-        lvl.y[s] = z / lvl.chol[p * n + s];
-        lvl.fv[p] = lvl.scale[p] * lvl.y[s];
     }
     // Row r of the symmetric Λ⁻¹ is its column r, contiguous.
     let lam = lvl.os.lambda_inv.as_slice();
     for r in 0..n {
-        let mut w = lvl.os.bias[r] - lvl.xdd[r];
-        for (a, f) in lam[r * n..(r + 1) * n].iter().zip(lvl.fv.iter()) {
-            w += a * f;
-        }
-        lvl.w[r] = w;
+        lvl.w[r] = lvl.os.bias[r] - lvl.xdd[r] + dot(&lam[r * n..(r + 1) * n], lvl.fv.as_slice());
     }
 }
