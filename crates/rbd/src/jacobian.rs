@@ -55,6 +55,16 @@ pub fn fill_joint_jacobians(model: &Model, data: &mut Data) {
     }
 }
 
+/// One column of `data.joint_jacobian` (a spatial motion in world coordinates at the world
+/// origin) as the column of the Jacobian of the frame at `o_m_f` in `rf`.
+pub fn express_column(m: Motion, o_m_f: &Se3, rf: ReferenceFrame) -> Motion {
+    match rf {
+        ReferenceFrame::World => m,
+        ReferenceFrame::LocalWorldAligned => Motion::new(m.ang, m.lin + m.ang.cross(&o_m_f.trans)),
+        ReferenceFrame::Local => o_m_f.inv_act_motion(&m),
+    }
+}
+
 /// Writes the 6×nv Jacobian of the frame at `placement` on `body` into `out`, in `rf`, from
 /// `data.joint_jacobian` and `data.o_m_i` (call `compute_joint_jacobians` first). Columns of
 /// joints that do not move the body are zero.
@@ -73,14 +83,7 @@ pub fn body_point_jacobian<C: Dim, S: StorageMut<f64, U6, C>>(
         let j = &model.joints[b];
         for k in j.v_index..j.v_index + j.nv() {
             let c = data.joint_jacobian.column(k);
-            let m = Motion::from_vector(&c.into_owned());
-            let col = match rf {
-                ReferenceFrame::World => m,
-                ReferenceFrame::LocalWorldAligned => {
-                    Motion::new(m.ang, m.lin + m.ang.cross(&o_m_f.trans))
-                }
-                ReferenceFrame::Local => o_m_f.inv_act_motion(&m),
-            };
+            let col = express_column(Motion::from_vector(&c.into_owned()), &o_m_f, rf);
             for r in 0..6 {
                 out[(r, k)] = col.get(r);
             }

@@ -41,7 +41,7 @@ pub use error::{
 };
 pub use jacobian::{
     body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
-    compute_joint_jacobians, fill_joint_jacobians, frame_jacobian, ReferenceFrame,
+    compute_joint_jacobians, express_column, fill_joint_jacobians, frame_jacobian, ReferenceFrame,
 };
 pub use joint::{quaternion_from_rotation, JointKind};
 pub use kinematics::{

@@ -4,8 +4,8 @@
 
 use gid_rbd::{
     body_point_bias_acceleration, body_point_velocity, centroidal_momentum_bias,
-    centroidal_momentum_matrix, jacobian_center_of_mass, Data, Force, JointKind, Model, Motion,
-    ReferenceFrame, Se3,
+    centroidal_momentum_matrix, express_column, jacobian_center_of_mass, Data, Force, JointKind,
+    Model, Motion, ReferenceFrame, Se3,
 };
 use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -233,13 +233,7 @@ fn point_jacobian_on_support(data: &Data, p: &mut PointKinematics) {
             Vector3::new(c[0], c[1], c[2]),
             Vector3::new(c[3], c[4], c[5]),
         );
-        let col = match p.rf {
-            ReferenceFrame::World => m,
-            ReferenceFrame::LocalWorldAligned => {
-                Motion::new(m.ang, m.lin + m.ang.cross(&o_m_f.trans))
-            }
-            ReferenceFrame::Local => o_m_f.inv_act_motion(&m),
-        };
+        let col = express_column(m, &o_m_f, p.rf);
         let dst = &mut out[6 * k..6 * k + 6];
         dst[..3].copy_from_slice(col.ang.as_slice());
         dst[3..].copy_from_slice(col.lin.as_slice());
