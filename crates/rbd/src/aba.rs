@@ -4,9 +4,9 @@ use nalgebra::{DVector, Matrix2, Matrix6, Vector3, Vector6};
 
 use crate::data::Data;
 use crate::error::SingularInertia;
-use crate::joint::JointKind;
+use crate::jacobian::world_subspace_column;
 use crate::model::Model;
-use crate::spatial::{Force, Motion, Se3};
+use crate::spatial::{Force, Motion};
 
 /// Relative tolerance of the singularity test of `D = Sᵀ Iᴬ S` (plus armature): `D` is singular
 /// when a pivot of it is at most this fraction of its scale (for a 1-DOF joint, the trace of the
@@ -173,20 +173,6 @@ pub fn aba<'d>(
         data.oa[i] = Motion::from_vector(&ai);
     }
     &data.ddq
-}
-
-/// Column `k` of a joint's motion subspace in world axes about the world origin, for the body
-/// at `x`: `x S`, without the products by the zero half of a revolute or prismatic column.
-#[inline]
-fn world_subspace_column(kind: &JointKind, k: usize, x: &Se3) -> Motion {
-    match kind {
-        JointKind::Revolute { axis } => {
-            let ang = x.rot * axis;
-            Motion::new(ang, x.trans.cross(&ang))
-        }
-        JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
-        _ => x.act_motion(&kind.subspace_column(k)),
-    }
 }
 
 /// The traces of the angular and linear diagonal blocks of the symmetric 6×6 operator `m`

@@ -39,19 +39,25 @@ pub fn fill_joint_jacobians(model: &Model, data: &mut Data) {
         let j = &model.joints[i];
         let x = &data.o_m_i[i];
         for k in 0..j.nv() {
-            // X S for S = [axis; 0] or [0; axis] without the products by the zero half: the
-            // same values, bit for bit, as `x.act_motion(&S)`.
-            let col = match j.kind {
-                JointKind::Revolute { axis } => {
-                    let ang = x.rot * axis;
-                    Motion::new(ang, x.trans.cross(&ang))
-                }
-                JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
-                _ => x.act_motion(&j.kind.subspace_column(k)),
-            };
+            let col = world_subspace_column(&j.kind, k, x);
             data.joint_jacobian
                 .set_column(j.v_index + k, &col.to_vector());
         }
+    }
+}
+
+/// Column `k` of a joint's motion subspace in world axes about the world origin, for the body
+/// at `x`: `x S`, without the products by the zero half of a revolute or prismatic column (the
+/// same values, bit for bit, as `x.act_motion(&S)`). A column of `data.joint_jacobian`.
+#[inline]
+pub fn world_subspace_column(kind: &JointKind, k: usize, x: &Se3) -> Motion {
+    match kind {
+        JointKind::Revolute { axis } => {
+            let ang = x.rot * axis;
+            Motion::new(ang, x.trans.cross(&ang))
+        }
+        JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
+        _ => x.act_motion(&kind.subspace_column(k)),
     }
 }
 

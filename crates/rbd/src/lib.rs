@@ -41,7 +41,8 @@ pub use error::{
 };
 pub use jacobian::{
     body_point_bias_acceleration, body_point_jacobian, body_point_velocity,
-    compute_joint_jacobians, express_column, fill_joint_jacobians, frame_jacobian, ReferenceFrame,
+    compute_joint_jacobians, express_column, fill_joint_jacobians, frame_jacobian,
+    world_subspace_column, ReferenceFrame,
 };
 pub use joint::{quaternion_from_rotation, JointKind};
 pub use kinematics::{

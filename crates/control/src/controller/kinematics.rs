@@ -4,8 +4,8 @@
 
 use gid_rbd::{
     body_point_bias_acceleration, body_point_velocity, centroidal_momentum_bias,
-    centroidal_momentum_matrix, express_column, jacobian_center_of_mass, Data, Force, JointKind,
-    Model, Motion, ReferenceFrame, Se3,
+    centroidal_momentum_matrix, express_column, jacobian_center_of_mass, world_subspace_column,
+    Data, Force, Model, Motion, ReferenceFrame, Se3,
 };
 use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -88,16 +88,7 @@ fn kinematics_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
         data.a[i] = li.inv_act_motion(&data.a[p]) + vi.cross_motion(&vj);
         data.v[i] = vi;
         for k in 0..nv {
-            // X S for S = [axis; 0] or [0; axis] without the products by the zero half, as
-            // gid-rbd's fill_joint_jacobians.
-            let col = match j.kind {
-                JointKind::Revolute { axis } => {
-                    let ang = x.rot * axis;
-                    Motion::new(ang, x.trans.cross(&ang))
-                }
-                JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), x.rot * axis),
-                _ => x.act_motion(&j.kind.subspace_column(k)),
-            };
+            let col = world_subspace_column(&j.kind, k, &x);
             data.joint_jacobian.set_column(iv + k, &col.to_vector());
         }
     }
