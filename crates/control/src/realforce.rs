@@ -18,6 +18,24 @@
 //! exactly whenever the contacts allow it); only if that is infeasible is it solved again with
 //! the adjustments. The compensation `τ₀` is never adjusted: gravity must be carried by the
 //! contacts, or the problem is reported infeasible.
+//!
+//! The adjustments enter only the equality and the torque limits, both through `J_vᵀ Δf_v`,
+//! so with the equality hard and `Q₂ = diag(W_e, W_d)` the optimality conditions put
+//! `W_d Δf_v` in the span of the columns of `J_v` at the unactuated DOFs `U` and at the DOFs `K`
+//! whose torque limits bind:
+//!
+//! ```text
+//! Δf_v = W_d⁻¹ M y,   M = J_v[:, U ∪ K],   ½ Δf_vᵀ W_d Δf_v = ½ yᵀ (Mᵀ W_d⁻¹ M) y,
+//! J_v[:, j]ᵀ Δf_v = (Mᵀ W_d⁻¹ M)[j, :] y   for j ∈ U ∪ K
+//! ```
+//!
+//! The second QP is therefore solved on `[f_e; y]` (12 + 6 + |K| variables for two feet, instead
+//! of 12 plus every task row), starting from the `K` that bound in the last cycle: if its answer
+//! breaks another torque limit, that DOF joins `K` and it is solved again. An answer that keeps
+//! every limit is the optimum of the whole QP (the same strictly convex problem restricted to a
+//! subspace that contains its optimum, and its constraints relaxed to rows the answer keeps
+//! anyway). Where `Mᵀ W_d⁻¹ M` is singular (a DOF no level reaches) or a solve does not end
+//! cleanly, the whole QP is solved ([`crate::Settings::reduced_qp`]).
 
 use gid_rbd::{body_point_jacobian, Data, Force, Model, ReferenceFrame};
 use gid_solve::{DenseQp, QpProblem, QpStatus};
@@ -49,6 +67,24 @@ pub(crate) struct RealForce {
     cin: DMatrix<f64>,
     din: DVector<f64>,
     xi: DVector<f64>,
+    qp: DenseQp,
+    /// The reduced second QP (module documentation).
+    red: Reduced,
+}
+
+/// Workspace of the reduced second QP on `[f_e; y]`, sized for `K` = every limited DOF.
+#[derive(Clone, Debug)]
+struct Reduced {
+    /// `K`: indices into `RealForce::limited` whose limits the reduced QP carries.
+    k: Vec<usize>,
+    /// Columns `m_t` of `M = J_v[:, U ∪ K]` (task rows × |T|), and `W_d⁻¹ m_t`.
+    m: DMatrix<f64>,
+    wm: DMatrix<f64>,
+    g: DMatrix<f64>,
+    a: DVector<f64>,
+    ceq: DMatrix<f64>,
+    cin: DMatrix<f64>,
+    din: DVector<f64>,
     qp: DenseQp,
 }
 
@@ -108,7 +144,30 @@ impl RealForce {
             );
         }
         let nu = unact.len();
-        let qp = DenseQp::with_settings(n, nu, m_in, settings.qp)?;
+        // Q₂ is positive definite: keep the solver's regularization below its weights' spread
+        // (Settings::qp).
+        let (wmin, wmax) = weights
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &w| {
+                (lo.min(w), hi.max(w))
+            });
+        let mut qp_settings = settings.qp;
+        if wmax > 0.0 {
+            qp_settings.regularization = qp_settings.regularization.min(0.5 * wmin / wmax);
+        }
+        let qp = DenseQp::with_settings(n, nu, m_in, qp_settings)?;
+        let nt = nu + limited.len();
+        let red = Reduced {
+            k: Vec::with_capacity(limited.len()),
+            m: DMatrix::zeros(nd, nt),
+            wm: DMatrix::zeros(nd, nt),
+            g: DMatrix::zeros(ne + nt, ne + nt),
+            a: DVector::zeros(ne + nt),
+            ceq: DMatrix::zeros(nu, ne + nt),
+            cin: DMatrix::zeros(m_in, ne + nt),
+            din: DVector::zeros(m_in),
+            qp: DenseQp::with_settings(ne + nt, nu, m_in, settings.qp)?,
+        };
         Ok(RealForce {
             ne,
             nd,
@@ -129,6 +188,7 @@ impl RealForce {
             din,
             xi: DVector::zeros(n),
             qp,
+            red,
         })
     }
 
@@ -217,11 +277,21 @@ impl RealForce {
 
         let mut iterations = 0;
         let mut method = RealForceMethod::Qp;
+        let mut reduced = false;
         let mut status = QpStatus::Infeasible;
         let hard = settings.residual_weight.is_none();
         for (stage, m) in [(0, ne), (1, n)] {
             if stage == 1 && (nd == 0 || status == QpStatus::Solved || !settings.allow_adjustment) {
                 break;
+            }
+            if stage == 1 && hard && settings.reduced_qp && ne > 0 && !self.unact.is_empty() {
+                if let Some(it) = self.solve_reduced(settings) {
+                    iterations += it;
+                    status = QpStatus::Solved;
+                    method = RealForceMethod::QpAdjusted;
+                    reduced = true;
+                    break;
+                }
             }
             if m == 0 {
                 // No variables: feasible only if nothing is asked of the unactuated DOFs.
@@ -266,6 +336,7 @@ impl RealForce {
         rep.qp_status = Some(status);
         rep.qp_iterations = iterations;
         rep.method = method;
+        rep.reduced = reduced;
         match status {
             QpStatus::Solved => {}
             QpStatus::Infeasible => return Err(SafeReason::Infeasible),
@@ -304,5 +375,140 @@ impl RealForce {
         }
         let _ = nv;
         Ok(())
+    }
+
+    /// The second QP on `[f_e; y]` (module documentation), on `ceq`, `deq`, `cin`, `din` and
+    /// `weights` as [`solve`](Self::solve) filled them. On success writes `ξ = [f_e; Δf_v]` into
+    /// `xi`, keeps the binding limits as the next cycle's `K`, and returns the active-set
+    /// changes; `None` when the whole QP must be solved instead.
+    fn solve_reduced(&mut self, settings: &Settings) -> Option<usize> {
+        let (ne, nd, nu) = (self.ne, self.nd, self.unact.len());
+        let nlim = self.limited.len();
+        let cr = self.contact_rows;
+        let tol = settings.qp.tolerance;
+        // The torque row of limited DOF i: `cin[cr + 2i]` (upper limit), `cin[cr + 2i + 1]`.
+        let mut iterations = 0;
+        for _round in 0..=nlim {
+            let nk = self.red.k.len();
+            let nt = nu + nk;
+            let n = ne + nt;
+            let red = &mut self.red;
+            // M's columns: the equality's Δ part, then the K rows' Δ part.
+            for t in 0..nt {
+                for v in 0..nd {
+                    let x = if t < nu {
+                        self.ceq[(t, ne + v)]
+                    } else {
+                        self.cin[(cr + 2 * red.k[t - nu], ne + v)]
+                    };
+                    red.m[(v, t)] = x;
+                    red.wm[(v, t)] = x / self.weights[ne + v];
+                }
+            }
+            // G = diag(W_e, Mᵀ W_d⁻¹ M) (symmetric by construction: each entry computed once).
+            red.g.view_mut((0, 0), (n, n)).fill(0.0);
+            for i in 0..ne {
+                red.g[(i, i)] = self.weights[i];
+            }
+            for s_ in 0..nt {
+                for t in s_..nt {
+                    let x = red.m.column(s_).dot(&red.wm.column(t));
+                    red.g[(ne + s_, ne + t)] = x;
+                    red.g[(ne + t, ne + s_)] = x;
+                }
+            }
+            // Equality: A_e f_e + (Mᵀ W_d⁻¹ M)[U, :] y = d.
+            for r in 0..nu {
+                for c in 0..ne {
+                    red.ceq[(r, c)] = self.ceq[(r, c)];
+                }
+                for t in 0..nt {
+                    red.ceq[(r, ne + t)] = red.g[(ne + r, ne + t)];
+                }
+            }
+            // Contact rows (on f_e only), then both limits of each DOF in K.
+            let rows = cr + 2 * nk;
+            for r in 0..cr {
+                for c in 0..ne {
+                    red.cin[(r, c)] = self.cin[(r, c)];
+                }
+                for t in 0..nt {
+                    red.cin[(r, ne + t)] = 0.0;
+                }
+                red.din[r] = self.din[r];
+            }
+            for (j, &i) in red.k.iter().enumerate() {
+                for side in 0..2 {
+                    let (src, dst) = (cr + 2 * i + side, cr + 2 * j + side);
+                    let sign = if side == 0 { 1.0 } else { -1.0 };
+                    for c in 0..ne {
+                        red.cin[(dst, c)] = self.cin[(src, c)];
+                    }
+                    for t in 0..nt {
+                        red.cin[(dst, ne + t)] = sign * red.g[(ne + nu + j, ne + t)];
+                    }
+                    red.din[dst] = self.din[src];
+                }
+            }
+            red.a.rows_mut(0, n).fill(0.0);
+            let mut problem = QpProblem::new(red.g.view((0, 0), (n, n)), red.a.rows(0, n))
+                .with_equalities(red.ceq.view((0, 0), (nu, n)), self.deq.rows(0, nu));
+            if rows > 0 {
+                problem = problem
+                    .with_inequalities(red.cin.view((0, 0), (rows, n)), red.din.rows(0, rows));
+            }
+            let sol = match red.qp.solve(&problem) {
+                // A regularized answer is another problem's: leave it to the whole QP.
+                Ok(sol) if sol.status == QpStatus::Solved && sol.regularization == 0.0 => sol,
+                _ => return None,
+            };
+            iterations += sol.iterations;
+            // ξ = [f_e; W_d⁻¹ M y].
+            self.xi.rows_mut(0, ne).copy_from(&sol.x.rows(0, ne));
+            let y = sol.x.rows(ne, nt);
+            self.xi
+                .rows_mut(ne, nd)
+                .gemv(1.0, &red.wm.columns(0, nt), &y, 0.0);
+            // Every limit outside K, with the solver's own feasibility test
+            // (QpSettings::tolerance); a broken one joins K.
+            let mut added = false;
+            for i in 0..nlim {
+                if red.k[..nk].contains(&i) {
+                    continue;
+                }
+                for side in 0..2 {
+                    let row = cr + 2 * i + side;
+                    let (mut dot, mut sq) = (0.0, 0.0);
+                    for var in 0..ne + nd {
+                        let c = self.cin[(row, var)];
+                        dot += c * self.xi[var];
+                        sq += c * c;
+                    }
+                    let slack = dot - self.din[row];
+                    if slack < -tol * (sq.sqrt() + self.din[row].abs()) {
+                        red.k.push(i);
+                        added = true;
+                        break;
+                    }
+                }
+            }
+            if !added {
+                // The limits of K that bind stay in K for the next cycle.
+                let mut keep = 0;
+                for j in 0..nk {
+                    let (up, lo) = (cr + 2 * j, cr + 2 * j + 1);
+                    if sol.active_inequalities.binary_search(&up).is_ok()
+                        || sol.active_inequalities.binary_search(&lo).is_ok()
+                    {
+                        red.k[keep] = red.k[j];
+                        keep += 1;
+                    }
+                }
+                red.k.truncate(keep);
+                return Some(iterations);
+            }
+            // Keep every row of this round and the new ones: K only grows within a cycle.
+        }
+        None
     }
 }

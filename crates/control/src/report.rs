@@ -78,6 +78,10 @@ pub struct RealForceReport {
     pub qp_status: Option<QpStatus>,
     /// Active-set changes of the QP(s).
     pub qp_iterations: usize,
+    /// The adjusting QP was solved on `f_e` alone, `Δf_v` in closed form
+    /// ([`Settings::reduced_qp`](crate::Settings::reduced_qp)); `false` when the whole QP was
+    /// solved or none was.
+    pub reduced: bool,
     /// `‖Δf_v‖` (0 unless adjusted).
     pub adjustment_norm: f64,
     /// `‖ε‖`, the unmet part of the upper row of eq. 5 (0 to round-off with the hard equality).

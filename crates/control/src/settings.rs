@@ -44,7 +44,11 @@ pub struct Settings {
     /// `w = 0`: eq. 2 holds), else the box LCP is solved. Same answer, a fraction of the cost
     /// when no bound binds.
     pub always_lcp: bool,
-    /// Settings of the real-force QP.
+    /// Settings of the real-force QP. Its `G` is positive definite by construction (`Q₂` is
+    /// diagonal and positive), so the regularization meant for a semidefinite `G` must not fire
+    /// on the spread of the weights (`1e-3 … 1e6` by default, whose ratio is at the default
+    /// threshold): the real-force solvers use `min(regularization, ½ w_min / w_max)` over the
+    /// weights of `Q₂`.
     pub qp: QpSettings,
     /// Weight of the contact forces `f_e` in `Q₂` of eq. 6 (minimum-norm distribution).
     /// Default `1e-3`.
@@ -66,6 +70,11 @@ pub struct Settings {
     /// Put the joint torque limits into the real-force QP as inequalities (when a QP is
     /// solved). The final clamp runs in every case. Default `true`.
     pub torque_limits_in_qp: bool,
+    /// With the equality of eq. 5 hard, solve the adjusting QP on `f_e` alone, `Δf_v`
+    /// eliminated in closed form, and solve the whole QP only when that answer breaks a torque
+    /// limit (`realforce` module documentation: the same optimum, a fraction of the cost).
+    /// `false` solves the whole QP every time. Default `true`.
+    pub reduced_qp: bool,
     /// Damping of the safe output: `τ = g(q) − d ⊙ q̇` with `d_k = rate · H_kk(neutral)`
     /// [1/s]. Default `10`.
     pub safe_damping_rate: f64,
@@ -86,6 +95,7 @@ impl Default for Settings {
             allow_adjustment: true,
             residual_weight: None,
             torque_limits_in_qp: true,
+            reduced_qp: true,
             safe_damping_rate: 10.0,
         }
     }

@@ -355,7 +355,72 @@ fn every_per_cycle_path_does_not_allocate() {
         let out = ctrl.compute(&hq, &hv).unwrap();
         assert_eq!(out.report.status, Status::Ok);
         assert_eq!(out.report.real_force.method, RealForceMethod::QpAdjusted);
+        assert!(out.report.real_force.reduced);
     });
+    // The same through the whole QP (no reduction).
+    let mut ctrl = humanoid_controller(
+        Settings {
+            reduced_qp: false,
+            ..Settings::default()
+        },
+        slippery,
+        false,
+    );
+    set_q(&mut ctrl);
+    let com = ctrl.task("com").unwrap();
+    ctrl.set_acceleration_target(com, &[0.0, 3.0, 0.0]).unwrap();
+    assert_no_alloc("humanoid, whole QP adjusted", |_| {
+        let out = ctrl.compute(&hq, &hv).unwrap();
+        assert_eq!(out.report.real_force.method, RealForceMethod::QpAdjusted);
+        assert!(!out.report.real_force.reduced);
+    });
+    // Issue 16's task set on states whose feet are off target by up to 5 cm: torque limits
+    // bind, different ones in each state, so the reduced QP's set K of carried limits grows
+    // and shrinks from cycle to cycle.
+    let spec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../specs/humanoid38-stand.toml"
+    );
+    let text = std::fs::read_to_string(spec).unwrap();
+    // The `[initial]` table is for `gid control bench`; the controller file is the rest.
+    let (head, rest) = text.split_once("[initial]").unwrap();
+    let tail = &rest[rest.find("[[").unwrap()..];
+    let mut ctrl = gid_control::spec::ControllerSpec::from_toml_str(&format!("{head}{tail}"), spec)
+        .unwrap()
+        .build_with_own_model()
+        .unwrap();
+    let smodel = ctrl.model().clone();
+    let sq = standing(&smodel);
+    ctrl.set_targets_from_state(&sq).unwrap();
+    let sstates: Vec<(Vec<f64>, Vec<f64>)> = (0..11)
+        .map(|_| {
+            let dq = rng.vector(smodel.nv, -0.05, 0.05);
+            let mut q = vec![0.0; smodel.nq];
+            gid_rbd::integrate(&smodel, &sq, &dq, &mut q);
+            (q, rng.vector(smodel.nv, -0.3, 0.3))
+        })
+        .collect();
+    let mut binding = 0;
+    assert_no_alloc("humanoid spec, reduced QP with torque limits", |i| {
+        let (q, v) = &sstates[i];
+        let out = ctrl.compute(q, v).unwrap();
+        assert_eq!(out.report.status, Status::Ok);
+        if out.report.real_force.reduced {
+            // A limit binds when |τ| is at the URDF's effort (to the QP's 1e-10 tolerance).
+            binding += (6..smodel.nv)
+                .filter(|&k| {
+                    let e = smodel.joints[smodel.dof_body[k]]
+                        .effort
+                        .unwrap_or(f64::INFINITY);
+                    (out.tau[k].abs() - e).abs() <= 1e-9 * e
+                })
+                .count();
+        }
+    });
+    assert!(
+        binding > 10,
+        "only {binding} binding limits: the path is not exercised"
+    );
     // Infeasible: the same without adjustments.
     let mut ctrl = humanoid_controller(
         Settings {

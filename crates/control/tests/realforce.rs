@@ -342,3 +342,147 @@ fn hand_force_objective_adds_jacobian_transpose_wrench() {
     // Jᵀ w added to the torques: the same product, round-off only.
     assert!((after - before - expect).amax() < 1e-12);
 }
+
+/// The adjusting QP reduced to `f_e` (`Settings::reduced_qp`, `Δf_v` eliminated in closed form)
+/// has the optimum of the whole QP: issue 16's humanoid task set (both soles as eq. 10 contacts
+/// held at 5 Hz, CoM and both hands 6D above, posture lowest), on seeded states near the
+/// knees-bent posture where the contacts alone cannot realize the virtual forces, gives the
+/// same torques and contact wrenches as the same controller solving the whole 71-variable QP
+/// every time. Tight torque limits then make the reduced answer break a limit: the whole QP
+/// is solved instead (reported), and its answer keeps the limits.
+#[test]
+fn reduced_adjusting_qp_equals_the_whole_qp() {
+    use gid_control::{Controller, Settings};
+    use gid_rbd::{integrate, Rng};
+    let base_model = humanoid(BaseKind::Free);
+    let build = |model: &gid_rbd::Model, reduced_qp: bool| -> Controller {
+        let mut b = ControllerBuilder::new(model.clone());
+        for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
+            let mut c = Contact::new(name, frame, FOOT);
+            c.min_normal_force = 10.0;
+            b.add_contact(c);
+            b.add_task(
+                Task::new(name, Space::pose(frame))
+                    .level(3)
+                    .objective(Objective::impedance(990.0, 62.9)),
+            );
+        }
+        b.add_task(
+            Task::new("com", Space::CenterOfMass)
+                .level(2)
+                .objective(Objective::impedance(39.5, 12.6)),
+        );
+        for frame in ["left_hand_tool", "right_hand_tool"] {
+            b.add_task(
+                Task::new(frame, Space::pose(frame))
+                    .level(2)
+                    .objective(Objective::impedance(158.0, 25.1)),
+            );
+        }
+        b.add_task(
+            Task::new("posture", Space::Joints(JointSet::Actuated))
+                .objective(Objective::impedance(9.9, 6.3)),
+        );
+        b.settings(Settings {
+            reduced_qp,
+            ..Settings::default()
+        });
+        b.build().unwrap()
+    };
+    let mut q0 = gid_rbd::neutral(&base_model);
+    for (joint, x) in [
+        ("leg_left_3_joint", -0.3),
+        ("leg_left_4_joint", 0.6),
+        ("leg_left_5_joint", -0.3),
+        ("leg_right_3_joint", -0.3),
+        ("leg_right_4_joint", 0.6),
+        ("leg_right_5_joint", -0.3),
+        ("arm_left_4_joint", -1.0),
+        ("arm_right_4_joint", -1.0),
+    ] {
+        let id = base_model.joint_id(joint).unwrap();
+        q0[base_model.joints[id].q_index] = x;
+    }
+    q0[2] = 0.9674;
+    let mut rng = Rng::new(16);
+    let states: Vec<(Vec<f64>, Vec<f64>)> = (0..40)
+        .map(|_| {
+            let dq = rng.vector(base_model.nv, -0.05, 0.05);
+            let mut q = vec![0.0; base_model.nq];
+            integrate(&base_model, &q0, &dq, &mut q);
+            (q, rng.vector(base_model.nv, -0.3, 0.3))
+        })
+        .collect();
+    // Compares the two controllers on every state; returns how many states each path served.
+    let worst = std::cell::Cell::new(0.0f64);
+    let compare = |model: &gid_rbd::Model, tight: Option<(usize, f64)>| -> (usize, usize) {
+        let (mut fast, mut whole) = (build(model, true), build(model, false));
+        let (mut reduced, mut fell_back) = (0, 0);
+        for (q, v) in &states {
+            fast.set_targets_from_state(&q0).unwrap();
+            whole.set_targets_from_state(&q0).unwrap();
+            let a = fast.compute(q, v).unwrap().clone();
+            let b = whole.compute(q, v).unwrap();
+            assert_eq!(a.report.status, b.report.status);
+            assert_eq!(a.report.real_force.method, b.report.real_force.method);
+            assert!(!b.report.real_force.reduced);
+            if a.report.real_force.method != RealForceMethod::QpAdjusted {
+                continue;
+            }
+            if a.report.real_force.reduced {
+                reduced += 1;
+            } else {
+                fell_back += 1;
+            }
+            // The same strictly convex QP solved two ways: the forces agree to the round-off
+            // of solving it with Q₂'s weights spread over 1e-3 … 1e6 (measured 3.6e-12 of the
+            // largest torque, ~300 N m, in both parts; 1e-10 leaves a factor of 30).
+            let scale = b.tau.amax().max(1.0);
+            let dtau = (&a.tau - &b.tau).amax();
+            assert!(dtau <= 1e-10 * scale, "τ differs by {dtau} (scale {scale})");
+            worst.set(worst.get().max(dtau / scale));
+            if let Some((dof, e)) = tight {
+                // The limit binds: |τ| = e to the QP's feasibility tolerance (1e-10 of the row
+                // and its bound, here a few N m: 1e-9 relative leaves round-off room).
+                assert!(
+                    (a.tau[dof].abs() - e).abs() <= 1e-9 * e.max(1.0),
+                    "{} vs {e}",
+                    a.tau[dof]
+                );
+            }
+            for (wa, wb) in a.contact_wrenches.iter().zip(&b.contact_wrenches) {
+                let d = (wa.to_vector() - wb.to_vector()).amax();
+                assert!(d <= 1e-10 * scale, "contact wrench differs by {d}");
+            }
+        }
+        (reduced, fell_back)
+    };
+    let (reduced, fell_back) = compare(&base_model, None);
+    // Not vacuous: the perturbed feet leave most states needing Δf_v, and the URDF's effort
+    // limits never bind at these slow states, so the reduced QP serves every one of them.
+    assert!(
+        reduced >= 20 && fell_back == 0,
+        "{reduced} reduced, {fell_back} whole"
+    );
+    println!("worst torque difference {:.2e} of the largest", worst.get());
+
+    // A left shoulder limited to half the smallest torque it gets: the limit binds in every
+    // adjusted state, so the reduced QP carries that DOF in K (module documentation of
+    // realforce) and still equals the whole QP, which holds the limit.
+    let joint = base_model.joint_id("arm_left_1_joint").unwrap();
+    let dof = base_model.joints[joint].v_index;
+    let mut probe = build(&base_model, true);
+    let mut smallest = f64::INFINITY;
+    for (q, v) in &states {
+        probe.set_targets_from_state(&q0).unwrap();
+        smallest = smallest.min(probe.compute(q, v).unwrap().tau[dof].abs());
+    }
+    let mut tight = base_model.clone();
+    tight.joints[joint].effort = Some(0.5 * smallest);
+    let (reduced, fell_back) = compare(&tight, Some((dof, 0.5 * smallest)));
+    assert!(
+        reduced >= 20 && fell_back == 0,
+        "{reduced} reduced, {fell_back} whole"
+    );
+    println!("worst torque difference {:.2e} of the largest", worst.get());
+}

@@ -40,6 +40,11 @@ use nalgebra::Vector3;
 /// `4e-12`, not `1e-12`: the worst difference, 1.8e-12, is on the humanoid's unloaded foot,
 /// whose wrench is zero to 2e-12 N (so its scale is the floor of 1) while the QP that finds it
 /// works with the other foot's 980 N (`--nocapture` prints the worst difference).
+/// The humanoid's lines were rewritten once, on purpose: its adjusting QP had been solved with
+/// `G + δI` (the solver's regularization for a semidefinite `G` fired at `δ = 1e-3`, the
+/// weights' spread `1e-3 … 1e6` being at its `1e-9` threshold), which doubled the contact
+/// weight; with the regularization kept below the weights' spread (`Settings::qp`) the answers
+/// moved by 1.9e-9 relative, the same whether the whole QP or the reduced one solves it.
 const REL_TOL: f64 = 4e-12;
 
 const FIXTURE: &str = concat!(

@@ -363,6 +363,7 @@ impl Controller {
                     method: RealForceMethod::Direct,
                     qp_status: None,
                     qp_iterations: 0,
+                    reduced: false,
                     adjustment_norm: 0.0,
                     residual_norm: 0.0,
                 },
