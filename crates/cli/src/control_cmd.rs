@@ -244,7 +244,7 @@ fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result
     let mut lcp_cycles = vec![0usize; nlev];
     let (mut ok, mut degraded, mut safe) = (0usize, 0usize, 0usize);
     // The real-force QP: active-set changes, and cycles that needed Δf_v (the second QP).
-    let (mut qp_iterations, mut adjusted) = (0usize, 0usize);
+    let (mut qp_iterations, mut adjusted, mut reduced) = (0usize, 0usize, 0usize);
     let start = Instant::now();
     'outer: loop {
         for (q, v) in &states {
@@ -266,6 +266,7 @@ fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result
             }
             qp_iterations += out.report.real_force.qp_iterations;
             adjusted += usize::from(out.report.real_force.method == RealForceMethod::QpAdjusted);
+            reduced += usize::from(out.report.real_force.reduced);
             match out.report.status {
                 Status::Ok => ok += 1,
                 Status::Degraded => degraded += 1,
@@ -297,6 +298,8 @@ fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result
     }
     stages["real_force"]["qp_iterations_mean"] = json!(qp_iterations as f64 / n as f64);
     stages["real_force"]["adjusted_fraction"] = json!(adjusted as f64 / n as f64);
+    // Of those, the cycles whose adjusting QP was solved reduced (`Settings::reduced_qp`).
+    stages["real_force"]["reduced_fraction"] = json!(reduced as f64 / n as f64);
     let mut rows = Map::new();
     for (l, r) in rep.levels.iter().enumerate() {
         let key = format!("level_{}", r.level);
@@ -358,5 +361,13 @@ fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result
         "  contacts: {} force variables, {} inequality rows; status: {ok} ok, {degraded} degraded, {safe} safe",
         rows["contact_forces"], rows["contact_inequalities"]
     );
+    if forces > 0 {
+        println!(
+            "  real-force QP: {:.0} % of cycles adjusted ({:.0} % reduced), {:.1} active-set changes per cycle",
+            100.0 * adjusted as f64 / n as f64,
+            100.0 * reduced as f64 / n as f64,
+            qp_iterations as f64 / n as f64
+        );
+    }
     Ok(())
 }

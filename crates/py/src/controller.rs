@@ -176,6 +176,7 @@ fn report_dict<'py>(py: Python<'py>, out: &Output) -> PyResult<Bound<'py, PyDict
     )?;
     x.set_item("qp_status", rf.qp_status.map(|s| format!("{s:?}")))?;
     x.set_item("qp_iterations", rf.qp_iterations)?;
+    x.set_item("reduced", rf.reduced)?;
     x.set_item("adjustment_norm", rf.adjustment_norm)?;
     x.set_item("residual_norm", rf.residual_norm)?;
     d.set_item("real_force", x)?;
