@@ -47,6 +47,25 @@ use crate::settings::Settings;
 use crate::state::{ContactState, LevelState};
 use crate::ConfigError;
 
+/// Calls `put(var, x)` with row `dof` of ξ's map to generalized forces, `[J_e; J_v][:, dof]`,
+/// level by level (each level's Jacobian column is contiguous).
+fn map_row(
+    je: &DMatrix<f64>,
+    level_col: &[usize],
+    levels: &[LevelState],
+    dof: usize,
+    mut put: impl FnMut(usize, f64),
+) {
+    for var in 0..je.nrows() {
+        put(var, je[(var, dof)]);
+    }
+    for (lvl, &c) in levels.iter().zip(level_col) {
+        for (r, &x) in lvl.jac.column(dof).iter().enumerate() {
+            put(c + r, x);
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct RealForce {
     ne: usize,
@@ -57,6 +76,8 @@ pub(crate) struct RealForce {
     contact_rot: Vec<Matrix3<f64>>,
     je: DMatrix<f64>,
     limited: Vec<(usize, f64)>,
+    /// Euclidean norm of each limited DOF's torque row (both sides), this cycle.
+    lim_norm: Vec<f64>,
     level_col: Vec<usize>,
     weights: Vec<f64>,
     contact_rows: usize,
@@ -85,6 +106,8 @@ struct Reduced {
     ceq: DMatrix<f64>,
     cin: DMatrix<f64>,
     din: DVector<f64>,
+    /// `[J_e; J_v]ᵀ ξ` (nv), what the answer takes off the virtual generalized force.
+    adj: DVector<f64>,
     qp: DenseQp,
 }
 
@@ -156,6 +179,7 @@ impl RealForce {
             qp_settings.regularization = qp_settings.regularization.min(0.5 * wmin / wmax);
         }
         let qp = DenseQp::with_settings(n, nu, m_in, qp_settings)?;
+        let g_diag = weights.clone();
         let nt = nu + limited.len();
         let red = Reduced {
             k: Vec::with_capacity(limited.len()),
@@ -166,6 +190,7 @@ impl RealForce {
             ceq: DMatrix::zeros(nu, ne + nt),
             cin: DMatrix::zeros(m_in, ne + nt),
             din: DVector::zeros(m_in),
+            adj: DVector::zeros(nv),
             qp: DenseQp::with_settings(ne + nt, nu, m_in, settings.qp)?,
         };
         Ok(RealForce {
@@ -176,11 +201,12 @@ impl RealForce {
             contact_rot: vec![Matrix3::identity(); contacts.len()],
             je: DMatrix::zeros(ne, nv),
             unact,
+            lim_norm: vec![0.0; limited.len()],
             limited,
             level_col,
             weights,
             contact_rows,
-            g: DMatrix::zeros(n, n),
+            g: DMatrix::from_diagonal(&DVector::from_column_slice(&g_diag)),
             a: DVector::zeros(n),
             ceq: DMatrix::zeros(nu, n),
             deq: DVector::zeros(nu),
@@ -236,41 +262,35 @@ impl RealForce {
         let nv = model.nv;
         let (ne, nd) = (self.ne, self.nd);
         let n = ne + nd;
-        // Column k of ξ's map to generalized forces: J_e and the levels' J_v.
-        let col_entry = |this: &Self, var: usize, dof: usize| -> f64 {
-            if var < ne {
-                this.je[(var, dof)]
-            } else {
-                let l = this.level_col.iter().rposition(|&c| c <= var).unwrap_or(0);
-                levels[l].jac[(var - this.level_col[l], dof)]
-            }
-        };
-        for (r, &u) in self.unact.iter().enumerate() {
-            for var in 0..n {
-                let x = col_entry(self, var, u);
-                self.ceq[(r, var)] = x;
-            }
+        for r in 0..self.unact.len() {
+            let u = self.unact[r];
+            let ceq = &mut self.ceq;
+            map_row(&self.je, &self.level_col, levels, u, |var, x| {
+                ceq[(r, var)] = x
+            });
             self.deq[r] = tau_v[u];
         }
         let mut row = self.contact_rows;
         for idx in 0..self.limited.len() {
             let (k, e) = self.limited[idx];
-            for var in 0..n {
-                let x = col_entry(self, var, k);
-                self.cin[(row, var)] = x;
-                self.cin[(row + 1, var)] = -x;
-            }
+            let (cin, mut sq) = (&mut self.cin, 0.0);
+            map_row(&self.je, &self.level_col, levels, k, |var, x| {
+                cin[(row, var)] = x;
+                cin[(row + 1, var)] = -x;
+                sq += x * x;
+            });
+            self.lim_norm[idx] = sq.sqrt();
             self.din[row] = tau_v[k] - e;
             self.din[row + 1] = -e - tau_v[k];
             row += 2;
         }
-        self.g.fill(0.0);
-        self.a.fill(0.0);
-        for i in 0..n {
-            self.g[(i, i)] = self.weights[i];
-        }
         if let Some(w1) = settings.residual_weight {
-            // ½ w₁ ‖C ξ − d‖²: G += w₁ CᵀC, a = −w₁ Cᵀ d.
+            // ½ w₁ ‖C ξ − d‖²: G = Q₂ + w₁ CᵀC, a = −w₁ Cᵀ d (with the hard equality G = Q₂
+            // and a = 0, as built).
+            self.g.fill(0.0);
+            for i in 0..n {
+                self.g[(i, i)] = self.weights[i];
+            }
             self.g.gemm_tr(w1, &self.ceq, &self.ceq, 1.0);
             self.a.gemv_tr(-w1, &self.ceq, &self.deq, 0.0);
         }
@@ -285,7 +305,7 @@ impl RealForce {
                 break;
             }
             if stage == 1 && hard && settings.reduced_qp && ne > 0 && !self.unact.is_empty() {
-                if let Some(it) = self.solve_reduced(settings) {
+                if let Some(it) = self.solve_reduced(settings, levels) {
                     iterations += it;
                     status = QpStatus::Solved;
                     method = RealForceMethod::QpAdjusted;
@@ -381,37 +401,57 @@ impl RealForce {
     /// `weights` as [`solve`](Self::solve) filled them. On success writes `ξ = [f_e; Δf_v]` into
     /// `xi`, keeps the binding limits as the next cycle's `K`, and returns the active-set
     /// changes; `None` when the whole QP must be solved instead.
-    fn solve_reduced(&mut self, settings: &Settings) -> Option<usize> {
+    fn solve_reduced(&mut self, settings: &Settings, levels: &[LevelState]) -> Option<usize> {
         let (ne, nd, nu) = (self.ne, self.nd, self.unact.len());
         let nlim = self.limited.len();
         let cr = self.contact_rows;
         let tol = settings.qp.tolerance;
-        // The torque row of limited DOF i: `cin[cr + 2i]` (upper limit), `cin[cr + 2i + 1]`.
+        let red = &mut self.red;
+        // What does not change between rounds: G's f_e block, the equality's f_e part, the
+        // contact rows (on f_e only; zero on y).
+        red.g.fill(0.0);
+        for i in 0..ne {
+            red.g[(i, i)] = self.weights[i];
+        }
+        for r in 0..nu {
+            for c in 0..ne {
+                red.ceq[(r, c)] = self.ceq[(r, c)];
+            }
+        }
+        for r in 0..cr {
+            for c in 0..ne {
+                red.cin[(r, c)] = self.cin[(r, c)];
+            }
+            red.cin
+                .view_mut((r, ne), (1, red.cin.ncols() - ne))
+                .fill(0.0);
+            red.din[r] = self.din[r];
+        }
+        // Columns of M (and G's y block) already computed this cycle: K only grows within it.
+        let mut done = 0;
         let mut iterations = 0;
         for _round in 0..=nlim {
-            let nk = self.red.k.len();
+            let nk = red.k.len();
             let nt = nu + nk;
             let n = ne + nt;
-            let red = &mut self.red;
-            // M's columns: the equality's Δ part, then the K rows' Δ part.
-            for t in 0..nt {
-                for v in 0..nd {
-                    let x = if t < nu {
-                        self.ceq[(t, ne + v)]
-                    } else {
-                        self.cin[(cr + 2 * red.k[t - nu], ne + v)]
-                    };
-                    red.m[(v, t)] = x;
-                    red.wm[(v, t)] = x / self.weights[ne + v];
+            // M's new columns m_t = J_v[:, dof_t], and W_d⁻¹ m_t.
+            for t in done..nt {
+                let dof = if t < nu {
+                    self.unact[t]
+                } else {
+                    self.limited[red.k[t - nu]].0
+                };
+                for (lvl, &c) in levels.iter().zip(&self.level_col) {
+                    for (r, &x) in lvl.jac.column(dof).iter().enumerate() {
+                        let v = c - ne + r;
+                        red.m[(v, t)] = x;
+                        red.wm[(v, t)] = x / self.weights[c + r];
+                    }
                 }
             }
-            // G = diag(W_e, Mᵀ W_d⁻¹ M) (symmetric by construction: each entry computed once).
-            red.g.view_mut((0, 0), (n, n)).fill(0.0);
-            for i in 0..ne {
-                red.g[(i, i)] = self.weights[i];
-            }
-            for s_ in 0..nt {
-                for t in s_..nt {
+            // G's y block Mᵀ W_d⁻¹ M, each entry computed once (so exactly symmetric).
+            for t in done..nt {
+                for s_ in 0..=t {
                     let x = red.m.column(s_).dot(&red.wm.column(t));
                     red.g[(ne + s_, ne + t)] = x;
                     red.g[(ne + t, ne + s_)] = x;
@@ -419,24 +459,13 @@ impl RealForce {
             }
             // Equality: A_e f_e + (Mᵀ W_d⁻¹ M)[U, :] y = d.
             for r in 0..nu {
-                for c in 0..ne {
-                    red.ceq[(r, c)] = self.ceq[(r, c)];
-                }
-                for t in 0..nt {
+                for t in done..nt {
                     red.ceq[(r, ne + t)] = red.g[(ne + r, ne + t)];
                 }
             }
-            // Contact rows (on f_e only), then both limits of each DOF in K.
+            done = nt;
+            // Both limits of each DOF in K: ±([J_e; J_v][:, k]ᵀ ξ) against the bound.
             let rows = cr + 2 * nk;
-            for r in 0..cr {
-                for c in 0..ne {
-                    red.cin[(r, c)] = self.cin[(r, c)];
-                }
-                for t in 0..nt {
-                    red.cin[(r, ne + t)] = 0.0;
-                }
-                red.din[r] = self.din[r];
-            }
             for (j, &i) in red.k.iter().enumerate() {
                 for side in 0..2 {
                     let (src, dst) = (cr + 2 * i + side, cr + 2 * j + side);
@@ -450,7 +479,6 @@ impl RealForce {
                     red.din[dst] = self.din[src];
                 }
             }
-            red.a.rows_mut(0, n).fill(0.0);
             let mut problem = QpProblem::new(red.g.view((0, 0), (n, n)), red.a.rows(0, n))
                 .with_equalities(red.ceq.view((0, 0), (nu, n)), self.deq.rows(0, nu));
             if rows > 0 {
@@ -463,12 +491,17 @@ impl RealForce {
                 _ => return None,
             };
             iterations += sol.iterations;
-            // ξ = [f_e; W_d⁻¹ M y].
+            // ξ = [f_e; W_d⁻¹ M y], and the generalized force it takes off, [J_e; J_v]ᵀ ξ.
             self.xi.rows_mut(0, ne).copy_from(&sol.x.rows(0, ne));
             let y = sol.x.rows(ne, nt);
             self.xi
                 .rows_mut(ne, nd)
                 .gemv(1.0, &red.wm.columns(0, nt), &y, 0.0);
+            red.adj.gemv_tr(1.0, &self.je, &self.xi.rows(0, ne), 0.0);
+            for (lvl, &c) in levels.iter().zip(&self.level_col) {
+                red.adj
+                    .gemv_tr(1.0, &lvl.jac, &self.xi.rows(c, lvl.jac.nrows()), 1.0);
+            }
             // Every limit outside K, with the solver's own feasibility test
             // (QpSettings::tolerance); a broken one joins K.
             let mut added = false;
@@ -476,16 +509,10 @@ impl RealForce {
                 if red.k[..nk].contains(&i) {
                     continue;
                 }
-                for side in 0..2 {
-                    let row = cr + 2 * i + side;
-                    let (mut dot, mut sq) = (0.0, 0.0);
-                    for var in 0..ne + nd {
-                        let c = self.cin[(row, var)];
-                        dot += c * self.xi[var];
-                        sq += c * c;
-                    }
-                    let slack = dot - self.din[row];
-                    if slack < -tol * (sq.sqrt() + self.din[row].abs()) {
+                let (k, row) = (self.limited[i].0, cr + 2 * i);
+                let slack = [red.adj[k] - self.din[row], -red.adj[k] - self.din[row + 1]];
+                for (side, sl) in slack.into_iter().enumerate() {
+                    if sl < -tol * (self.lim_norm[i] + self.din[row + side].abs()) {
                         red.k.push(i);
                         added = true;
                         break;
@@ -507,7 +534,6 @@ impl RealForce {
                 red.k.truncate(keep);
                 return Some(iterations);
             }
-            // Keep every row of this round and the new ones: K only grows within a cycle.
         }
         None
     }
