@@ -263,13 +263,15 @@ mod tests {
         let fz = 10.0;
         // [Mx, My, Mz, Fx, Fy, Fz] with |Mx| = dy Fz, |My| = dx Fz, |Mz| = μr Fz, |Fx| = |Fy| = μ Fz.
         let edge = [0.5, -1.0, 0.2, -5.0, 5.0, fz];
+        // Every violation below is a product of decimal data and a difference on values ≤ 11:
+        // a rounding or two, at most ~1e-15 (measured ≤ 8e-17).
         assert!(contact_violation(&S, 0.0, None, &edge) < 1e-15);
         for k in 0..5 {
             let mut w = edge;
             w[k] *= 1.1;
             let v = contact_violation(&S, 0.0, None, &w);
             assert!(
-                (v - 0.1 * edge[k].abs()).abs() < 1e-12,
+                (v - 0.1 * edge[k].abs()).abs() < 1e-15,
                 "component {k}: {v}"
             );
         }
@@ -286,6 +288,6 @@ mod tests {
         let p = ContactModel::Point { mu: 0.3 };
         assert_eq!(constraint_rows(&p, false), 5);
         assert!(contact_violation(&p, 0.0, None, &[3.0, -3.0, 10.0]) < 1e-15);
-        assert!((contact_violation(&p, 0.0, None, &[3.5, 0.0, 10.0]) - 0.5).abs() < 1e-12);
+        assert!((contact_violation(&p, 0.0, None, &[3.5, 0.0, 10.0]) - 0.5).abs() < 1e-15);
     }
 }

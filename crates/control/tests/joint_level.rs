@@ -115,9 +115,9 @@ fn subset_level_agrees_with_the_general_path() {
         assert!((&a - &b).amax() <= 1e-9 * scale, "{a} vs {b}");
         assert_eq!(fast.output().report.levels[0].iterations, 0);
         assert!(general.output().report.levels[0].iterations > 0);
-        // The fast path reports its residual from the same round-off: 1e-6 of the scale is loose
-        // but still fails a wrong force (O(scale)).
-        assert!(fast.output().report.levels[0].max_residual < 1e-6 * scale);
+        // The fast path reports its residual from the same round-off (measured ≤ 2.2e-17 of the
+        // scale); 1e-12 of it, far below a wrong force (O(scale)).
+        assert!(fast.output().report.levels[0].max_residual < 1e-12 * scale);
     }
 }
 
@@ -170,7 +170,9 @@ fn armature_proved_level_agrees_with_the_general_path() {
         assert_eq!(fast.output().report.levels[0].iterations, 0);
         assert_eq!(fast.output().report.levels[0].dependent_rows, 0);
         assert!(general.output().report.levels[0].iterations > 0);
-        assert!(fast.output().report.levels[0].max_residual < 1e-9 * scale);
+        // The fast path's residual is its Cholesky solve's round-off on forces of this scale
+        // (measured ≤ 1.1e-15 relative); 1e-12 of the scale.
+        assert!(fast.output().report.levels[0].max_residual < 1e-12 * scale);
     }
     println!("armature-proved joint level vs general path: worst relative difference {worst:e}");
     // Two exact ways to the same forces, differing by the round-off of their factorizations;

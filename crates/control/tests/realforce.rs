@@ -213,6 +213,66 @@ fn humanoid_adjusts_virtual_forces_when_contacts_cannot_realize_them() {
     );
 }
 
+/// Eq. 10's support polygon, computed here from each foot's wrench rather than through the rows
+/// the QP is built from: the centre of pressure `p = (−M_y, M_x) / F_z` (sole frame) lies in the
+/// sole's rectangle `±d_x × ±d_y`. A sideways CoM acceleration asks for more roll moment than
+/// the feet's minimum-norm wrenches keep inside their soles (the QP needs inequality steps,
+/// `safe_output.rs`), so the polygon binds: a centre of pressure on an edge, where a wrong or
+/// swapped half-length would show as a centre of pressure off the sole.
+#[test]
+fn humanoid_feet_centres_of_pressure_stay_on_the_soles() {
+    let model = humanoid(BaseKind::Free);
+    let mut b = ControllerBuilder::new(model.clone());
+    for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
+        b.add_task(
+            Task::new(name, Space::pose(frame))
+                .level(2)
+                .objective(Objective::impedance(100.0, 20.0)),
+        );
+        b.add_contact(Contact::new(name, frame, FOOT));
+    }
+    let com = b.add_task(
+        Task::new("com", Space::CenterOfMass)
+            .level(1)
+            .objective(Objective::impedance(20.0, 9.0)),
+    );
+    b.add_task(
+        Task::new("posture", Space::Joints(JointSet::Actuated))
+            .objective(Objective::impedance(10.0, 6.0)),
+    );
+    let mut ctrl = b.build().unwrap();
+    let mut q = gid_rbd::neutral(&model);
+    q[2] = 1.0;
+    ctrl.set_targets_from_state(&q).unwrap();
+    ctrl.set_acceleration_target(com, &[0.0, 1.5, 0.0]).unwrap();
+    let v = vec![0.0; model.nv];
+    let out = ctrl.compute(&q, &v).unwrap();
+    assert_eq!(out.report.status, Status::Ok, "{:?}", out.report);
+    let ContactModel::Surface { dx, dy, .. } = FOOT else {
+        unreachable!()
+    };
+    let mut edge = 0.0f64;
+    for (c, w) in out.contact_wrenches.iter().enumerate() {
+        let fz = w.lin.z;
+        let cop = [-w.ang.y / fz, w.ang.x / fz];
+        // Pressed (the sideways push unloads one foot to ~90 N of the 890 N weight).
+        assert!(fz > 10.0, "foot {c} carries weight: {fz} N");
+        // The QP holds |M| ≤ d F_z to 1e-9 N m, as above: 1e-9 / F_z of centre of pressure,
+        // 1.2e-11 m on the lighter foot's 86 N (measured 2e-17 m); 2e-11 m.
+        assert!(
+            cop[0].abs() <= dx + 2e-11 && cop[1].abs() <= dy + 2e-11,
+            "foot {c}: centre of pressure {cop:?} off the {dx} × {dy} sole"
+        );
+        edge = edge.max(cop[0].abs() / dx).max(cop[1].abs() / dy);
+    }
+    // On an edge (measured: both feet at |p_y| = d_y, the lighter one in a corner), to the
+    // same 2e-11 m over the sole's 0.065 m.
+    assert!(
+        edge > 1.0 - 1e-9,
+        "no centre of pressure on an edge: {edge}"
+    );
+}
+
 fn palm(side: f64) -> Se3 {
     // Contact frame on the ±y face of the box, z into the object (∓y), x forward.
     let z = Vector3::new(0.0, -side, 0.0);
@@ -286,11 +346,15 @@ fn grasp_wrenches_satisfy_eq10_and_sum_to_the_required_wrench() {
         );
         // As above, moments about the object's centre.
         assert!(total.ang.norm() < 1e-9, "{label}: Σ M = {}", total.ang);
-        // Each palm squeezes at least enough for friction to carry half the weight.
-        for c in 0..2 {
-            let w = &out.contact_wrenches[c];
-            assert!(w.lin.z * 0.5 >= (w.lin.x.powi(2)).sqrt() - 1e-9);
-        }
+        // The palms press horizontally, so only friction lifts the box: the two squeezes'
+        // friction bounds together carry its weight, μ (N_l + N_r) ≥ m g (hand statics, not
+        // through the rows above), to the QP's 1e-9 N as above.
+        let squeeze = out.contact_wrenches[0].lin.z + out.contact_wrenches[1].lin.z;
+        assert!(
+            0.5 * squeeze >= m * 9.81 - 1e-9,
+            "{label}: μ Σ N = {} < m g",
+            0.5 * squeeze
+        );
         let h = g.hand_force_objective(0).unwrap();
         assert_eq!(h, out.contact_wrenches_world[0]);
     }

@@ -328,6 +328,9 @@ mod tests {
             let hinv = h.clone().cholesky().unwrap().inverse();
             for k in 6..model.nv {
                 let (d, a) = (hinv[(k, k)], model.armature[k]);
+                // Exact bounds; 1e-12 relative allows the round-off of the Cholesky inverse
+                // (ε cond(H)). The closest approaches measured are 8e-6 above the lower bound
+                // and 6e-4 below the upper, so the allowance decides nothing.
                 assert!(
                     d >= (1.0 - 1e-12) / h[(k, k)],
                     "dof {k}: {d} < 1 / {}",
@@ -347,6 +350,8 @@ mod tests {
         let mut a = vec![4.0, 2.0, 0.0, 2.0, 5.0, 1.0, 0.0, 1.0, 3.0];
         let mut t = vec![0.0, -5.0, 7.0];
         assert!(cholesky_solve(&mut a, 3, &mut t));
+        // Small integers through a 3×3 Cholesky (two square roots) and two triangular solves:
+        // a few roundings on O(1) values.
         for (x, e) in t.iter().zip([1.0, -2.0, 3.0]) {
             assert!((x - e).abs() < 1e-14, "{t:?}");
         }
