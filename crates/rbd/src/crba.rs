@@ -404,6 +404,8 @@ mod tests {
                                 assert_eq!(hd[(rd, cd)], 0.0, "H[{rd}, {cd}]");
                             }
                             let (x, y) = (hd[(rd, cd)], hb[(rb, cb)]);
+                            // The same composite inertias summed in another order: round-off
+                            // on entries up to 15 kg m² (measured 3.6e-15); 1e-12.
                             assert!((x - y).abs() < 1e-12, "H[{rd}, {cd}] {x} vs {y}");
                             checked += 1;
                         }

@@ -288,6 +288,8 @@ mod tests {
             let r = crate::spatial::Se3::from_xyz_rpy([0.0; 3], rpy).rot;
             let q = quaternion_from_rotation(&r);
             let uq = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
+            // A quaternion and back, entries ≤ 1, near π too: a few roundings (measured
+            // 3.9e-16); 1e-12.
             assert!(
                 (uq.to_rotation_matrix().matrix() - r).norm() < 1e-12,
                 "{rpy:?}"
@@ -308,8 +310,9 @@ mod tests {
         j.integrate(&q0n, &v, &mut q1);
         let mut d = [0.0; 6];
         j.difference(&q0n, &q1, &mut d);
+        // exp then log of SE(3) on O(1) numbers: round-off (measured 2.2e-16); 1e-13.
         for k in 0..6 {
-            assert!((d[k] - v[k]).abs() < 1e-10, "{d:?} vs {v:?}");
+            assert!((d[k] - v[k]).abs() < 1e-13, "{d:?} vs {v:?}");
         }
     }
 
@@ -322,8 +325,10 @@ mod tests {
         j.integrate(&q0, &v, &mut q1);
         let mut d = [0.0; 2];
         j.difference(&q0, &q1, &mut d);
+        // The arc's closed form and its inverse on O(1) numbers: round-off (measured 2.2e-16);
+        // 1e-13.
         assert!(
-            (d[0] - v[0]).abs() < 1e-10 && (d[1] - v[1]).abs() < 1e-10,
+            (d[0] - v[0]).abs() < 1e-13 && (d[1] - v[1]).abs() < 1e-13,
             "{d:?}"
         );
         // Many small straight steps converge to the same arc.
@@ -337,8 +342,10 @@ mod tests {
             next[2] = th + v[0] / n as f64;
             q = next;
         }
+        // Euler's steps lag the heading by half a step: first order, ~|v_x| |ω| / (2n) = 1e-5
+        // (measured 7.4e-6); 2e-5.
         for k in 0..3 {
-            assert!((q[k] - q1[k]).abs() < 1e-4, "{q:?} vs {q1:?}");
+            assert!((q[k] - q1[k]).abs() < 2e-5, "{q:?} vs {q1:?}");
         }
     }
 }

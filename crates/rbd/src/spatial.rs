@@ -547,6 +547,8 @@ mod tests {
         let f = Force::new(Vector3::new(-0.4, 0.6, 0.2), Vector3::new(3.0, 1.0, -1.0));
         let p1 = m.dot(&f);
         let p2 = x.act_motion(&m).dot(&x.act_force(&f));
+        // Every check here: a rotation and a cross product of O(1) numbers, a few roundings of
+        // ~1e-16 each; 1e-12 leaves margin and is far below any wrong sign or term (O(0.1)).
         assert!((p1 - p2).abs() < 1e-12);
         let back = x.inv_act_motion(&x.act_motion(&m));
         assert!((back.to_vector() - m.to_vector()).norm() < 1e-12);
@@ -567,6 +569,8 @@ mod tests {
         // I_A = X_B^A* I_B X_A^B = X^{-T} I X^{-1}.
         let expect = xinv.transpose() * inertia.to_matrix() * xinv;
         let got = inertia.transformed(&x).to_matrix();
+        // Two 6×6 products against the closed form, entries O(1) (mass 2.5 kg, lever 0.6 m):
+        // round-off of a few 1e-16 per entry; 1e-12 leaves margin, as above.
         assert!((expect - got).norm() < 1e-12);
         let got6 = x.act_matrix6(&inertia.to_matrix());
         assert!((expect - got6).norm() < 1e-12);
@@ -592,6 +596,8 @@ mod tests {
         let xinv = x.inverse().to_motion_matrix();
         let expect = xinv.transpose() * m * xinv;
         let got = x.act_matrix6(&m);
+        // Two 6×6 products in another order: round-off ~1e-16 relative per entry, summed over
+        // 36 entries and 6-term sums; 1e-13 relative leaves margin.
         assert!(
             (expect - got).norm() < 1e-13 * expect.norm(),
             "{got} vs {expect}"
@@ -607,6 +613,8 @@ mod tests {
             Matrix3::identity() * 0.02,
         );
         let s = a.add(&b);
+        // The combined centre of mass and the parallel-axis terms of decimal data O(1): a few
+        // roundings per entry; 1e-12 leaves margin.
         assert!((s.to_matrix() - a.to_matrix() - b.to_matrix()).norm() < 1e-12);
     }
 
@@ -619,8 +627,10 @@ mod tests {
         ] {
             let m = exp6(&tw);
             let back = log6(&m);
+            // exp and log of SE(3), near π (3 rad) and near zero (1e-9 rad) too: round-off
+            // amplified near π (measured 1.1e-14); 1e-12.
             assert!(
-                (back.to_vector() - tw.to_vector()).norm() < 1e-9,
+                (back.to_vector() - tw.to_vector()).norm() < 1e-12,
                 "{back:?} vs {tw:?}"
             );
         }
@@ -631,6 +641,7 @@ mod tests {
         let axis = Vector3::new(0.2, -0.5, 0.8).normalize();
         let r = axis_angle(&axis, 0.7);
         let n = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), 0.7);
+        // Rodrigues' formula in two implementations, entries ≤ 1: a few roundings (~1e-16).
         assert!((r - n.matrix()).norm() < 1e-14);
     }
 }

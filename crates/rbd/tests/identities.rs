@@ -61,7 +61,9 @@ fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {
             // bounds it.
             assert!((col - h.column(k)).abs().max() < 1e-11, "column {k}");
         }
-        // b = nonlinear effects, g = gravity.
+        // b = nonlinear effects, g = gravity. The same recursion at zero acceleration through
+        // another entry point: round-off on torques O(10) (measured 0: the same operations);
+        // 1e-12.
         let nle = nonlinear_effects(&model, &mut data, &q, &v).clone();
         assert!((nle - &b).abs().max() < 1e-12);
         let g = gravity(&model, &mut data, &q).clone();
@@ -259,7 +261,9 @@ fn free_floating_tree_conserves_momentum_without_gravity() {
     }
     let h1 = centroidal_momentum(&model, &mut data, &q, &v);
     // The free joint's velocity lives in the moving body frame, so this RK4 through integrate
-    // is not exact; the momentum drift is the integration error, far below the momentum.
+    // is not exact; the momentum drift is its integration error over 1000 steps of 1 ms
+    // (measured 2.6e-7 of |h| = 29); 1e-6 of the momentum, where a wrong term in the dynamics
+    // drifts it by O(1).
     let drift = (h1.to_vector() - h0.to_vector()).norm();
     assert!(
         drift < 1e-6 * (1.0 + h0.to_vector().norm()),

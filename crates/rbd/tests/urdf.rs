@@ -326,6 +326,8 @@ fn inertia_repair_makes_the_nearest_consistent_inertia_and_says_so() {
     // The model holds the repaired inertia: principal moments `after` about the same axes.
     let base = um.model.inertias[0];
     let (moments, axes) = principal_moments(&base.rot);
+    // The eigen solver's round-off on moments O(0.01) kg m², the tensor rebuilt from them and
+    // decomposed again (measured 0); 1e-12.
     for (x, y) in moments.iter().zip(r.after) {
         assert!((x - y).abs() < 1e-12, "{moments:?} vs {:?}", r.after);
     }
