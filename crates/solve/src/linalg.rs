@@ -321,6 +321,8 @@ mod tests {
         // M = [[4, 2], [2, 3]], b = M * [1, -2] = [0, -4].
         let mut m = [4.0, 2.0, 2.0, 3.0];
         cholesky_in_place(&mut m, 2, 2, 0.0).expect("positive definite");
+        // L = [[2, 0], [1, √2]]: exact in binary but for √2, which is one correctly rounded
+        // square root; x = [1, −2] through two triangular solves, a few roundings on O(1).
         assert!((m[0] - 2.0).abs() < 1e-15);
         assert!((m[1] - 1.0).abs() < 1e-15);
         assert!((m[3] - 2.0f64.sqrt()).abs() < 1e-15);
@@ -348,6 +350,8 @@ mod tests {
             for i in 0..n {
                 for j in 0..=i {
                     let s: f64 = (0..=j).map(|k| l[i + k * n] * l[j + k * n]).sum();
+                    // Cholesky is backward stable: L Lᵀ = M + E with |E| ≲ n ε |L|² (n ≤ 7,
+                    // entries of M ≤ 3): ~5e-15; 1e-13 leaves margin.
                     assert!((s - m[i + j * n]).abs() < 1e-13, "n {n} entry ({i}, {j})");
                 }
             }
@@ -369,7 +373,9 @@ mod tests {
             let a: Vec<f64> = (0..n).map(|i| i as f64 + 0.5).collect();
             let b: Vec<f64> = (0..n).map(|i| 2.0 - i as f64).collect();
             let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-            assert!((dot(&a, &b) - plain).abs() < 1e-12, "n = {n}");
+            // Halves times small integers: every product and partial sum is exact in binary,
+            // so the interleaved sums equal the plain one in any order.
+            assert_eq!(dot(&a, &b), plain, "n = {n}");
         }
     }
 
@@ -377,6 +383,8 @@ mod tests {
     fn givens_zeroes_the_second_entry() {
         let (g, r) = Givens::new(3.0, -4.0);
         let (x, y) = g.apply(3.0, -4.0);
+        // The 3-4-5 triangle: r = 5 and c = 0.6, s = −0.8 to a rounding each, so x and y are
+        // within a few roundings on O(1).
         assert!((r - 5.0).abs() < 1e-15 && (x - 5.0).abs() < 1e-15 && y.abs() < 1e-15);
     }
 }
