@@ -63,6 +63,9 @@ mod tests {
         while x <= 5.0 {
             let want = x.exp();
             let got = exp(x);
+            // The reduction is exact and the series' truncation below 1e-17; what is left is
+            // the rounding of its 16 terms' sum and of std's own result, a few ulps (ε = 2.2e-16;
+            // measured 6.0e-16 relative); 1.6e-15, about seven.
             assert!(
                 ((got - want) / want).abs() < 4e-16 * 4.0,
                 "exp({x}) = {got}, std says {want}"
