@@ -5,6 +5,7 @@
 mod common;
 
 use gid_loop::PoseIntegral;
+use nalgebra::Vector3;
 
 fn controller() -> (gid_control::Controller, Vec<f64>) {
     common::panda_controller(&common::panda_robot())
@@ -49,6 +50,39 @@ fn the_shift_integrates_the_error_then_stops_at_its_limit() {
     for i in 0..3 {
         assert!(s[3 + i].abs() <= limit[1]);
     }
+    // The controller's target is the task's own target moved by the shift: its cycle is, to
+    // the last bit, that of a controller given that target directly (the shift's rotation is
+    // zero, so the rotation is the target's exactly), and not that of the unshifted one.
+    let v = vec![0.0; q.len()];
+    let (mut direct, _) = controller();
+    let mut moved = target;
+    moved.trans += Vector3::new(s[3], s[4], s[5]);
+    direct.set_pose_target(id, &moved).unwrap();
+    let tau = ctrl.compute(&q, &v).unwrap().tau.clone();
+    assert_eq!(tau, direct.compute(&q, &v).unwrap().tau);
+    let (mut unshifted, _) = controller();
+    assert_ne!(tau, unshifted.compute(&q, &v).unwrap().tau);
+    // Anti-windup: the clamp holds the integral itself, not only its output. With the error
+    // reversed, the clamped row leaves its limit at the first step, by rate · e' · dt from it
+    // (an integral wound up over the 20 s to 2 |e| · 20 s, far past the limit, would stay
+    // there for as long again).
+    let mut back = q0.clone();
+    back[0] -= 0.02;
+    let e_back = target.trans - ctrl.task_pose(id, &back).unwrap().trans;
+    assert!(
+        e_back[big].signum() != e[big].signum(),
+        "the error must reverse"
+    );
+    integral.update(&mut ctrl, &back, dt);
+    let s_back = integral.shift();
+    // One step as the first one above: rate · dt = 2e-3 times an O(1 cm) error, added to the
+    // limit 0.004 m (rounded to ~1e-18 m); 1e-15 leaves margin.
+    let want = s[3 + big] + 2.0 * e_back[big] * dt;
+    assert!(want.abs() < limit[1]);
+    assert!(
+        (s_back[3 + big] - want).abs() < 1e-15,
+        "{s_back:?}, want {want}"
+    );
 }
 
 #[test]
