@@ -132,12 +132,13 @@ fn a_box_pushed_below_the_friction_bound_sticks() {
     // The push at the centre, 5 cm above the friction at the bottom face, tips the box on its
     // corner springs by θ = F · 0.05 / (4 k 0.15²) (pitch, corners at x = ±0.15 m): its centre
     // moves θ · 0.05 forward while the corners hold. The QP's softness lets a held contact
-    // creep at ε λ / h (≈ 0.3 µm/s here) on top of that.
+    // creep at ε λ / h (≈ 0.3 µm/s here) on top of that: measured 0.30 µm beyond the rocking's
+    // 12 µm after the push's first second, at 0.30 µm/s; 1 µm and 1 µm/s.
     let mu_eff = MU * (std::f64::consts::PI / 8.0).cos();
     let theta = ratio * mu_eff * MASS * G * 0.05 / (4.0 * K * 0.15 * 0.15);
     let rocking = theta * 0.05;
     assert!(
-        (dx - rocking).abs() < 1e-6 && v.abs() < 1e-5,
+        (dx - rocking).abs() < 1e-6 && v.abs() < 1e-6,
         "moved {dx} m (rocking alone {rocking} m), at {v} m/s"
     );
 }
