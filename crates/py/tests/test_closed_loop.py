@@ -56,23 +56,42 @@ def test_a_push_from_python_moves_the_hand_along_it_and_it_returns(root):
                                            "events.elbow_push.start": 100.0})
     lp.run_for(0.3)
     _, p0 = lp.frame_pose("panda_hand")
+    # The hand is the top level: under a steady force F its 6D impedance (k = 150 /s² per unit
+    # operational mass) settles at x = Λ⁻¹ F / k, Λ⁻¹ = J H⁻¹ Jᵀ of the controller's model,
+    # computed here from the bindings' dynamics (4.3 cm along the push).
+    c = lp.controller
+    q = lp.sensors()["estimated_q"]
+    jac = c.model.frame_jacobian("panda_hand", q)
+    wrench = np.array([0.0, 0.0, 0.0, 0.0, 20.0, 0.0])
+    want = (jac @ np.linalg.solve(c.model.crba(q), jac.T) @ wrench)[3:] / 150.0
     lp.apply("poke", "panda_hand", force=[0.0, 20.0, 0.0], duration=0.8, ramp=0.1)
-    lp.run_for(0.8)
+    lp.run_for(0.7)
     force, _ = lp.interaction_wrench("poke")
+    # Between the ramps: the full 20 N (to approx's default 1e-6 relative and 1e-12 absolute).
+    assert force == pytest.approx([0.0, 20.0, 0.0])
     _, p1 = lp.frame_pose("panda_hand")
-    travel = (p1 - p0)[1]
-    # The 6D impedance (K = 150 /s² per unit operational mass) yields centimetres to 20 N.
-    assert 0.005 < travel < 0.1
-    assert abs((p1 - p0)[0]) < 0.5 * travel
+    # 0.6 s of full force on the critically damped 12.2 rad/s loop: settled to
+    # (1 + ωt) e^{−ωt} = 0.6 %. The plant adds what the model leaves out, the drives' gear
+    # springs (1e4 N m/rad on the large drives, 3e3 on the small: a milliradian or more per
+    # 10 N m of push torque) and the IJUs: along the push measured 1.3 % off, 3 % allowed;
+    # across it a few millimetres (measured 3.7 mm in all), 5 mm.
+    assert abs((p1 - p0)[1] - want[1]) < 0.03 * want[1]
+    assert np.linalg.norm(p1 - p0 - want) < 5e-3
     lp.remove("poke")
     lp.run_for(2.0)
     _, p2 = lp.frame_pose("panda_hand")
-    assert np.linalg.norm(p2 - p0) < 0.2 * travel
+    # Back: the impedance's own decay is (1 + ωt) e^{−ωt} ≈ 6e-10 of the 4 cm after 2 s; what is
+    # left (measured 0.15 mm) is the plant's departure from the model, as above; 1 mm, within
+    # the scenario file's own 5 mm return check.
+    assert np.linalg.norm(p2 - p0) < 1e-3
     s = lp.sensors()
     assert len(s["encoder_counts"]) == len(s["drive_names"]) == len(s["joint_torque"])
     assert len(s["estimated_q"]) == lp.controller.nq
     truth = lp.truth()
-    assert truth["t"] == pytest.approx(lp.time) and len(truth["q"]) == lp.plant_model.nq
+    # The same clock read twice (measured equal).
+    assert truth["t"] == lp.time and len(truth["q"]) == lp.plant_model.nq
+    # One GID cycle per control period: 3100 in the 3.1 s run (measured; time / dt is
+    # 3099.9999999996 from the clock's summed round-off); one cycle either way.
     assert lp.stats()["gid_cycles"] == pytest.approx(lp.time / lp.control_dt, abs=1)
     with pytest.raises(ValueError, match="no interaction named 'poke'"):
         lp.remove("poke")
@@ -88,5 +107,6 @@ def test_a_loop_from_a_robot_file_and_a_controller(root):
         c.compute(c.initial_configuration, np.zeros(7 + 2))
     lp.controller.set_gains("hand", 75.0, 17.0)
     lp.step(400)
-    assert lp.time == pytest.approx(400 * lp.board_dt)
+    # 400 board periods summed: round-off of ~400 additions, ~1e-14 relative; 1e-12.
+    assert lp.time == pytest.approx(400 * lp.board_dt, rel=1e-12)
     assert lp.report()["report"]["status"] == "ok"

@@ -36,7 +36,9 @@ def test_holding_the_initial_posture_is_gravity_compensation(root):
     q = c.initial_configuration
     out = c.compute(q, np.zeros(c.nv))
     g = c.model.gravity(q)
-    assert np.allclose(out["tau"], g, rtol=0, atol=1e-9 * np.abs(g).max())
+    # g(q) through the controller's compensation and through the model's own call: round-off
+    # on torques O(20) N m (measured 4.8e-16 of the largest); 1e-12 of it.
+    assert np.allclose(out["tau"], g, rtol=0, atol=1e-12 * np.abs(g).max())
     assert [lv["level"] for lv in out["report"]["levels"]] == sorted(
         lv["level"] for lv in out["report"]["levels"])
 
@@ -57,15 +59,18 @@ def test_targets_gains_and_enabling_by_task_name(root):
     assert c.task_dim("hand") == 6
     c.set_gains("hand", 300.0, 24.5)
     tau2 = c.compute(q, v)["tau"]
-    assert np.allclose(tau2 - g, 2 * (tau - g), rtol=1e-6, atol=1e-9)
+    # Round-off on torques O(20) N m, ulp 3.6e-15 (measured 1.1e-14); 1e-12.
+    assert np.allclose(tau2 - g, 2 * (tau - g), rtol=0, atol=1e-12)
     # Off, the hand's pull is gone; on again, it is back.
     c.set_enabled("hand", False)
     assert not c.enabled("hand")
-    assert np.allclose(c.compute(q, v)["tau"], g, atol=1e-9)
+    # Gravity alone, to round-off as above (measured 1.1e-14 N m); 1e-12.
+    assert np.allclose(c.compute(q, v)["tau"], g, rtol=0, atol=1e-12)
     c.set_enabled("hand", True)
     assert np.array_equal(c.compute(q, v)["tau"], tau2)
     c.set_pose_target("hand", rot, p)
-    assert np.allclose(c.compute(q, v)["tau"], g, atol=1e-9)
+    # The target where the hand is: gravity alone, as above (measured 1.1e-14 N m).
+    assert np.allclose(c.compute(q, v)["tau"], g, rtol=0, atol=1e-12)
 
 
 def test_bad_input_raises_naming_the_task_or_key(root, tmp_path):

@@ -63,16 +63,21 @@ def test_dynamics_identities(root, urdf, base, lock):
     m = gid.Model.from_urdf(root / urdf, base=base, lock=lock)
     for q, v, a, _ in states(m, 2, seed=5):
         h = m.crba(q)
+        # CRBA fills both triangles from the same products (measured exactly symmetric); 1e-12
+        # of the largest entry allows another order of the sums.
         assert np.allclose(h, h.T, rtol=0, atol=1e-12 * np.abs(h).max())
         assert np.all(np.linalg.eigvalsh(h) > 0)
         # RNEA = H a + b, with b = RNEA(q, v, 0) and g = RNEA(q, 0, 0).
         b = m.rnea(q, v, np.zeros(m.nv))
         tau = m.rnea(q, v, a)
         scale = 1.0 + np.abs(tau).max()
-        assert np.allclose(tau, h @ a + b, rtol=0, atol=1e-9 * scale)
-        assert np.allclose(m.gravity(q), m.rnea(q, np.zeros(m.nv), np.zeros(m.nv)), atol=1e-9 * scale)
-        # ABA inverts RNEA.
-        assert np.allclose(m.aba(q, v, tau), a, rtol=0, atol=1e-7)
+        # Two recursions against a matrix product: round-off on torques up to 770 N m
+        # (measured 5e-16 of the scale; gravity against RNEA at rest exactly equal); 1e-12.
+        assert np.allclose(tau, h @ a + b, rtol=0, atol=1e-12 * scale)
+        assert np.allclose(m.gravity(q), m.rnea(q, np.zeros(m.nv), np.zeros(m.nv)), rtol=0,
+                           atol=1e-12 * scale)
+        # ABA inverts RNEA: ε cond(H) |q̈| ≈ 1e-10 at cond(H) ≤ 4.6e5 (measured 8e-12); 1e-9.
+        assert np.allclose(m.aba(q, v, tau), a, rtol=0, atol=1e-9)
 
 
 def test_jacobian_is_the_derivative_of_the_placement(root):
@@ -90,8 +95,10 @@ def test_jacobian_is_the_derivative_of_the_placement(root):
         lin = (p1 - p0) / (2 * eps)
         w = (r1 - r0) / (2 * eps) @ m.frame_placement(link, q)[0].T
         ang = np.array([w[2, 1], w[0, 2], w[1, 0]])
-        assert np.allclose(jac[3:, k], lin, atol=1e-6), k
-        assert np.allclose(jac[:3, k], ang, atol=1e-6), k
+        # Central differences at eps = 1e-6: round-off ε |p| / eps ≈ 2e-10 on placements O(1),
+        # truncation eps² |p‴| ≈ 1e-11 (measured 1.3e-10); 1e-8, where a wrong column is O(0.1).
+        assert np.allclose(jac[3:, k], lin, rtol=0, atol=1e-8), k
+        assert np.allclose(jac[:3, k], ang, rtol=0, atol=1e-8), k
 
 
 def test_integrate_and_difference_are_inverse(root):
@@ -99,8 +106,10 @@ def test_integrate_and_difference_are_inverse(root):
     q0 = m.random_configuration(1)
     v = np.random.default_rng(2).uniform(-0.5, 0.5, m.nv)
     q1 = m.integrate(q0, v)
+    # Round-off on unit quaternions and velocities O(1) (measured 1.1e-16 and 3.9e-16); 1e-12
+    # and 1e-13.
     assert np.linalg.norm(q1[3:7]) == pytest.approx(1.0, abs=1e-12)
-    assert np.allclose(m.difference(q0, q1), v, atol=1e-10)
+    assert np.allclose(m.difference(q0, q1), v, rtol=0, atol=1e-13)
     assert np.array_equal(m.neutral()[3:7], [0.0, 0.0, 0.0, 1.0])
     assert np.array_equal(m.random_configuration(7), m.random_configuration(7))
 
