@@ -181,6 +181,8 @@ fn sigint_stops_a_long_run_which_writes_what_it_ran_and_exits_130() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["interrupted"], true);
     let reached = s["time_reached_s"].as_f64().unwrap();
+    // Not a tolerance: the run was stopped after it had started (some simulated time passed)
+    // and before its 3600 s end, whatever the machine's speed.
     assert!(reached > 0.0 && reached < 3600.0, "{reached}");
     // The log holds the rows up to where it stopped, and its last row is at that time.
     let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
