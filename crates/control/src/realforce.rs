@@ -35,7 +35,10 @@
 //! every limit is the optimum of the whole QP (the same strictly convex problem restricted to a
 //! subspace that contains its optimum, and its constraints relaxed to rows the answer keeps
 //! anyway). Where `Mᵀ W_d⁻¹ M` is singular (a DOF no level reaches) or a solve does not end
-//! cleanly, the whole QP is solved ([`crate::Settings::reduced_qp`]).
+//! cleanly, the whole QP is solved ([`crate::Settings::reduced_qp`]). The first QP (`f_e`
+//! alone) carries the torque limits the same way: the contact rows and the limits `K₀` that
+//! bound last cycle, then any limit its answer breaks; an infeasible relaxation proves the
+//! whole infeasible.
 
 use gid_rbd::{body_point_jacobian, Data, Force, Model, ReferenceFrame};
 use gid_solve::{DenseQp, QpProblem, QpStatus};
@@ -76,8 +79,15 @@ pub(crate) struct RealForce {
     contact_rot: Vec<Matrix3<f64>>,
     je: DMatrix<f64>,
     limited: Vec<(usize, f64)>,
-    /// Euclidean norm of each limited DOF's torque row (both sides), this cycle.
+    /// Euclidean norm of each limited DOF's torque row (both sides), this cycle: its `f_e`
+    /// part, and the whole row (filled only when the second QP runs).
+    lim_norm0: Vec<f64>,
     lim_norm: Vec<f64>,
+    /// The first QP's generated limits `K₀` (indices into `limited`), its rows and solver.
+    k0: Vec<usize>,
+    cin0: DMatrix<f64>,
+    din0: DVector<f64>,
+    qp0: DenseQp,
     level_col: Vec<usize>,
     weights: Vec<f64>,
     contact_rows: usize,
@@ -201,7 +211,12 @@ impl RealForce {
             contact_rot: vec![Matrix3::identity(); contacts.len()],
             je: DMatrix::zeros(ne, nv),
             unact,
+            lim_norm0: vec![0.0; limited.len()],
             lim_norm: vec![0.0; limited.len()],
+            k0: Vec::with_capacity(limited.len()),
+            cin0: DMatrix::zeros(m_in, ne),
+            din0: DVector::zeros(m_in),
+            qp0: DenseQp::with_settings(ne, nu, m_in, qp_settings)?,
             limited,
             level_col,
             weights,
@@ -270,16 +285,18 @@ impl RealForce {
             });
             self.deq[r] = tau_v[u];
         }
+        // The torque rows' f_e part and bounds; their Δf_v part only if the second QP runs.
         let mut row = self.contact_rows;
         for idx in 0..self.limited.len() {
             let (k, e) = self.limited[idx];
-            let (cin, mut sq) = (&mut self.cin, 0.0);
-            map_row(&self.je, &self.level_col, levels, k, |var, x| {
-                cin[(row, var)] = x;
-                cin[(row + 1, var)] = -x;
+            let mut sq = 0.0;
+            for var in 0..ne {
+                let x = self.je[(var, k)];
+                self.cin[(row, var)] = x;
+                self.cin[(row + 1, var)] = -x;
                 sq += x * x;
-            });
-            self.lim_norm[idx] = sq.sqrt();
+            }
+            self.lim_norm0[idx] = sq.sqrt();
             self.din[row] = tau_v[k] - e;
             self.din[row + 1] = -e - tau_v[k];
             row += 2;
@@ -304,6 +321,9 @@ impl RealForce {
             if stage == 1 && (nd == 0 || status == QpStatus::Solved || !settings.allow_adjustment) {
                 break;
             }
+            if stage == 1 {
+                self.fill_adjustment_columns(levels);
+            }
             if stage == 1 && hard && settings.reduced_qp && ne > 0 && !self.unact.is_empty() {
                 if let Some(it) = self.solve_reduced(settings, levels) {
                     iterations += it;
@@ -324,6 +344,12 @@ impl RealForce {
                 };
                 continue;
             }
+            if stage == 0 && settings.reduced_qp {
+                let (st, it) = self.solve_contacts_only(settings);
+                status = st;
+                iterations += it;
+                continue;
+            }
             let g = self.g.view((0, 0), (m, m));
             let a = self.a.rows(0, m);
             let cin = self.cin.view((0, 0), (self.cin.nrows(), m));
@@ -342,11 +368,9 @@ impl RealForce {
                     if status == QpStatus::Solved {
                         self.xi.fill(0.0);
                         self.xi.rows_mut(0, m).copy_from(&sol.x);
-                        method = if stage == 0 {
-                            RealForceMethod::Qp
-                        } else {
-                            RealForceMethod::QpAdjusted
-                        };
+                        if stage == 1 {
+                            method = RealForceMethod::QpAdjusted;
+                        }
                     }
                 }
                 Err(_) => status = QpStatus::NumericalError,
@@ -395,6 +419,111 @@ impl RealForce {
         }
         let _ = nv;
         Ok(())
+    }
+
+    /// Writes the torque rows' `Δf_v` part (`J_v[:, k]`) and each row's whole norm, for the
+    /// second QP.
+    fn fill_adjustment_columns(&mut self, levels: &[LevelState]) {
+        let mut row = self.contact_rows;
+        for idx in 0..self.limited.len() {
+            let k = self.limited[idx].0;
+            let (cin, mut sq) = (&mut self.cin, self.lim_norm0[idx].powi(2));
+            for (lvl, &c) in levels.iter().zip(&self.level_col) {
+                for (r, &x) in lvl.jac.column(k).iter().enumerate() {
+                    cin[(row, c + r)] = x;
+                    cin[(row + 1, c + r)] = -x;
+                    sq += x * x;
+                }
+            }
+            self.lim_norm[idx] = sq.sqrt();
+            row += 2;
+        }
+    }
+
+    /// The first QP, on `f_e` alone (`Δf_v = 0`), with the torque limits generated as the
+    /// second QP's are (module documentation): the contact rows and the limits of `K₀` (those
+    /// that bound last cycle), then any limit the answer breaks, until it keeps them all. The
+    /// optimum of a relaxation that is feasible for every row is the optimum; an infeasible
+    /// relaxation proves the whole infeasible. On `Solved` writes `xi` (`Δf_v = 0`).
+    fn solve_contacts_only(&mut self, settings: &Settings) -> (QpStatus, usize) {
+        let ne = self.ne;
+        let nlim = self.limited.len();
+        let cr = self.contact_rows;
+        let tol = settings.qp.tolerance;
+        let hard = settings.residual_weight.is_none();
+        let nu = self.unact.len();
+        for r in 0..cr {
+            for c in 0..ne {
+                self.cin0[(r, c)] = self.cin[(r, c)];
+            }
+            self.din0[r] = self.din[r];
+        }
+        let mut iterations = 0;
+        for _round in 0..=nlim {
+            let nk = self.k0.len();
+            for (j, &i) in self.k0.iter().enumerate() {
+                for side in 0..2 {
+                    let (src, dst) = (cr + 2 * i + side, cr + 2 * j + side);
+                    for c in 0..ne {
+                        self.cin0[(dst, c)] = self.cin[(src, c)];
+                    }
+                    self.din0[dst] = self.din[src];
+                }
+            }
+            let rows = cr + 2 * nk;
+            let mut problem = QpProblem::new(self.g.view((0, 0), (ne, ne)), self.a.rows(0, ne));
+            if rows > 0 {
+                problem = problem
+                    .with_inequalities(self.cin0.view((0, 0), (rows, ne)), self.din0.rows(0, rows));
+            }
+            if hard && nu > 0 {
+                problem = problem.with_equalities(self.ceq.view((0, 0), (nu, ne)), &self.deq);
+            }
+            let sol = match self.qp0.solve(&problem) {
+                Ok(sol) => sol,
+                Err(_) => return (QpStatus::NumericalError, iterations),
+            };
+            iterations += sol.iterations;
+            if sol.status != QpStatus::Solved {
+                return (sol.status, iterations);
+            }
+            self.xi.fill(0.0);
+            self.xi.rows_mut(0, ne).copy_from(&sol.x);
+            let mut added = false;
+            for i in 0..nlim {
+                if self.k0[..nk].contains(&i) {
+                    continue;
+                }
+                let row = cr + 2 * i;
+                let mut dot = 0.0;
+                for c in 0..ne {
+                    dot += self.cin[(row, c)] * self.xi[c];
+                }
+                let slack = [dot - self.din[row], -dot - self.din[row + 1]];
+                for (side, sl) in slack.into_iter().enumerate() {
+                    if sl < -tol * (self.lim_norm0[i] + self.din[row + side].abs()) {
+                        self.k0.push(i);
+                        added = true;
+                        break;
+                    }
+                }
+            }
+            if !added {
+                let mut keep = 0;
+                for j in 0..nk {
+                    let (up, lo) = (cr + 2 * j, cr + 2 * j + 1);
+                    if sol.active_inequalities.binary_search(&up).is_ok()
+                        || sol.active_inequalities.binary_search(&lo).is_ok()
+                    {
+                        self.k0[keep] = self.k0[j];
+                        keep += 1;
+                    }
+                }
+                self.k0.truncate(keep);
+                return (QpStatus::Solved, iterations);
+            }
+        }
+        (QpStatus::MaxIterations, iterations)
     }
 
     /// The second QP on `[f_e; y]` (module documentation), on `ceq`, `deq`, `cin`, `din` and

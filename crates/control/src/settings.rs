@@ -70,10 +70,12 @@ pub struct Settings {
     /// Put the joint torque limits into the real-force QP as inequalities (when a QP is
     /// solved). The final clamp runs in every case. Default `true`.
     pub torque_limits_in_qp: bool,
-    /// With the equality of eq. 5 hard, solve the adjusting QP on `f_e` alone, `Δf_v`
-    /// eliminated in closed form, and solve the whole QP only when that answer breaks a torque
-    /// limit (`realforce` module documentation: the same optimum, a fraction of the cost).
-    /// `false` solves the whole QP every time. Default `true`.
+    /// Solve the real-force QPs on the rows and variables their optimum can use
+    /// (`realforce` module documentation: the same optimum, a fraction of the cost): the
+    /// first QP with the torque limits that bind only (generated until its answer keeps every
+    /// limit), and, with the equality of eq. 5 hard, the adjusting one on `f_e` and the span
+    /// its optimality conditions give `Δf_v`, the whole QP only where that fails. `false`
+    /// solves both with every row and variable. Default `true`.
     pub reduced_qp: bool,
     /// Damping of the safe output: `τ = g(q) − d ⊙ q̇` with `d_k = rate · H_kk(neutral)`
     /// [1/s]. Default `10`.

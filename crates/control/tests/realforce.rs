@@ -479,9 +479,9 @@ fn reduced_adjusting_qp_equals_the_whole_qp() {
         .collect();
     // Compares the two controllers on every state; returns how many states each path served.
     let worst = std::cell::Cell::new(0.0f64);
-    let compare = |model: &gid_rbd::Model, tight: Option<(usize, f64)>| -> (usize, usize) {
+    let compare = |model: &gid_rbd::Model, tight: Option<(usize, f64)>| -> (usize, usize, usize) {
         let (mut fast, mut whole) = (build(model, true), build(model, false));
-        let (mut reduced, mut fell_back) = (0, 0);
+        let (mut reduced, mut fell_back, mut first) = (0, 0, 0);
         for (q, v) in &states {
             fast.set_targets_from_state(&q0).unwrap();
             whole.set_targets_from_state(&q0).unwrap();
@@ -490,10 +490,9 @@ fn reduced_adjusting_qp_equals_the_whole_qp() {
             assert_eq!(a.report.status, b.report.status);
             assert_eq!(a.report.real_force.method, b.report.real_force.method);
             assert!(!b.report.real_force.reduced);
-            if a.report.real_force.method != RealForceMethod::QpAdjusted {
-                continue;
-            }
-            if a.report.real_force.reduced {
+            if a.report.real_force.method == RealForceMethod::Qp {
+                first += 1;
+            } else if a.report.real_force.reduced {
                 reduced += 1;
             } else {
                 fell_back += 1;
@@ -519,14 +518,15 @@ fn reduced_adjusting_qp_equals_the_whole_qp() {
                 assert!(d <= 1e-10 * scale, "contact wrench differs by {d}");
             }
         }
-        (reduced, fell_back)
+        (reduced, fell_back, first)
     };
-    let (reduced, fell_back) = compare(&base_model, None);
-    // Not vacuous: the perturbed feet leave most states needing Δf_v, and the URDF's effort
-    // limits never bind at these slow states, so the reduced QP serves every one of them.
+    let (reduced, fell_back, first) = compare(&base_model, None);
+    // Not vacuous: the perturbed feet leave most states needing Δf_v, which the reduced QP
+    // serves, with about half the URDF's effort limits binding; the rest are realized by the
+    // first QP (its torque limits generated the same way).
     assert!(
-        reduced >= 20 && fell_back == 0,
-        "{reduced} reduced, {fell_back} whole"
+        reduced >= 20 && fell_back == 0 && first >= 3,
+        "{reduced} reduced, {fell_back} whole, {first} first QP"
     );
     println!("worst torque difference {:.2e} of the largest", worst.get());
 
@@ -543,10 +543,44 @@ fn reduced_adjusting_qp_equals_the_whole_qp() {
     }
     let mut tight = base_model.clone();
     tight.joints[joint].effort = Some(0.5 * smallest);
-    let (reduced, fell_back) = compare(&tight, Some((dof, 0.5 * smallest)));
+    let (reduced, fell_back, _) = compare(&tight, Some((dof, 0.5 * smallest)));
     assert!(
         reduced >= 20 && fell_back == 0,
         "{reduced} reduced, {fell_back} whole"
     );
+
+    // A left knee limited just below what it carries where the contacts alone realize the
+    // forces: the feet can shift the load (the knee is in the contact chain), so the first QP
+    // keeps the limit by the contact forces alone, with the limit in its generated rows, in
+    // some of those states, and equals the first QP solved with every limit.
+    let joint = base_model.joint_id("leg_left_4_joint").unwrap();
+    let dof = base_model.joints[joint].v_index;
+    let mut probe = build(&base_model, true);
+    let mut smallest = f64::INFINITY;
+    for (q, v) in &states {
+        probe.set_targets_from_state(&q0).unwrap();
+        let out = probe.compute(q, v).unwrap();
+        if out.report.real_force.method == RealForceMethod::Qp {
+            smallest = smallest.min(out.tau[dof].abs());
+        }
+    }
+    let mut tight = base_model.clone();
+    tight.joints[joint].effort = Some(0.9 * smallest);
+    let (_, fell_back, first) = compare(&tight, None);
+    assert!(
+        fell_back == 0 && first >= 1,
+        "{fell_back} whole, {first} first QP"
+    );
+    let mut ctrl = build(&tight, true);
+    let binding = states
+        .iter()
+        .filter(|(q, v)| {
+            ctrl.set_targets_from_state(&q0).unwrap();
+            let out = ctrl.compute(q, v).unwrap();
+            out.report.real_force.method == RealForceMethod::Qp
+                && (out.tau[dof].abs() - 0.9 * smallest).abs() <= 1e-9 * smallest
+        })
+        .count();
+    assert!(binding >= 1, "the knee's limit binds in no first-QP state");
     println!("worst torque difference {:.2e} of the largest", worst.get());
 }
