@@ -69,6 +69,48 @@ fn map_row(
     }
 }
 
+/// Appends to `k` each limited DOF outside `k[..nk]` whose limit the answer breaks, by the
+/// solver's own feasibility test (`QpSettings::tolerance`, row norms `norms`); `value(i)` is
+/// `[J_e; J_v][:, dof_i]ᵀ ξ`, the upper limit's row (`cin[cr + 2i]`, the lower one its
+/// negative). Whether any was added.
+fn add_broken_limits(
+    k: &mut Vec<usize>,
+    nk: usize,
+    din: &DVector<f64>,
+    cr: usize,
+    norms: &[f64],
+    tol: f64,
+    value: impl Fn(usize) -> f64,
+) -> bool {
+    let mut added = false;
+    for i in 0..norms.len() {
+        if k[..nk].contains(&i) {
+            continue;
+        }
+        let (x, row) = (value(i), cr + 2 * i);
+        let slack = [x - din[row], -x - din[row + 1]];
+        if (0..2).any(|side| slack[side] < -tol * (norms[i] + din[row + side].abs())) {
+            k.push(i);
+            added = true;
+        }
+    }
+    added
+}
+
+/// Keeps in `k` the limits whose rows (`cr + 2j`, `cr + 2j + 1` of the solved QP) are active:
+/// the next cycle starts from them.
+fn keep_binding_limits(k: &mut Vec<usize>, nk: usize, cr: usize, active: &[usize]) {
+    let mut keep = 0;
+    for j in 0..nk {
+        let (up, lo) = (cr + 2 * j, cr + 2 * j + 1);
+        if active.binary_search(&up).is_ok() || active.binary_search(&lo).is_ok() {
+            k[keep] = k[j];
+            keep += 1;
+        }
+    }
+    k.truncate(keep);
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct RealForce {
     ne: usize,
@@ -489,37 +531,13 @@ impl RealForce {
             }
             self.xi.fill(0.0);
             self.xi.rows_mut(0, ne).copy_from(&sol.x);
-            let mut added = false;
-            for i in 0..nlim {
-                if self.k0[..nk].contains(&i) {
-                    continue;
-                }
-                let row = cr + 2 * i;
-                let mut dot = 0.0;
-                for c in 0..ne {
-                    dot += self.cin[(row, c)] * self.xi[c];
-                }
-                let slack = [dot - self.din[row], -dot - self.din[row + 1]];
-                for (side, sl) in slack.into_iter().enumerate() {
-                    if sl < -tol * (self.lim_norm0[i] + self.din[row + side].abs()) {
-                        self.k0.push(i);
-                        added = true;
-                        break;
-                    }
-                }
-            }
+            let (cin, xi) = (&self.cin, &self.xi);
+            let added =
+                add_broken_limits(&mut self.k0, nk, &self.din, cr, &self.lim_norm0, tol, |i| {
+                    (0..ne).map(|c| cin[(cr + 2 * i, c)] * xi[c]).sum()
+                });
             if !added {
-                let mut keep = 0;
-                for j in 0..nk {
-                    let (up, lo) = (cr + 2 * j, cr + 2 * j + 1);
-                    if sol.active_inequalities.binary_search(&up).is_ok()
-                        || sol.active_inequalities.binary_search(&lo).is_ok()
-                    {
-                        self.k0[keep] = self.k0[j];
-                        keep += 1;
-                    }
-                }
-                self.k0.truncate(keep);
+                keep_binding_limits(&mut self.k0, nk, cr, sol.active_inequalities);
                 return (QpStatus::Solved, iterations);
             }
         }
@@ -633,34 +651,13 @@ impl RealForce {
             }
             // Every limit outside K, with the solver's own feasibility test
             // (QpSettings::tolerance); a broken one joins K.
-            let mut added = false;
-            for i in 0..nlim {
-                if red.k[..nk].contains(&i) {
-                    continue;
-                }
-                let (k, row) = (self.limited[i].0, cr + 2 * i);
-                let slack = [red.adj[k] - self.din[row], -red.adj[k] - self.din[row + 1]];
-                for (side, sl) in slack.into_iter().enumerate() {
-                    if sl < -tol * (self.lim_norm[i] + self.din[row + side].abs()) {
-                        red.k.push(i);
-                        added = true;
-                        break;
-                    }
-                }
-            }
+            let (adj, limited) = (&red.adj, &self.limited);
+            let added =
+                add_broken_limits(&mut red.k, nk, &self.din, cr, &self.lim_norm, tol, |i| {
+                    adj[limited[i].0]
+                });
             if !added {
-                // The limits of K that bind stay in K for the next cycle.
-                let mut keep = 0;
-                for j in 0..nk {
-                    let (up, lo) = (cr + 2 * j, cr + 2 * j + 1);
-                    if sol.active_inequalities.binary_search(&up).is_ok()
-                        || sol.active_inequalities.binary_search(&lo).is_ok()
-                    {
-                        red.k[keep] = red.k[j];
-                        keep += 1;
-                    }
-                }
-                red.k.truncate(keep);
+                keep_binding_limits(&mut red.k, nk, cr, sol.active_inequalities);
                 return Some(iterations);
             }
         }
