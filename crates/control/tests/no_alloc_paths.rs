@@ -347,33 +347,23 @@ fn every_per_cycle_path_does_not_allocate() {
         dx: 0.12,
         dy: 0.065,
     };
-    let mut ctrl = humanoid_controller(Settings::default(), slippery, false);
-    set_q(&mut ctrl);
-    let com = ctrl.task("com").unwrap();
-    ctrl.set_acceleration_target(com, &[0.0, 3.0, 0.0]).unwrap();
-    assert_no_alloc("humanoid, QP adjusted", |_| {
-        let out = ctrl.compute(&hq, &hv).unwrap();
-        assert_eq!(out.report.status, Status::Ok);
-        assert_eq!(out.report.real_force.method, RealForceMethod::QpAdjusted);
-        assert!(out.report.real_force.reduced);
-    });
-    // The same through the whole QP (no reduction).
-    let mut ctrl = humanoid_controller(
-        Settings {
-            reduced_qp: false,
+    // Reduced (`Settings::reduced_qp`) and through the whole QP.
+    for reduced_qp in [true, false] {
+        let settings = Settings {
+            reduced_qp,
             ..Settings::default()
-        },
-        slippery,
-        false,
-    );
-    set_q(&mut ctrl);
-    let com = ctrl.task("com").unwrap();
-    ctrl.set_acceleration_target(com, &[0.0, 3.0, 0.0]).unwrap();
-    assert_no_alloc("humanoid, whole QP adjusted", |_| {
-        let out = ctrl.compute(&hq, &hv).unwrap();
-        assert_eq!(out.report.real_force.method, RealForceMethod::QpAdjusted);
-        assert!(!out.report.real_force.reduced);
-    });
+        };
+        let mut ctrl = humanoid_controller(settings, slippery, false);
+        set_q(&mut ctrl);
+        let com = ctrl.task("com").unwrap();
+        ctrl.set_acceleration_target(com, &[0.0, 3.0, 0.0]).unwrap();
+        assert_no_alloc("humanoid, QP adjusted", |_| {
+            let out = ctrl.compute(&hq, &hv).unwrap();
+            assert_eq!(out.report.status, Status::Ok);
+            assert_eq!(out.report.real_force.method, RealForceMethod::QpAdjusted);
+            assert_eq!(out.report.real_force.reduced, reduced_qp);
+        });
+    }
     // Issue 16's task set on states whose feet are off target by up to 5 cm: torque limits
     // bind, different ones in each state, so the reduced QP's set K of carried limits grows
     // and shrinks from cycle to cycle.
