@@ -36,7 +36,10 @@ fn check_shape(v: &Value, levels: &[i32]) {
         stage(k);
     }
     let per_level: f64 = levels.iter().map(|l| stage(&format!("level_{l}"))).sum();
-    assert!(per_level <= stage("levels"), "{v}");
+    // The levels' stage reads the clock once per level, so its time can equal the sum of the
+    // levels' times exactly; the sum of their means then differs from its mean by the float
+    // rounding of the divisions (1e-16 relative; 1e-12 allows it and nothing else).
+    assert!(per_level <= stage("levels") * (1.0 + 1e-12), "{v}");
     let st = &v["status"];
     let n = ["ok", "degraded", "safe"]
         .iter()
