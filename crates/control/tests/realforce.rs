@@ -584,3 +584,90 @@ fn reduced_adjusting_qp_equals_the_whole_qp() {
     assert!(binding >= 1, "the knee's limit binds in no first-QP state");
     println!("worst torque difference {:.2e} of the largest", worst.get());
 }
+
+/// The paper's soft form of eq. 6 (`Settings::residual_weight = Some(w₁)`): the unmet part `ε`
+/// of the upper row of eq. 5 is penalized by `½ w₁ ‖ε‖²` instead of held at zero. For a stance
+/// the contacts can realize (no bound binding), the minimizer of `½ f_eᵀ W f_e + ½ w₁ ‖A f_e −
+/// d‖²` has `ε = −(I + w₁ A W⁻¹ Aᵀ)⁻¹ d`, so `w₁ ε` tends to a constant, `−(A W⁻¹ Aᵀ)⁻¹ d`:
+/// the residual falls as `1 / w₁`, and the contact wrenches tend to the hard form's. The
+/// generated torque limits (`reduced_qp`) give the same answer as every row.
+#[test]
+fn soft_residual_falls_as_one_over_its_weight() {
+    use gid_control::Settings;
+    let model = humanoid(BaseKind::Free);
+    let build = |residual_weight: Option<f64>, reduced_qp: bool| {
+        let mut b = ControllerBuilder::new(model.clone());
+        for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
+            b.add_task(
+                Task::new(name, Space::pose(frame))
+                    .level(2)
+                    .objective(Objective::impedance(100.0, 20.0)),
+            );
+            b.add_contact(Contact::new(name, frame, FOOT));
+        }
+        b.add_task(
+            Task::new("com", Space::CenterOfMass)
+                .level(1)
+                .objective(Objective::impedance(20.0, 9.0)),
+        );
+        b.add_task(
+            Task::new("posture", Space::Joints(JointSet::Actuated))
+                .objective(Objective::impedance(10.0, 6.0)),
+        );
+        b.settings(Settings {
+            residual_weight,
+            reduced_qp,
+            ..Settings::default()
+        });
+        b.build().unwrap()
+    };
+    let mut q = gid_rbd::neutral(&model);
+    q[2] = 1.0;
+    let mut rng = gid_rbd::Rng::new(4);
+    let v: Vec<f64> = rng.vector(model.nv, -0.05, 0.05);
+    let run = |residual_weight: Option<f64>, reduced_qp: bool| {
+        let mut ctrl = build(residual_weight, reduced_qp);
+        ctrl.set_targets_from_state(&q).unwrap();
+        let out = ctrl.compute(&q, &v).unwrap().clone();
+        assert_eq!(out.report.status, Status::Ok, "{:?}", out.report);
+        assert_eq!(out.report.real_force.method, RealForceMethod::Qp);
+        out
+    };
+    let hard = run(None, true);
+    let eps: Vec<f64> = [1e4, 1e6]
+        .iter()
+        .map(|&w| {
+            let a = run(Some(w), true);
+            let b = run(Some(w), false);
+            // The same QP with its limit rows generated or all present (none binds here):
+            // round-off of forces O(500) N, 1e-9 relative.
+            assert!((&a.tau - &b.tau).amax() <= 1e-9 * a.tau.amax());
+            a.report.real_force.residual_norm
+        })
+        .collect();
+    // ε(1e4) / ε(1e6) = 100 up to the next order of the expansion in 1 / w₁ (measured
+    // 100·(1 − 2e-7)); 1e-5 bounds it and fails any other power of w₁.
+    assert!(eps[1] > 0.0, "{eps:?}");
+    let ratio = eps[0] / eps[1];
+    assert!(
+        (ratio / 100.0 - 1.0).abs() < 1e-5,
+        "ε ratio {ratio} ({eps:?})"
+    );
+    // The wrenches approach the hard form's at the same rate: their distance falls 100 × per
+    // 100 × of w₁ (measured 0.219, 2.19e-3, 2.21e-5 N at w₁ = 1, 1e2, 1e4; 2 % on the ratios).
+    // From w₁ ≈ 1e6 on it stays at a round-off floor of a few 1e-5 N: G = W + w₁ AᵀA then has
+    // a condition number near 1e12 (W = 1e-3), which the solve multiplies by 1e-16.
+    let gap = |w: f64| {
+        let soft = run(Some(w), true);
+        soft.contact_wrenches
+            .iter()
+            .zip(&hard.contact_wrenches)
+            .map(|(s, h)| (s.to_vector() - h.to_vector()).amax())
+            .fold(0.0, f64::max)
+    };
+    let g: Vec<f64> = [1.0, 1e2, 1e4].iter().map(|&w| gap(w)).collect();
+    for pair in g.windows(2) {
+        let r = pair[0] / pair[1];
+        assert!((r / 100.0 - 1.0).abs() < 2e-2, "gap ratio {r} ({g:?})");
+    }
+}
