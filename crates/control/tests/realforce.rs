@@ -671,3 +671,53 @@ fn soft_residual_falls_as_one_over_its_weight() {
         assert!((r / 100.0 - 1.0).abs() < 2e-2, "gap ratio {r} ({g:?})");
     }
 }
+
+/// When no level reaches the floating base (a posture task alone, in joint space), `Δf_v`
+/// cannot touch the upper row of eq. 5: the reduced QP's `Mᵀ W_d⁻¹ M` is singular, it hands
+/// the problem to the whole QP, and both settings give the same outcome on every state: the
+/// first QP's exact realization where the feet can carry the robot, and otherwise the same
+/// report (never a different answer).
+#[test]
+fn reduced_qp_falls_back_when_no_level_reaches_the_base() {
+    use gid_control::Settings;
+    let model = humanoid(BaseKind::Free);
+    let build = |reduced_qp: bool| {
+        let mut b = ControllerBuilder::new(model.clone());
+        for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
+            b.add_contact(Contact::new(name, frame, FOOT));
+        }
+        b.add_task(
+            Task::new("posture", Space::Joints(JointSet::Actuated))
+                .objective(Objective::impedance(100.0, 20.0)),
+        );
+        b.settings(Settings {
+            reduced_qp,
+            ..Settings::default()
+        });
+        b.build().unwrap()
+    };
+    let (mut fast, mut whole) = (build(true), build(false));
+    let mut q0 = gid_rbd::neutral(&model);
+    q0[2] = 1.0;
+    let mut rng = gid_rbd::Rng::new(11);
+    let mut statuses = std::collections::BTreeSet::new();
+    for _ in 0..20 {
+        let dq = rng.vector(model.nv, -0.2, 0.2);
+        let mut q = vec![0.0; model.nq];
+        gid_rbd::integrate(&model, &q0, &dq, &mut q);
+        let v = rng.vector(model.nv, -0.5, 0.5);
+        fast.set_targets_from_state(&q0).unwrap();
+        whole.set_targets_from_state(&q0).unwrap();
+        let a = fast.compute(&q, &v).unwrap().clone();
+        let b = whole.compute(&q, &v).unwrap();
+        assert_eq!(a.report.status, b.report.status);
+        assert_eq!(a.report.real_force.method, b.report.real_force.method);
+        assert!(!a.report.real_force.reduced);
+        // The same QP, or the same safe output: round-off of forces O(500) N.
+        assert!((&a.tau - &b.tau).amax() <= 1e-9 * b.tau.amax().max(1.0));
+        statuses.insert(format!("{:?}", a.report.status));
+    }
+    // Not vacuous: the posture's pull on the base is met by the feet in some states and by no
+    // contact force in others.
+    assert!(statuses.len() >= 2, "{statuses:?}");
+}
