@@ -7,8 +7,8 @@ use common::mobile21::Robot;
 use common::*;
 use gid_control::grasp::{GraspGid, ObjectSpec, OBJECT_FRAME};
 use gid_control::{
-    Contact, ContactModel, ControllerBuilder, JointSet, Objective, RealForceMethod, SafeReason,
-    Space, Status, Task,
+    Contact, ContactModel, Controller, ControllerBuilder, JointSet, Objective, RealForceMethod,
+    SafeReason, Settings, Space, Status, Task, TaskId,
 };
 use gid_rbd::{BaseKind, Force, Motion, ReferenceFrame, Se3};
 use nalgebra::{Matrix3, Vector3};
@@ -43,14 +43,9 @@ const FOOT: ContactModel = ContactModel::Surface {
     dy: 0.065,
 };
 
-/// A humanoid (humanoid38, 38 DOF, free floating base) standing on both feet: feet held, CoM
-/// impedance toward a shifted target, posture below. The QP of eq. 5-6 finds foot wrenches that
-/// satisfy eq. 10 and realize the virtual forces exactly (Δf_v = 0): forward dynamics with the
-/// output torques and the foot wrenches as external forces equal forward dynamics under the
-/// virtual forces, so the CoM meets its target and the feet do not accelerate.
-#[test]
-fn humanoid_on_two_feet() {
-    let model = humanoid(BaseKind::Free);
+/// Humanoid38 on both soles (eq. 10 contacts `FOOT`), feet held at level 2, the CoM at level
+/// 1 and the posture lowest; returns the controller and the CoM task.
+fn on_two_feet(model: &gid_rbd::Model, settings: Settings) -> (Controller, TaskId) {
     let mut b = ControllerBuilder::new(model.clone());
     for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
         b.add_task(
@@ -69,7 +64,19 @@ fn humanoid_on_two_feet() {
         Task::new("posture", Space::Joints(JointSet::Actuated))
             .objective(Objective::impedance(10.0, 6.0)),
     );
-    let mut ctrl = b.build().unwrap();
+    b.settings(settings);
+    (b.build().unwrap(), com)
+}
+
+/// A humanoid (humanoid38, 38 DOF, free floating base) standing on both feet: feet held, CoM
+/// impedance toward a shifted target, posture below. The QP of eq. 5-6 finds foot wrenches that
+/// satisfy eq. 10 and realize the virtual forces exactly (Δf_v = 0): forward dynamics with the
+/// output torques and the foot wrenches as external forces equal forward dynamics under the
+/// virtual forces, so the CoM meets its target and the feet do not accelerate.
+#[test]
+fn humanoid_on_two_feet() {
+    let model = humanoid(BaseKind::Free);
+    let (mut ctrl, com) = on_two_feet(&model, Settings::default());
     let mut q = gid_rbd::neutral(&model);
     q[2] = 1.0; // pelvis 1 m above the ground: soles on it
     ctrl.set_targets_from_state(&q).unwrap();
@@ -222,25 +229,7 @@ fn humanoid_adjusts_virtual_forces_when_contacts_cannot_realize_them() {
 #[test]
 fn humanoid_feet_centres_of_pressure_stay_on_the_soles() {
     let model = humanoid(BaseKind::Free);
-    let mut b = ControllerBuilder::new(model.clone());
-    for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
-        b.add_task(
-            Task::new(name, Space::pose(frame))
-                .level(2)
-                .objective(Objective::impedance(100.0, 20.0)),
-        );
-        b.add_contact(Contact::new(name, frame, FOOT));
-    }
-    let com = b.add_task(
-        Task::new("com", Space::CenterOfMass)
-            .level(1)
-            .objective(Objective::impedance(20.0, 9.0)),
-    );
-    b.add_task(
-        Task::new("posture", Space::Joints(JointSet::Actuated))
-            .objective(Objective::impedance(10.0, 6.0)),
-    );
-    let mut ctrl = b.build().unwrap();
+    let (mut ctrl, com) = on_two_feet(&model, Settings::default());
     let mut q = gid_rbd::neutral(&model);
     q[2] = 1.0;
     ctrl.set_targets_from_state(&q).unwrap();
@@ -416,7 +405,6 @@ fn hand_force_objective_adds_jacobian_transpose_wrench() {
 /// is solved instead (reported), and its answer keeps the limits.
 #[test]
 fn reduced_adjusting_qp_equals_the_whole_qp() {
-    use gid_control::{Controller, Settings};
     use gid_rbd::{integrate, Rng};
     let base_model = humanoid(BaseKind::Free);
     let build = |model: &gid_rbd::Model, reduced_qp: bool| -> Controller {
@@ -593,33 +581,14 @@ fn reduced_adjusting_qp_equals_the_whole_qp() {
 /// generated torque limits (`reduced_qp`) give the same answer as every row.
 #[test]
 fn soft_residual_falls_as_one_over_its_weight() {
-    use gid_control::Settings;
     let model = humanoid(BaseKind::Free);
     let build = |residual_weight: Option<f64>, reduced_qp: bool| {
-        let mut b = ControllerBuilder::new(model.clone());
-        for (name, frame) in [("lf", "left_sole"), ("rf", "right_sole")] {
-            b.add_task(
-                Task::new(name, Space::pose(frame))
-                    .level(2)
-                    .objective(Objective::impedance(100.0, 20.0)),
-            );
-            b.add_contact(Contact::new(name, frame, FOOT));
-        }
-        b.add_task(
-            Task::new("com", Space::CenterOfMass)
-                .level(1)
-                .objective(Objective::impedance(20.0, 9.0)),
-        );
-        b.add_task(
-            Task::new("posture", Space::Joints(JointSet::Actuated))
-                .objective(Objective::impedance(10.0, 6.0)),
-        );
-        b.settings(Settings {
+        let settings = Settings {
             residual_weight,
             reduced_qp,
             ..Settings::default()
-        });
-        b.build().unwrap()
+        };
+        on_two_feet(&model, settings).0
     };
     let mut q = gid_rbd::neutral(&model);
     q[2] = 1.0;
@@ -679,7 +648,6 @@ fn soft_residual_falls_as_one_over_its_weight() {
 /// report (never a different answer).
 #[test]
 fn reduced_qp_falls_back_when_no_level_reaches_the_base() {
-    use gid_control::Settings;
     let model = humanoid(BaseKind::Free);
     let build = |reduced_qp: bool| {
         let mut b = ControllerBuilder::new(model.clone());
