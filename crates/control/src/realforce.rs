@@ -72,19 +72,25 @@ fn map_row(
 /// Appends to `k` each limited DOF outside `k[..nk]` whose limit the answer breaks, by the
 /// solver's own feasibility test (`QpSettings::tolerance`, row norms `norms`); `value(i)` is
 /// `[J_e; J_v][:, dof_i]ᵀ ξ`, the upper limit's row (`cin[cr + 2i]`, the lower one its
-/// negative). Whether any was added.
+/// negative); `in_k` is an all-false scratch of one flag per limit, left all false. Whether
+/// any was added.
+#[allow(clippy::too_many_arguments)]
 fn add_broken_limits(
     k: &mut Vec<usize>,
     nk: usize,
+    in_k: &mut [bool],
     din: &DVector<f64>,
     cr: usize,
     norms: &[f64],
     tol: f64,
     value: impl Fn(usize) -> f64,
 ) -> bool {
+    for &i in &k[..nk] {
+        in_k[i] = true;
+    }
     let mut added = false;
     for i in 0..norms.len() {
-        if k[..nk].contains(&i) {
+        if in_k[i] {
             continue;
         }
         let (x, row) = (value(i), cr + 2 * i);
@@ -93,6 +99,9 @@ fn add_broken_limits(
             k.push(i);
             added = true;
         }
+    }
+    for &i in &k[..nk] {
+        in_k[i] = false;
     }
     added
 }
@@ -132,6 +141,10 @@ pub(crate) struct RealForce {
     qp0: DenseQp,
     level_col: Vec<usize>,
     weights: Vec<f64>,
+    /// Scratch flags, one per limited DOF (all false between uses).
+    in_k: Vec<bool>,
+    /// `1 / weights`, for `W_d⁻¹ M`.
+    inv_weights: Vec<f64>,
     contact_rows: usize,
     g: DMatrix<f64>,
     a: DVector<f64>,
@@ -253,6 +266,7 @@ impl RealForce {
             contact_rot: vec![Matrix3::identity(); contacts.len()],
             je: DMatrix::zeros(ne, nv),
             unact,
+            in_k: vec![false; limited.len()],
             lim_norm0: vec![0.0; limited.len()],
             lim_norm: vec![0.0; limited.len()],
             k0: Vec::with_capacity(limited.len()),
@@ -261,6 +275,7 @@ impl RealForce {
             qp0: DenseQp::with_settings(ne, nu, m_in, qp_settings)?,
             limited,
             level_col,
+            inv_weights: weights.iter().map(|w| 1.0 / w).collect(),
             weights,
             contact_rows,
             g: DMatrix::from_diagonal(&DVector::from_column_slice(&g_diag)),
@@ -363,10 +378,8 @@ impl RealForce {
             if stage == 1 && (nd == 0 || status == QpStatus::Solved || !settings.allow_adjustment) {
                 break;
             }
-            if stage == 1 {
-                self.fill_adjustment_columns(levels);
-            }
             if stage == 1 && hard && settings.reduced_qp && ne > 0 && !self.unact.is_empty() {
+                self.adjustment_columns(levels, false);
                 if let Some(it) = self.solve_reduced(settings, levels) {
                     iterations += it;
                     status = QpStatus::Solved;
@@ -374,6 +387,9 @@ impl RealForce {
                     reduced = true;
                     break;
                 }
+            }
+            if stage == 1 {
+                self.adjustment_columns(levels, true);
             }
             if m == 0 {
                 // No variables: feasible only if nothing is asked of the unactuated DOFs.
@@ -463,17 +479,19 @@ impl RealForce {
         Ok(())
     }
 
-    /// Writes the torque rows' `Δf_v` part (`J_v[:, k]`) and each row's whole norm, for the
-    /// second QP.
-    fn fill_adjustment_columns(&mut self, levels: &[LevelState]) {
+    /// Each torque row's whole norm (its `f_e` part and `J_v[:, k]`), and with `write` the
+    /// `Δf_v` part into `cin` (the whole QP's rows; the reduced QP reads `J_v` directly).
+    fn adjustment_columns(&mut self, levels: &[LevelState], write: bool) {
         let mut row = self.contact_rows;
         for idx in 0..self.limited.len() {
             let k = self.limited[idx].0;
             let (cin, mut sq) = (&mut self.cin, self.lim_norm0[idx].powi(2));
             for (lvl, &c) in levels.iter().zip(&self.level_col) {
                 for (r, &x) in lvl.jac.column(k).iter().enumerate() {
-                    cin[(row, c + r)] = x;
-                    cin[(row + 1, c + r)] = -x;
+                    if write {
+                        cin[(row, c + r)] = x;
+                        cin[(row + 1, c + r)] = -x;
+                    }
                     sq += x * x;
                 }
             }
@@ -532,10 +550,16 @@ impl RealForce {
             self.xi.fill(0.0);
             self.xi.rows_mut(0, ne).copy_from(&sol.x);
             let (cin, xi) = (&self.cin, &self.xi);
-            let added =
-                add_broken_limits(&mut self.k0, nk, &self.din, cr, &self.lim_norm0, tol, |i| {
-                    (0..ne).map(|c| cin[(cr + 2 * i, c)] * xi[c]).sum()
-                });
+            let added = add_broken_limits(
+                &mut self.k0,
+                nk,
+                &mut self.in_k,
+                &self.din,
+                cr,
+                &self.lim_norm0,
+                tol,
+                |i| (0..ne).map(|c| cin[(cr + 2 * i, c)] * xi[c]).sum(),
+            );
             if !added {
                 keep_binding_limits(&mut self.k0, nk, cr, sol.active_inequalities);
                 return (QpStatus::Solved, iterations);
@@ -592,7 +616,7 @@ impl RealForce {
                     for (r, &x) in lvl.jac.column(dof).iter().enumerate() {
                         let v = c - ne + r;
                         red.m[(v, t)] = x;
-                        red.wm[(v, t)] = x / self.weights[c + r];
+                        red.wm[(v, t)] = x * self.inv_weights[c + r];
                     }
                 }
             }
@@ -652,10 +676,16 @@ impl RealForce {
             // Every limit outside K, with the solver's own feasibility test
             // (QpSettings::tolerance); a broken one joins K.
             let (adj, limited) = (&red.adj, &self.limited);
-            let added =
-                add_broken_limits(&mut red.k, nk, &self.din, cr, &self.lim_norm, tol, |i| {
-                    adj[limited[i].0]
-                });
+            let added = add_broken_limits(
+                &mut red.k,
+                nk,
+                &mut self.in_k,
+                &self.din,
+                cr,
+                &self.lim_norm,
+                tol,
+                |i| adj[limited[i].0],
+            );
             if !added {
                 keep_binding_limits(&mut red.k, nk, cr, sol.active_inequalities);
                 return Some(iterations);
