@@ -52,6 +52,17 @@ pub fn jacobian_center_of_mass<'d>(
     q: &[f64],
 ) -> &'d Matrix3xX<f64> {
     compute_joint_jacobians(model, data, q);
+    jacobian_center_of_mass_from_kinematics(model, data)
+}
+
+/// [`jacobian_center_of_mass`] from the placements `data.o_m_i` and joint Jacobians
+/// `data.joint_jacobian` a kinematics pass has already left (after
+/// [`compute_joint_jacobians`] or an equivalent pass for the same `q`), without computing them
+/// again; updates `data.com` and the subtree centres of mass too.
+pub fn jacobian_center_of_mass_from_kinematics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+) -> &'d Matrix3xX<f64> {
     subtree_coms(model, data);
     let total = data.mass;
     for i in 1..model.nbodies() {
@@ -71,6 +82,22 @@ pub fn jacobian_center_of_mass<'d>(
         }
     }
     &data.com_jacobian
+}
+
+/// The rate of change of the total linear momentum when `q̈ = 0`, gravity excluded, world axes:
+/// the linear part of [`centroidal_momentum_bias`], `Σ_i R_i (I_i a_i + v_i ×* I_i v_i)`, from
+/// the body velocities `data.v`, velocity-product accelerations `data.a` (body coordinates)
+/// and placements `data.o_m_i` that `forward_kinematics_with(q, q̇, 0)` (or an equivalent pass)
+/// left: one sum over the bodies instead of a Newton-Euler sweep.
+pub fn linear_momentum_bias_from_kinematics(model: &Model, data: &Data) -> Vector3<f64> {
+    let mut sum = Vector3::zeros();
+    for i in 1..model.nbodies() {
+        let inertia = &model.inertias[i];
+        let (v, a) = (&data.v[i], &data.a[i]);
+        let f = inertia.mul_motion(a) + v.cross_force(&inertia.mul_motion(v));
+        sum += data.o_m_i[i].rot * f.lin;
+    }
+    sum
 }
 
 /// The centroidal momentum matrix `A_G` (6×nv, `[angular; linear]`, about the centre of mass,

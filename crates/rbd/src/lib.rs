@@ -31,7 +31,8 @@ mod urdf_types;
 pub use aba::{aba, aba_checked, ABA_ABS_TOL, ABA_REL_TOL};
 pub use com::{
     center_of_mass, centroidal_momentum, centroidal_momentum_bias, centroidal_momentum_matrix,
-    jacobian_center_of_mass, kinetic_energy, potential_energy,
+    jacobian_center_of_mass, jacobian_center_of_mass_from_kinematics, kinetic_energy,
+    linear_momentum_bias_from_kinematics, potential_energy,
 };
 pub use config::{difference, integrate, neutral, normalize, random_configuration, Rng};
 pub use crba::{crba, crba_from_kinematics, factorize_mass_matrix, solve_mass_matrix};

@@ -307,6 +307,20 @@ fn centroidal_quantities_are_consistent() {
         let fd = (hp.to_vector() - hm.to_vector()) / (2.0 * eps);
         // Central differences of momenta O(10): round-off ~1e-9 (see the bias test above).
         assert!((fd - bias.to_vector()).norm() < 1e-6, "{fd} vs {bias:?}");
+        // From a kinematics pass already done: the CoM Jacobian without recomputing the joint
+        // Jacobians, and the linear part of the bias as one sum over the bodies instead of
+        // the Newton-Euler sweep, equal the above to round-off (the same terms summed in
+        // another order; momenta O(10)).
+        forward_kinematics_with(&model, &mut data, &q, &v, &vec![0.0; model.nv]);
+        let lin_bias = linear_momentum_bias_from_kinematics(&model, &data);
+        assert!(
+            (lin_bias - bias.lin).norm() < 1e-12,
+            "{lin_bias} vs {}",
+            bias.lin
+        );
+        compute_joint_jacobians(&model, &mut data, &q);
+        let jk = jacobian_center_of_mass_from_kinematics(&model, &mut data).clone();
+        assert_eq!(jk, jc);
     }
 }
 
