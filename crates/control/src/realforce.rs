@@ -120,6 +120,23 @@ fn keep_binding_limits(k: &mut Vec<usize>, nk: usize, cr: usize, active: &[usize
     k.truncate(keep);
 }
 
+/// `out ← β out + α [J_e; J_v]ᵀ ξ`: the generalized force that `ξ = [f_e; Δf_v]` stands for,
+/// level by level.
+fn map_transpose_product(
+    je: &DMatrix<f64>,
+    level_col: &[usize],
+    levels: &[LevelState],
+    xi: &DVector<f64>,
+    alpha: f64,
+    beta: f64,
+    out: &mut DVector<f64>,
+) {
+    out.gemv_tr(alpha, je, &xi.rows(0, je.nrows()), beta);
+    for (lvl, &c) in levels.iter().zip(level_col) {
+        out.gemv_tr(alpha, &lvl.jac, &xi.rows(c, lvl.jac.nrows()), 1.0);
+    }
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct RealForce {
     ne: usize,
@@ -446,11 +463,15 @@ impl RealForce {
         }
         // τ_a = τ_v − J_eᵀ f_e − Σ J_lᵀ Δf_v,l.
         tau_out.copy_from(tau_v);
-        tau_out.gemv_tr(-1.0, &self.je, &self.xi.rows(0, ne), 1.0);
-        for (l, lvl) in levels.iter().enumerate() {
-            let c = self.level_col[l];
-            tau_out.gemv_tr(-1.0, &lvl.jac, &self.xi.rows(c, lvl.rows), 1.0);
-        }
+        map_transpose_product(
+            &self.je,
+            &self.level_col,
+            levels,
+            &self.xi,
+            -1.0,
+            1.0,
+            tau_out,
+        );
         rep.adjustment_norm = self.xi.rows(ne, nd).norm();
         rep.residual_norm = self
             .unact
@@ -668,11 +689,15 @@ impl RealForce {
             self.xi
                 .rows_mut(ne, nd)
                 .gemv(1.0, &red.wm.columns(0, nt), &y, 0.0);
-            red.adj.gemv_tr(1.0, &self.je, &self.xi.rows(0, ne), 0.0);
-            for (lvl, &c) in levels.iter().zip(&self.level_col) {
-                red.adj
-                    .gemv_tr(1.0, &lvl.jac, &self.xi.rows(c, lvl.jac.nrows()), 1.0);
-            }
+            map_transpose_product(
+                &self.je,
+                &self.level_col,
+                levels,
+                &self.xi,
+                1.0,
+                0.0,
+                &mut red.adj,
+            );
             // Every limit outside K, with the solver's own feasibility test
             // (QpSettings::tolerance); a broken one joins K.
             let (adj, limited) = (&red.adj, &self.limited);
