@@ -4,9 +4,9 @@
 
 use gid_rbd::{
     body_point_bias_acceleration, body_point_velocity, centroidal_momentum_bias,
-    centroidal_momentum_matrix, express_column, jacobian_center_of_mass,
-    jacobian_center_of_mass_from_kinematics, linear_momentum_bias_from_kinematics,
-    world_subspace_column, Data, Force, Model, Motion, ReferenceFrame, Se3,
+    centroidal_momentum_matrix, express_column, jacobian_center_of_mass_from_kinematics,
+    linear_momentum_bias_from_kinematics, world_subspace_column, Data, Force, Model, Motion,
+    ReferenceFrame, Se3,
 };
 use nalgebra::{Matrix3, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -43,19 +43,19 @@ impl Controller {
             }
         }
         if self.need_com || self.need_momentum {
+            // The CoM's Jacobian from the joint Jacobians and placements the pass above left
+            // (no second kinematics pass).
+            if self.need_com {
+                jacobian_center_of_mass_from_kinematics(model, data);
+            }
             let hb = if self.need_momentum {
-                // Both read the subtree centres of mass and overwrite data.v / data.a: after
-                // the frame tasks.
-                if self.need_com {
-                    jacobian_center_of_mass(model, data, q);
-                }
+                // Reads the subtree centres of mass and overwrites data.v / data.a: after the
+                // frame tasks.
                 centroidal_momentum_matrix(model, data, q);
                 centroidal_momentum_bias(model, data, q, v)
             } else {
-                // The CoM alone: its Jacobian from the joint Jacobians and placements the pass
-                // above left, its bias from the body velocities and accelerations (no second
-                // kinematics pass, no Newton-Euler sweep).
-                jacobian_center_of_mass_from_kinematics(model, data);
+                // The CoM alone: its bias from the body velocities and accelerations, one sum
+                // instead of a Newton-Euler sweep.
                 Force::new(
                     Vector3::zeros(),
                     linear_momentum_bias_from_kinematics(model, data),
