@@ -19,9 +19,13 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use gid_control::spec::ControllerSpec;
 use gid_control::{Controller, RealForceMethod, Status};
-use gid_rbd::{integrate, neutral, JointKind, Model, Rng, Se3};
+use gid_rbd::spatial::log6;
+use gid_rbd::{
+    body_point_jacobian, compute_joint_jacobians, forward_kinematics, integrate, neutral, Data,
+    JointKind, Model, ReferenceFrame, Rng, Se3,
+};
 use gid_robot::RobotFile;
-use nalgebra::UnitQuaternion;
+use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion};
 use serde_json::{json, Map};
 
 /// Subcommands of `gid control`.
@@ -41,6 +45,11 @@ pub enum ControlCommand {
         /// Time budget of the timed cycles [s], above 0 and at most 3600.
         #[arg(long, default_value_t = 2.0)]
         budget: f64,
+        /// `held`: every state keeps the file's contact frames where the initial posture puts
+        /// them, at rest; `free`: every DOF displaced independently (contacts off their
+        /// placements). Without contacts both are the same states.
+        #[arg(long, value_enum, default_value_t = StateKind::Held)]
+        states: StateKind,
     },
 }
 
@@ -52,7 +61,8 @@ pub fn main(command: ControlCommand) -> ExitCode {
             urdf,
             json,
             budget,
-        } => bench(&file, urdf.as_deref(), json, budget),
+            states,
+        } => bench(&file, urdf.as_deref(), json, budget, states),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -210,28 +220,143 @@ fn configuration(file: &str, model: &Model, init: &Initial) -> Result<Vec<f64>> 
     Ok(q)
 }
 
+/// How the bench's states treat the file's contacts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StateKind {
+    /// Each contact frame kept where `q0` puts it (a standing robot's soles on the floor,
+    /// their velocity zero): the states a controller with those contacts meets.
+    Held,
+    /// Every DOF displaced independently, contacts ignored: the contact frames off their
+    /// placements by up to a few cm (a harder, unphysical real-force problem).
+    Free,
+}
+
 /// 64 seeded states near `q0`: each DOF displaced uniformly within ±0.05 (rad or m) and moving
-/// at up to ±0.3 (rad/s or m/s), as in the controller crate's `gid_cycle` bench.
-fn states(model: &Model, q0: &[f64]) -> Vec<(Vec<f64>, Vec<f64>)> {
+/// at up to ±0.3 (rad/s or m/s), as in the controller crate's `gid_cycle` bench. With
+/// [`StateKind::Held`] each state is then projected onto the contacts: Gauss-Newton steps of
+/// least norm bring every contact frame back to its placement at `q0` (6D for a surface, the
+/// point for a point contact), and the velocity loses its part that would move them
+/// (`v ← v − J⁺ J v`).
+fn states(
+    model: &Model,
+    q0: &[f64],
+    contacts: &[HeldContact],
+    kind: StateKind,
+) -> Result<Vec<(Vec<f64>, Vec<f64>)>> {
     let mut rng = Rng::new(42);
-    (0..64)
-        .map(|_| {
-            let dq = rng.vector(model.nv, -0.05, 0.05);
-            let mut q = vec![0.0; model.nq];
-            integrate(model, q0, &dq, &mut q);
-            (q, rng.vector(model.nv, -0.3, 0.3))
+    let mut data = Data::new(model);
+    let targets: Vec<Se3> = {
+        forward_kinematics(model, &mut data, q0);
+        contacts
+            .iter()
+            .map(|c| data.o_m_i[c.body].compose(&c.placement))
+            .collect()
+    };
+    let rows: usize = contacts.iter().map(|c| c.dim).sum();
+    let mut jac = DMatrix::zeros(rows, model.nv);
+    let mut err = DVector::zeros(rows);
+    let mut scratch = Matrix6xX::zeros(model.nv);
+    let mut out = Vec::with_capacity(64);
+    for _ in 0..64 {
+        let dq = rng.vector(model.nv, -0.05, 0.05);
+        let mut q = vec![0.0; model.nq];
+        integrate(model, q0, &dq, &mut q);
+        let mut v = DVector::from_vec(rng.vector(model.nv, -0.3, 0.3));
+        if kind == StateKind::Held && rows > 0 {
+            // The contact Jacobian (local axes, the rows each contact holds) and error.
+            let mut linearize = |q: &[f64], jac: &mut DMatrix<f64>, err: &mut DVector<f64>| {
+                compute_joint_jacobians(model, &mut data, q);
+                let mut r = 0;
+                for (c, target) in contacts.iter().zip(&targets) {
+                    let x = data.o_m_i[c.body].compose(&c.placement);
+                    let e = log6(&target.inv_compose(&x)).to_vector();
+                    body_point_jacobian(
+                        model,
+                        &data,
+                        c.body,
+                        &c.placement,
+                        ReferenceFrame::Local,
+                        &mut scratch,
+                    );
+                    let first = 6 - c.dim; // a point contact holds its position only
+                    for k in 0..c.dim {
+                        err[r + k] = e[first + k];
+                        jac.row_mut(r + k).copy_from(&scratch.row(first + k));
+                    }
+                    r += c.dim;
+                }
+            };
+            // Least-norm step J⁺ b = Jᵀ (J Jᵀ)⁻¹ b.
+            let pinv = |jac: &DMatrix<f64>, b: &DVector<f64>| -> Result<DVector<f64>> {
+                let chol = (jac * jac.transpose())
+                    .cholesky()
+                    .context("the contact frames' Jacobian is singular at a bench state")?;
+                Ok(jac.transpose() * chol.solve(b))
+            };
+            let mut converged = false;
+            for _ in 0..50 {
+                linearize(&q, &mut jac, &mut err);
+                // 1e-12 m or rad: round-off of a pose a metre from the origin.
+                if err.amax() <= 1e-12 {
+                    converged = true;
+                    break;
+                }
+                let step = -pinv(&jac, &err)?;
+                let before = q.clone();
+                integrate(model, &before, step.as_slice(), &mut q);
+            }
+            if !converged {
+                bail!("cannot bring the contact frames back to their initial placements");
+            }
+            v -= pinv(&jac, &(&jac * &v))?;
+        }
+        out.push((q, v.as_slice().to_vec()));
+    }
+    Ok(out)
+}
+
+/// A contact of the controller as the bench holds it: its body, the contact frame on that
+/// body, and how many rows it holds (6 for a surface, 3 for a point).
+struct HeldContact {
+    body: usize,
+    placement: Se3,
+    dim: usize,
+}
+
+/// The controller's contacts resolved against its model.
+fn held_contacts(ctrl: &Controller) -> Result<Vec<HeldContact>> {
+    let model = ctrl.model();
+    ctrl.contacts()
+        .map(|c| {
+            let f = model.frame_id(&c.frame).with_context(|| {
+                format!("contact '{}': no frame '{}' in the model", c.name, c.frame)
+            })?;
+            let frame = &model.frames[f];
+            Ok(HeldContact {
+                body: frame.body,
+                placement: frame.placement.compose(&c.placement),
+                dim: c.model.dim(),
+            })
         })
         .collect()
 }
 
 const STAGES: [&str; 4] = ["kinematics", "dynamics", "levels", "real_force"];
 
-fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result<()> {
+fn bench(
+    file: &Path,
+    urdf: Option<&Path>,
+    as_json: bool,
+    budget: f64,
+    kind: StateKind,
+) -> Result<()> {
     if !(budget.is_finite() && budget > 0.0 && budget <= 3600.0) {
         bail!("--budget {budget}: expected 0 < seconds ≤ 3600");
     }
     let (mut ctrl, q0) = load(file, urdf)?;
-    let states = states(ctrl.model(), &q0);
+    let held = held_contacts(&ctrl)?;
+    let states = states(ctrl.model(), &q0, &held, kind)
+        .with_context(|| format!("{}: bench states", file.display()))?;
     let nlev = ctrl.output().report.levels.len();
     // Warm-up: caches, branch predictors, and any state carried from cycle to cycle.
     for (q, v) in &states {
@@ -288,6 +413,10 @@ fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result
     };
     let model = ctrl.model();
     let rep = &ctrl.output().report;
+    let states_name = match kind {
+        StateKind::Held => "held",
+        StateKind::Free => "free",
+    };
     let mut stages = Map::new();
     for (name, x) in STAGES.iter().zip(stage_ns.iter_mut()) {
         let (mean, median) = summary(x);
@@ -327,17 +456,28 @@ fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result
         "nv": model.nv,
         "rows": rows,
         "status": { "ok": ok, "degraded": degraded, "safe": safe },
+        "states": {
+            "count": states.len(),
+            "kind": states_name,
+            "contacts_held": if kind == StateKind::Held { held.len() } else { 0 },
+        },
     });
     if as_json {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
     println!(
-        "{} on {} (nv = {}), {} cycles on 64 seeded states near the initial posture:",
+        "{} on {} (nv = {}), {} cycles on {} seeded states near the initial posture ({}):",
         file.display(),
         model.name,
         model.nv,
-        n
+        n,
+        states.len(),
+        match kind {
+            StateKind::Held if !held.is_empty() => "contacts held",
+            StateKind::Held => "no contacts",
+            StateKind::Free => "contacts not held",
+        }
     );
     println!("  cycle        median {:>9} ns", median);
     let line = |name: &str, indent: &str| {
@@ -370,4 +510,62 @@ fn bench(file: &Path, urdf: Option<&Path>, as_json: bool, budget: f64) -> Result
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Held states put every sole back on its initial placement, at rest, and stay near the
+    /// initial posture; free states are the raw perturbations (the soles off by millimetres).
+    #[test]
+    fn held_states_keep_the_soles_in_place_at_rest() {
+        let spec = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../specs/humanoid38-stand.toml");
+        let (ctrl, q0) = load(&spec, None).unwrap();
+        let held = held_contacts(&ctrl).unwrap();
+        assert_eq!(held.len(), 2);
+        let model = ctrl.model();
+        let mut data = Data::new(model);
+        forward_kinematics(model, &mut data, &q0);
+        let targets: Vec<Se3> = held
+            .iter()
+            .map(|c| data.o_m_i[c.body].compose(&c.placement))
+            .collect();
+        let mut jac = Matrix6xX::zeros(model.nv);
+        for (kind, off) in [(StateKind::Held, false), (StateKind::Free, true)] {
+            let (mut worst_pose, mut worst_vel, mut worst_dq) = (0.0f64, 0.0f64, 0.0f64);
+            for (q, v) in states(model, &q0, &held, kind).unwrap() {
+                compute_joint_jacobians(model, &mut data, &q);
+                for (c, t) in held.iter().zip(&targets) {
+                    let x = data.o_m_i[c.body].compose(&c.placement);
+                    let e = log6(&t.inv_compose(&x)).to_vector();
+                    worst_pose = worst_pose.max(e.amax());
+                    body_point_jacobian(
+                        model,
+                        &data,
+                        c.body,
+                        &c.placement,
+                        ReferenceFrame::Local,
+                        &mut jac,
+                    );
+                    worst_vel = worst_vel.max((&jac * DVector::from_column_slice(&v)).amax());
+                }
+                let mut dq = vec![0.0; model.nv];
+                gid_rbd::difference(model, &q0, &q, &mut dq);
+                worst_dq = worst_dq.max(dq.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+            }
+            if off {
+                // ±0.05 on ~7 DOFs of each leg's chain moves a sole by centimetres.
+                assert!(worst_pose > 1e-2, "free states: {worst_pose}");
+            } else {
+                // Converged to 1e-12 (the Gauss-Newton stop); the velocity's residual is
+                // round-off of J J⁺ on entries of about 1.
+                assert!(worst_pose <= 1e-12, "held pose error {worst_pose}");
+                assert!(worst_vel <= 1e-12, "held sole velocity {worst_vel}");
+            }
+            // The projection is a least-norm correction: the states stay near q0 (each DOF
+            // drawn within ±0.05; the correction adds at most a few times that).
+            assert!(worst_dq < 0.2, "{kind:?}: {worst_dq}");
+        }
+    }
 }

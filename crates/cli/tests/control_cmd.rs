@@ -75,6 +75,15 @@ fn humanoid_spec_rows_and_urdf_override() {
     assert_eq!(v["rows"]["level_2"], 15);
     assert_eq!(v["rows"]["level_1"], 32);
     assert_eq!(v["rows"]["contact_forces"], 12);
+    // By default the states keep both soles where the initial posture puts them.
+    assert_eq!(v["states"]["kind"], "held");
+    assert_eq!(v["states"]["contacts_held"], 2);
+    assert_eq!(v["states"]["count"], 64);
+    let f = bench_json(&["specs/humanoid38-stand.toml", "--states", "free"]);
+    check_shape(&f, &[1, 2, 3]);
+    assert_eq!(f["states"]["kind"], "free");
+    assert_eq!(f["states"]["contacts_held"], 0);
+    assert_eq!(f["rows"], v["rows"]);
     // The same URDF given explicitly times the same task set.
     let w = bench_json(&[
         "specs/humanoid38-stand.toml",
@@ -165,4 +174,5 @@ fn bad_input_exits_2_naming_the_fault() {
         assert_eq!(code, 2, "{all:?}");
         assert!(err.contains(needle), "expected '{needle}' in: {err}");
     }
+    let _ = std::fs::remove_dir_all(p.parent().unwrap());
 }
