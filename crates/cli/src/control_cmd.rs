@@ -50,6 +50,10 @@ pub enum ControlCommand {
         /// placements). Without contacts both are the same states.
         #[arg(long, value_enum, default_value_t = StateKind::Held)]
         states: StateKind,
+        /// Also write the timed states to this JSON file (`q`, `v` per state and the joints'
+        /// names and indices), for timing another controller on the same states.
+        #[arg(long)]
+        save_states: Option<PathBuf>,
     },
 }
 
@@ -62,7 +66,15 @@ pub fn main(command: ControlCommand) -> ExitCode {
             json,
             budget,
             states,
-        } => bench(&file, urdf.as_deref(), json, budget, states),
+            save_states,
+        } => bench(
+            &file,
+            urdf.as_deref(),
+            json,
+            budget,
+            states,
+            save_states.as_deref(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -349,6 +361,7 @@ fn bench(
     as_json: bool,
     budget: f64,
     kind: StateKind,
+    save: Option<&Path>,
 ) -> Result<()> {
     if !(budget.is_finite() && budget > 0.0 && budget <= 3600.0) {
         bail!("--budget {budget}: expected 0 < seconds ≤ 3600");
@@ -357,6 +370,23 @@ fn bench(
     let held = held_contacts(&ctrl)?;
     let states = states(ctrl.model(), &q0, &held, kind)
         .with_context(|| format!("{}: bench states", file.display()))?;
+    if let Some(path) = save {
+        let model = ctrl.model();
+        let joints: Vec<_> = model
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| {
+                json!({"name": j.name, "q_index": j.q_index, "v_index": j.v_index,
+                       "nq": j.nq(), "nv": j.nv()})
+            })
+            .collect();
+        let (qs, vs): (Vec<_>, Vec<_>) = states.iter().cloned().unzip();
+        let doc = json!({"model": model.name, "nq": model.nq, "nv": model.nv,
+                         "joints": joints, "q0": q0, "q": qs, "v": vs});
+        std::fs::write(path, serde_json::to_string(&doc)?)
+            .with_context(|| format!("--save-states {}", path.display()))?;
+    }
     let nlev = ctrl.output().report.levels.len();
     // Warm-up: caches, branch predictors, and any state carried from cycle to cycle.
     for (q, v) in &states {

@@ -84,6 +84,26 @@ fn humanoid_spec_rows_and_urdf_override() {
     assert_eq!(f["states"]["kind"], "free");
     assert_eq!(f["states"]["contacts_held"], 0);
     assert_eq!(f["rows"], v["rows"]);
+    // --save-states writes the timed states with the joints' layout.
+    let path = std::env::temp_dir().join(format!("gid_states_{}.json", std::process::id()));
+    let (code, _, err) = gid(&[
+        "control",
+        "bench",
+        "specs/humanoid38-stand.toml",
+        "--budget",
+        "0.01",
+        "--save-states",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let saved: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let _ = std::fs::remove_file(&path);
+    assert_eq!(saved["q"].as_array().unwrap().len(), 64);
+    assert_eq!(saved["q"][0].as_array().unwrap().len(), 39);
+    assert_eq!(saved["v"][63].as_array().unwrap().len(), 38);
+    assert_eq!(saved["q0"].as_array().unwrap().len(), 39);
+    assert_eq!(saved["joints"][0]["name"], "root_joint");
+    assert_eq!(saved["joints"].as_array().unwrap().len(), 33);
     // The same URDF given explicitly times the same task set.
     let w = bench_json(&[
         "specs/humanoid38-stand.toml",
