@@ -433,6 +433,9 @@ fn bench(
         }
     }
     let n = per_call.len();
+    // The mean as well: where the real-force QP needs its adjusting stage in about half the
+    // states, the per-cycle times are bimodal and the median sits between the modes.
+    let cycle_mean = per_call.iter().sum::<u64>() as f64 / n as f64;
     per_call.sort_unstable();
     let median = per_call[n / 2];
     // Mean and median of one stage's times.
@@ -481,7 +484,7 @@ fn bench(
     let out = json!({
         "file": file.display().to_string(),
         "model": model.name,
-        "cycle": { "median_ns": median, "cycles": n },
+        "cycle": { "median_ns": median, "mean_ns": cycle_mean, "cycles": n },
         "stages": stages,
         "nv": model.nv,
         "rows": rows,
@@ -509,7 +512,7 @@ fn bench(
             StateKind::Free => "contacts not held",
         }
     );
-    println!("  cycle        median {:>9} ns", median);
+    println!("  cycle        median {median:>9} ns, mean {cycle_mean:>9.0} ns");
     let line = |name: &str, indent: &str| {
         let rows = rows
             .get(name)

@@ -23,6 +23,8 @@ fn bench_json(args: &[&str]) -> Value {
 fn check_shape(v: &Value, levels: &[i32]) {
     let median = v["cycle"]["median_ns"].as_u64().unwrap();
     assert!(median > 0);
+    let mean = v["cycle"]["mean_ns"].as_f64().unwrap();
+    assert!(mean.is_finite() && mean > 0.0);
     assert!(v["cycle"]["cycles"].as_u64().unwrap() >= 1);
     let stage = |k: &str| {
         let x = v["stages"][k]["mean_ns"].as_f64();
