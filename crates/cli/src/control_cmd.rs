@@ -185,6 +185,9 @@ fn load(file: &Path, urdf: Option<&Path>) -> Result<(Controller, Vec<f64>)> {
                 spec.urdf = Some(u.clone());
                 spec.build_with_own_model()
             }
+            (None, None) if spec.urdf.is_none() => {
+                bail!("{name}: the file names no `urdf` (nor a robot): give one with --urdf")
+            }
             (None, _) => spec.build_with_own_model(),
         }
         .with_context(|| format!("{name}: controller"))?;

@@ -125,6 +125,33 @@ fn humanoid_spec_rows_and_urdf_override() {
     assert!(err.contains("left_sole"), "{err}");
 }
 
+/// `specs/talos-stand.toml` names TALOS's frames and joints: humanoid38 has TALOS's joint names,
+/// so with its four task links renamed to TALOS's the file must load and run as the humanoid's.
+#[test]
+fn talos_spec_runs_on_a_model_with_talos_names() {
+    let text = std::fs::read_to_string(root().join("robots/humanoid38.urdf")).unwrap();
+    let renamed = [
+        ("left_sole", "left_sole_link"),
+        ("right_sole", "right_sole_link"),
+        ("left_hand_tool", "gripper_left_base_link"),
+        ("right_hand_tool", "gripper_right_base_link"),
+    ]
+    .iter()
+    .fold(text, |t, (a, b)| {
+        t.replace(&format!("\"{a}\""), &format!("\"{b}\""))
+    });
+    let path = temp_spec("humanoid38_talos_names.urdf", &renamed);
+    let v = bench_json(&["specs/talos-stand.toml", "--urdf", path.to_str().unwrap()]);
+    check_shape(&v, &[1, 2, 3]);
+    assert_eq!(v["nv"], 38);
+    assert_eq!(v["rows"]["level_3"], 12);
+    assert_eq!(v["rows"]["level_2"], 15);
+    assert_eq!(v["rows"]["level_1"], 32);
+    assert_eq!(v["states"]["contacts_held"], 2);
+    let _ = std::fs::remove_file(&path);
+    let _ = std::fs::remove_dir(path.parent().unwrap());
+}
+
 fn temp_spec(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gid_control_cmd_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -189,6 +216,8 @@ fn bad_input_exits_2_naming_the_fault() {
             vec!["specs/humanoid38-stand.toml", "--budget", "0"],
             "--budget",
         ),
+        // TALOS is not shipped: its file names no URDF and says to give one.
+        (vec!["specs/talos-stand.toml"], "--urdf"),
     ] {
         let mut all = vec!["control", "bench"];
         all.extend(args);
@@ -196,5 +225,10 @@ fn bad_input_exits_2_naming_the_fault() {
         assert_eq!(code, 2, "{all:?}");
         assert!(err.contains(needle), "expected '{needle}' in: {err}");
     }
-    let _ = std::fs::remove_dir_all(p.parent().unwrap());
+    // The files this test wrote; the directory goes with the last test to leave it empty.
+    for i in 0..cases.len() {
+        let _ = std::fs::remove_file(p.with_file_name(format!("bad{i}.toml")));
+    }
+    let _ = std::fs::remove_file(&p);
+    let _ = std::fs::remove_dir(p.parent().unwrap());
 }
