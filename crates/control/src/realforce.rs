@@ -29,13 +29,32 @@
 //! J_v[:, j]ᵀ Δf_v = (Mᵀ W_d⁻¹ M)[j, :] y   for j ∈ U ∪ K
 //! ```
 //!
-//! The second QP is therefore solved on `[f_e; y]` (12 + 6 + |K| variables for two feet, instead
-//! of 12 plus every task row), starting from the `K` that bound in the last cycle: if its answer
-//! breaks another torque limit, that DOF joins `K` and it is solved again. An answer that keeps
+//! The second QP is therefore solved on `[f_e; y]`, and `y_U` then leaves it in closed form: the
+//! equality reads `A f_e + G_UU y_U + G_UK y_K = d` (`A = J_e[:, U]ᵀ`, `G = Mᵀ W_d⁻¹ M`), so with
+//! `G_UU = L Lᵀ`, `C = L⁻¹ A`, `c = L⁻¹ d`, `E = L⁻¹ G_UK`,
+//!
+//! ```text
+//! y_U = L⁻ᵀ (c − C f_e − E y_K)
+//! ½ yᵀ G y = ½ ‖c − C f_e‖² + ½ y_Kᵀ (G_KK − EᵀE) y_K          (the cross terms cancel)
+//! torque of k ∈ K:  (A_k − E_kᵀ C) f_e + (G_KK − EᵀE)[k, :] y_K + E_kᵀ c
+//! ```
+//!
+//! a QP on `[f_e; y_K]` (12 + |K| variables for two feet, instead of 12 plus every task row)
+//! with no equality rows: `min ½ f_eᵀ (W_e + CᵀC) f_e − cᵀ C f_e + ½ y_Kᵀ S_K y_K` under the
+//! contact rows and the limits of `K`. Without binding limits it is the contact forces alone,
+//! the base's residual weighted by what adjusting the tasks to absorb it would cost. It starts
+//! from the `K` that bound in the last cycle: if its answer breaks another torque limit, that
+//! DOF joins `K` and it is solved again. The price of the elimination is conditioning: `CᵀC`
+//! carries the base residual's weight (`G_UU⁻¹`, of order 300 with the default weights on the
+//! humanoid) in the same block as the contact weight (1e-3), so the answer agrees with the
+//! whole QP's to 4e-12 of the largest torque where no limit binds, as before, but only to
+//! about 1e-9 where one does (`control/tests/realforce.rs`, 8.2e-10 measured against 3.6e-12);
+//! in return the active set starts with no equality rows (half its steps) on two thirds of
+//! the variables, a quarter off the real-force stage. An answer that keeps
 //! every limit is the optimum of the whole QP (the same strictly convex problem restricted to a
 //! subspace that contains its optimum, and its constraints relaxed to rows the answer keeps
-//! anyway). Where `Mᵀ W_d⁻¹ M` is singular (a DOF no level reaches) or a solve does not end
-//! cleanly, the whole QP is solved ([`crate::Settings::reduced_qp`]). The first QP (`f_e`
+//! anyway). Where `G_UU` is singular (an unactuated DOF no level reaches) or a solve does not
+//! end cleanly, the whole QP is solved ([`crate::Settings::reduced_qp`]). The first QP (`f_e`
 //! alone) carries the torque limits the same way: the contact rows and the limits `K₀` that
 //! bound last cycle, then any limit its answer breaks; an infeasible relaxation proves the
 //! whole infeasible.
@@ -137,6 +156,55 @@ fn map_transpose_product(
     }
 }
 
+/// The lower Cholesky factor of the leading `n × n` block of `g` into `l`; `false` when a
+/// pivot is not above `1e-12` of the largest diagonal entry (the block is singular, or too
+/// near it for the elimination to be trusted).
+fn cholesky_lower(g: &DMatrix<f64>, n: usize, l: &mut DMatrix<f64>) -> bool {
+    let scale = (0..n).fold(0.0f64, |m, i| m.max(g[(i, i)]));
+    for j in 0..n {
+        let mut d = g[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        // Also false for a NaN pivot.
+        if d.is_nan() || d <= 1e-12 * scale {
+            return false;
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in j + 1..n {
+            let mut x = g[(i, j)];
+            for k in 0..j {
+                x -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = x / d;
+        }
+    }
+    true
+}
+
+/// `x ← L⁻¹ x` for the lower triangular leading `n × n` block of `l`.
+fn forward_substitute(l: &DMatrix<f64>, n: usize, x: &mut [f64]) {
+    for i in 0..n {
+        let mut v = x[i];
+        for k in 0..i {
+            v -= l[(i, k)] * x[k];
+        }
+        x[i] = v / l[(i, i)];
+    }
+}
+
+/// `x ← L⁻ᵀ x` for the lower triangular leading `n × n` block of `l`.
+fn backward_substitute(l: &DMatrix<f64>, n: usize, x: &mut [f64]) {
+    for i in (0..n).rev() {
+        let mut v = x[i];
+        for k in i + 1..n {
+            v -= l[(k, i)] * x[k];
+        }
+        x[i] = v / l[(i, i)];
+    }
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct RealForce {
     ne: usize,
@@ -175,7 +243,8 @@ pub(crate) struct RealForce {
     red: Reduced,
 }
 
-/// Workspace of the reduced second QP on `[f_e; y]`, sized for `K` = every limited DOF.
+/// Workspace of the reduced second QP (module documentation), sized for `K` = every limited
+/// DOF.
 #[derive(Clone, Debug)]
 struct Reduced {
     /// `K`: indices into `RealForce::limited` whose limits the reduced QP carries.
@@ -183,11 +252,21 @@ struct Reduced {
     /// Columns `m_t` of `M = J_v[:, U ∪ K]` (task rows × |T|), and `W_d⁻¹ m_t`.
     m: DMatrix<f64>,
     wm: DMatrix<f64>,
+    /// `G_y = Mᵀ W_d⁻¹ M` over `U ∪ K`.
+    gy: DMatrix<f64>,
+    /// `L`, the Cholesky factor of `G_UU` (lower, `|U| × |U|`), and with it `C = L⁻¹ A`
+    /// (`A = J_e[:, U]ᵀ`), `c = L⁻¹ d` and the columns `E = L⁻¹ G_UK`.
+    l: DMatrix<f64>,
+    c_mat: DMatrix<f64>,
+    c_vec: DVector<f64>,
+    e_mat: DMatrix<f64>,
+    /// The QP on `[f_e; y_K]`: `G`, `a`, its rows and bounds.
     g: DMatrix<f64>,
     a: DVector<f64>,
-    ceq: DMatrix<f64>,
     cin: DMatrix<f64>,
     din: DVector<f64>,
+    /// `y = [y_U; y_K]`.
+    y: DVector<f64>,
     /// `[J_e; J_v]ᵀ ξ` (nv), what the answer takes off the virtual generalized force.
     adj: DVector<f64>,
     qp: DenseQp,
@@ -263,17 +342,23 @@ impl RealForce {
         let qp = DenseQp::with_settings(n, nu, m_in, qp_settings)?;
         let g_diag = weights.clone();
         let nt = nu + limited.len();
+        let nl = limited.len();
         let red = Reduced {
-            k: Vec::with_capacity(limited.len()),
+            k: Vec::with_capacity(nl),
             m: DMatrix::zeros(nd, nt),
             wm: DMatrix::zeros(nd, nt),
-            g: DMatrix::zeros(ne + nt, ne + nt),
-            a: DVector::zeros(ne + nt),
-            ceq: DMatrix::zeros(nu, ne + nt),
-            cin: DMatrix::zeros(m_in, ne + nt),
+            gy: DMatrix::zeros(nt, nt),
+            l: DMatrix::zeros(nu, nu),
+            c_mat: DMatrix::zeros(nu, ne),
+            c_vec: DVector::zeros(nu),
+            e_mat: DMatrix::zeros(nu, nl),
+            g: DMatrix::zeros(ne + nl, ne + nl),
+            a: DVector::zeros(ne + nl),
+            cin: DMatrix::zeros(m_in, ne + nl),
             din: DVector::zeros(m_in),
+            y: DVector::zeros(nt),
             adj: DVector::zeros(nv),
-            qp: DenseQp::with_settings(ne + nt, nu, m_in, settings.qp)?,
+            qp: DenseQp::with_settings(ne + nl, 0, m_in, qp_settings)?,
         };
         Ok(RealForce {
             ne,
@@ -589,43 +674,24 @@ impl RealForce {
         (QpStatus::MaxIterations, iterations)
     }
 
-    /// The second QP on `[f_e; y]` (module documentation), on `ceq`, `deq`, `cin`, `din` and
-    /// `weights` as [`solve`](Self::solve) filled them. On success writes `ξ = [f_e; Δf_v]` into
-    /// `xi`, keeps the binding limits as the next cycle's `K`, and returns the active-set
-    /// changes; `None` when the whole QP must be solved instead.
+    /// The second QP on `[f_e; y_K]` (module documentation), from `ceq`, `deq`, `cin`, `din`
+    /// and `weights` as [`solve`](Self::solve) filled them. On success writes
+    /// `ξ = [f_e; Δf_v]` into `xi`, keeps the binding limits as the next cycle's `K`, and
+    /// returns the active-set changes; `None` when the whole QP must be solved instead.
     fn solve_reduced(&mut self, settings: &Settings, levels: &[LevelState]) -> Option<usize> {
         let (ne, nd, nu) = (self.ne, self.nd, self.unact.len());
         let nlim = self.limited.len();
         let cr = self.contact_rows;
         let tol = settings.qp.tolerance;
         let red = &mut self.red;
-        // What does not change between rounds: G's f_e block, the equality's f_e part, the
-        // contact rows (on f_e only; zero on y).
-        red.g.fill(0.0);
-        for i in 0..ne {
-            red.g[(i, i)] = self.weights[i];
-        }
-        for r in 0..nu {
-            for c in 0..ne {
-                red.ceq[(r, c)] = self.ceq[(r, c)];
-            }
-        }
-        for r in 0..cr {
-            for c in 0..ne {
-                red.cin[(r, c)] = self.cin[(r, c)];
-            }
-            red.cin
-                .view_mut((r, ne), (1, red.cin.ncols() - ne))
-                .fill(0.0);
-            red.din[r] = self.din[r];
-        }
-        // Columns of M (and G's y block) already computed this cycle: K only grows within it.
+        // Columns of M, entries of G_y and columns of E already computed this cycle: K only
+        // grows within it.
         let mut done = 0;
         let mut iterations = 0;
         for _round in 0..=nlim {
             let nk = red.k.len();
             let nt = nu + nk;
-            let n = ne + nt;
+            let n = ne + nk;
             // M's new columns m_t = J_v[:, dof_t], and W_d⁻¹ m_t.
             for t in done..nt {
                 let dof = if t < nu {
@@ -641,38 +707,92 @@ impl RealForce {
                     }
                 }
             }
-            // G's y block Mᵀ W_d⁻¹ M, each entry computed once (so exactly symmetric).
+            // G_y's new entries, each computed once (so exactly symmetric).
             for t in done..nt {
                 for s_ in 0..=t {
                     let x = red.m.column(s_).dot(&red.wm.column(t));
-                    red.g[(ne + s_, ne + t)] = x;
-                    red.g[(ne + t, ne + s_)] = x;
+                    red.gy[(s_, t)] = x;
+                    red.gy[(t, s_)] = x;
                 }
             }
-            // Equality: A_e f_e + (Mᵀ W_d⁻¹ M)[U, :] y = d.
-            for r in 0..nu {
-                for t in done..nt {
-                    red.ceq[(r, ne + t)] = red.g[(ne + r, ne + t)];
+            if done == 0 {
+                // G_UU = L Lᵀ; C = L⁻¹ A, c = L⁻¹ d; G's f_e block W_e + CᵀC, a = −Cᵀ c.
+                if !cholesky_lower(&red.gy, nu, &mut red.l) {
+                    return None;
                 }
+                for i in 0..ne {
+                    for r in 0..nu {
+                        red.c_mat[(r, i)] = self.ceq[(r, i)];
+                    }
+                    forward_substitute(&red.l, nu, red.c_mat.column_mut(i).as_mut_slice());
+                }
+                red.c_vec.copy_from(&self.deq.rows(0, nu));
+                forward_substitute(&red.l, nu, red.c_vec.as_mut_slice());
+                for i in 0..ne {
+                    for j in 0..=i {
+                        let mut x = red.c_mat.column(i).dot(&red.c_mat.column(j));
+                        if i == j {
+                            x += self.weights[i];
+                        }
+                        red.g[(i, j)] = x;
+                        red.g[(j, i)] = x;
+                    }
+                    red.a[i] = -red.c_mat.column(i).dot(&red.c_vec);
+                }
+            }
+            // E's new columns, E_j = L⁻¹ G_U,k.
+            for t in done.max(nu)..nt {
+                let j = t - nu;
+                for r in 0..nu {
+                    red.e_mat[(r, j)] = red.gy[(r, t)];
+                }
+                forward_substitute(&red.l, nu, red.e_mat.column_mut(j).as_mut_slice());
             }
             done = nt;
-            // Both limits of each DOF in K: ±([J_e; J_v][:, k]ᵀ ξ) against the bound.
-            let rows = cr + 2 * nk;
+            // G's y_K block, the Schur complement S_K = G_KK − EᵀE (no f_e–y_K coupling).
+            for j in 0..nk {
+                for i in 0..ne {
+                    red.g[(i, ne + j)] = 0.0;
+                    red.g[(ne + j, i)] = 0.0;
+                }
+                for l in 0..=j {
+                    let x =
+                        red.gy[(nu + j, nu + l)] - red.e_mat.column(j).dot(&red.e_mat.column(l));
+                    red.g[(ne + j, ne + l)] = x;
+                    red.g[(ne + l, ne + j)] = x;
+                }
+                red.a[ne + j] = 0.0;
+            }
+            // The contact rows (on f_e only) and both limits of each DOF in K. With y_U
+            // eliminated, DOF k's torque is (A_k − E_kᵀ C) f_e + S_K[k, :] y_K + E_kᵀ c.
+            for r in 0..cr {
+                for c in 0..ne {
+                    red.cin[(r, c)] = self.cin[(r, c)];
+                }
+                for j in 0..nk {
+                    red.cin[(r, ne + j)] = 0.0;
+                }
+                red.din[r] = self.din[r];
+            }
             for (j, &i) in red.k.iter().enumerate() {
+                let ej = red.e_mat.column(j);
+                let offset = ej.dot(&red.c_vec);
                 for side in 0..2 {
                     let (src, dst) = (cr + 2 * i + side, cr + 2 * j + side);
                     let sign = if side == 0 { 1.0 } else { -1.0 };
                     for c in 0..ne {
-                        red.cin[(dst, c)] = self.cin[(src, c)];
+                        let coupled = ej.dot(&red.c_mat.column(c));
+                        // The stored row is ±A_k; its f_e part here is ±(A_k − E_kᵀ C).
+                        red.cin[(dst, c)] = self.cin[(src, c)] - sign * coupled;
                     }
-                    for t in 0..nt {
-                        red.cin[(dst, ne + t)] = sign * red.g[(ne + nu + j, ne + t)];
+                    for l in 0..nk {
+                        red.cin[(dst, ne + l)] = sign * red.g[(ne + j, ne + l)];
                     }
-                    red.din[dst] = self.din[src];
+                    red.din[dst] = self.din[src] - sign * offset;
                 }
             }
-            let mut problem = QpProblem::new(red.g.view((0, 0), (n, n)), red.a.rows(0, n))
-                .with_equalities(red.ceq.view((0, 0), (nu, n)), self.deq.rows(0, nu));
+            let rows = cr + 2 * nk;
+            let mut problem = QpProblem::new(red.g.view((0, 0), (n, n)), red.a.rows(0, n));
             if rows > 0 {
                 problem = problem
                     .with_inequalities(red.cin.view((0, 0), (rows, n)), red.din.rows(0, rows));
@@ -683,12 +803,18 @@ impl RealForce {
                 _ => return None,
             };
             iterations += sol.iterations;
-            // ξ = [f_e; W_d⁻¹ M y], and the generalized force it takes off, [J_e; J_v]ᵀ ξ.
-            self.xi.rows_mut(0, ne).copy_from(&sol.x.rows(0, ne));
-            let y = sol.x.rows(ne, nt);
+            // y_K from the answer, y_U = L⁻ᵀ (c − C f_e − E y_K); ξ = [f_e; W_d⁻¹ M y].
+            let (fe, yk) = (sol.x.rows(0, ne), sol.x.rows(ne, nk));
+            self.xi.rows_mut(0, ne).copy_from(&fe);
+            let mut yu = red.y.rows_mut(0, nu);
+            yu.copy_from(&red.c_vec);
+            yu.gemv(-1.0, &red.c_mat, &fe, 1.0);
+            yu.gemv(-1.0, &red.e_mat.columns(0, nk), &yk, 1.0);
+            backward_substitute(&red.l, nu, red.y.rows_mut(0, nu).as_mut_slice());
+            red.y.rows_mut(nu, nk).copy_from(&yk);
             self.xi
                 .rows_mut(ne, nd)
-                .gemv(1.0, &red.wm.columns(0, nt), &y, 0.0);
+                .gemv(1.0, &red.wm.columns(0, nt), &red.y.rows(0, nt), 0.0);
             map_transpose_product(
                 &self.je,
                 &self.level_col,

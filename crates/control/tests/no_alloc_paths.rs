@@ -441,11 +441,13 @@ fn every_per_cycle_path_does_not_allocate() {
         let out = ctrl.compute(&hq, &hv).unwrap();
         assert_eq!(out.report.status, Status::Safe(SafeReason::Infeasible));
     });
-    // Failed: an iteration limit below what the QP needs (its 6 equality rows count too).
+    // Failed: an iteration limit below what the QPs need (the first and the whole QP's 6
+    // equality rows count too; the reduced QP has none, and this case needs more than 3
+    // inequality steps of it).
     let mut ctrl = humanoid_controller(
         Settings {
             qp: QpSettings {
-                max_iterations: 6,
+                max_iterations: 3,
                 ..QpSettings::default()
             },
             compensation: Compensation::Gravity,

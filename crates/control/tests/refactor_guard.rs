@@ -45,6 +45,10 @@ use nalgebra::Vector3;
 /// weights' spread `1e-3 … 1e6` being at its `1e-9` threshold), which doubled the contact
 /// weight; with the regularization kept below the weights' spread (`Settings::qp`) the answers
 /// moved by 1.9e-9 relative, the same whether the whole QP or the reduced one solves it.
+/// They were rewritten a second time when the reduced adjusting QP began to eliminate `y_U`
+/// in closed form (realforce.rs): other arithmetic for the same optimum, which moved 22 of the
+/// 80 humanoid lines by up to 7.8e-12 relative (the unloaded foot's wrench, zero to 1e-11 N)
+/// and left every other case's lines as recorded.
 const REL_TOL: f64 = 4e-12;
 
 const FIXTURE: &str = concat!(
