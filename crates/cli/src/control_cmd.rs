@@ -567,24 +567,25 @@ mod tests {
             .iter()
             .map(|c| data.o_m_i[c.body].compose(&c.placement))
             .collect();
-        let mut jac = Matrix6xX::zeros(model.nv);
         for (kind, off) in [(StateKind::Held, false), (StateKind::Free, true)] {
             let (mut worst_pose, mut worst_vel, mut worst_dq) = (0.0f64, 0.0f64, 0.0f64);
             for (q, v) in states(model, &q0, &held, kind).unwrap() {
-                compute_joint_jacobians(model, &mut data, &q);
+                // Checked another way than the projection works: the frames' positions and
+                // rotation matrices against the initial ones, and their velocities from the
+                // velocity pass, not from the Jacobian.
+                gid_rbd::forward_kinematics_velocity(model, &mut data, &q, &v);
                 for (c, t) in held.iter().zip(&targets) {
                     let x = data.o_m_i[c.body].compose(&c.placement);
-                    let e = log6(&t.inv_compose(&x)).to_vector();
-                    worst_pose = worst_pose.max(e.amax());
-                    body_point_jacobian(
-                        model,
+                    worst_pose = worst_pose
+                        .max((x.trans - t.trans).amax())
+                        .max((x.rot - t.rot).amax());
+                    let w = gid_rbd::body_point_velocity(
                         &data,
                         c.body,
                         &c.placement,
                         ReferenceFrame::Local,
-                        &mut jac,
                     );
-                    worst_vel = worst_vel.max((&jac * DVector::from_column_slice(&v)).amax());
+                    worst_vel = worst_vel.max(w.ang.amax()).max(w.lin.amax());
                 }
                 let mut dq = vec![0.0; model.nv];
                 gid_rbd::difference(model, &q0, &q, &mut dq);
