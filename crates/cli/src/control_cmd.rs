@@ -449,10 +449,6 @@ fn bench(
     };
     let model = ctrl.model();
     let rep = &ctrl.output().report;
-    let states_name = match kind {
-        StateKind::Held => "held",
-        StateKind::Free => "free",
-    };
     let mut stages = Map::new();
     for (name, x) in STAGES.iter().zip(stage_ns.iter_mut()) {
         let (mean, median) = summary(x);
@@ -494,7 +490,8 @@ fn bench(
         "status": { "ok": ok, "degraded": degraded, "safe": safe },
         "states": {
             "count": states.len(),
-            "kind": states_name,
+            // The flag's own spelling (`--states`), so the two cannot drift apart.
+            "kind": clap::ValueEnum::to_possible_value(&kind).map(|v| v.get_name().to_string()),
             "contacts_held": if kind == StateKind::Held { held.len() } else { 0 },
         },
     });
@@ -553,7 +550,7 @@ mod tests {
     use super::*;
 
     /// Held states put every sole back on its initial placement, at rest, and stay near the
-    /// initial posture; free states are the raw perturbations (the soles off by millimetres).
+    /// initial posture; free states are the raw perturbations (the soles off by centimetres).
     #[test]
     fn held_states_keep_the_soles_in_place_at_rest() {
         let spec = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../specs/humanoid38-stand.toml");

@@ -748,9 +748,9 @@ impl RealForce {
                 }
                 forward_substitute(&red.l, nu, red.e_mat.column_mut(j).as_mut_slice());
             }
-            done = nt;
-            // G's y_K block, the Schur complement S_K = G_KK − EᵀE (no f_e–y_K coupling).
-            for j in 0..nk {
+            // G's y_K block, the Schur complement S_K = G_KK − EᵀE (no f_e–y_K coupling): the
+            // rows and columns of K's new DOFs (the others are unchanged since last round).
+            for j in done.max(nu) - nu..nk {
                 for i in 0..ne {
                     red.g[(i, ne + j)] = 0.0;
                     red.g[(ne + j, i)] = 0.0;
@@ -763,33 +763,37 @@ impl RealForce {
                 }
                 red.a[ne + j] = 0.0;
             }
-            // The contact rows (on f_e only) and both limits of each DOF in K. With y_U
-            // eliminated, DOF k's torque is (A_k − E_kᵀ C) f_e + S_K[k, :] y_K + E_kᵀ c.
-            for r in 0..cr {
-                for c in 0..ne {
-                    red.cin[(r, c)] = self.cin[(r, c)];
+            if done == 0 {
+                // The contact rows, on f_e only (zero on every y_K column).
+                for r in 0..cr {
+                    for c in 0..ne {
+                        red.cin[(r, c)] = self.cin[(r, c)];
+                    }
+                    for j in 0..nlim {
+                        red.cin[(r, ne + j)] = 0.0;
+                    }
+                    red.din[r] = self.din[r];
                 }
-                for j in 0..nk {
-                    red.cin[(r, ne + j)] = 0.0;
-                }
-                red.din[r] = self.din[r];
             }
+            done = nt;
+            // Both limits of each DOF in K. With y_U eliminated, DOF k's torque is
+            // (A_k − E_kᵀ C) f_e + S_K[k, :] y_K + E_kᵀ c; the stored rows are ±A_k.
             for (j, &i) in red.k.iter().enumerate() {
                 let ej = red.e_mat.column(j);
                 let offset = ej.dot(&red.c_vec);
-                for side in 0..2 {
-                    let (src, dst) = (cr + 2 * i + side, cr + 2 * j + side);
-                    let sign = if side == 0 { 1.0 } else { -1.0 };
-                    for c in 0..ne {
-                        let coupled = ej.dot(&red.c_mat.column(c));
-                        // The stored row is ±A_k; its f_e part here is ±(A_k − E_kᵀ C).
-                        red.cin[(dst, c)] = self.cin[(src, c)] - sign * coupled;
-                    }
-                    for l in 0..nk {
-                        red.cin[(dst, ne + l)] = sign * red.g[(ne + j, ne + l)];
-                    }
-                    red.din[dst] = self.din[src] - sign * offset;
+                let (up, lo) = (cr + 2 * j, cr + 2 * j + 1);
+                for c in 0..ne {
+                    let coupled = ej.dot(&red.c_mat.column(c));
+                    red.cin[(up, c)] = self.cin[(cr + 2 * i, c)] - coupled;
+                    red.cin[(lo, c)] = self.cin[(cr + 2 * i + 1, c)] + coupled;
                 }
+                for l in 0..nk {
+                    let x = red.g[(ne + j, ne + l)];
+                    red.cin[(up, ne + l)] = x;
+                    red.cin[(lo, ne + l)] = -x;
+                }
+                red.din[up] = self.din[cr + 2 * i] - offset;
+                red.din[lo] = self.din[cr + 2 * i + 1] + offset;
             }
             let rows = cr + 2 * nk;
             let mut problem = QpProblem::new(red.g.view((0, 0), (n, n)), red.a.rows(0, n));
