@@ -159,6 +159,9 @@ pub struct TaskSpec {
     pub lower: Option<PerAxis>,
     /// Upper force bounds.
     pub upper: Option<PerAxis>,
+    /// A `stiffness` task's mobility block (rows of the level's tasks naming the same block
+    /// are scaled together: [`Objective::Stiffness`]).
+    pub stiffness_block: Option<String>,
 }
 
 /// One term of `points = [...]`.
@@ -467,6 +470,7 @@ fn task_from_spec(t: &TaskSpec) -> Result<Task, ConfigError> {
     }
     task.lower = task.lower.or(t.lower.clone());
     task.upper = task.upper.or(t.upper.clone());
+    task.stiffness_block = t.stiffness_block.clone();
     Ok(task)
 }
 

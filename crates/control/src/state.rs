@@ -103,6 +103,10 @@ pub(crate) struct LevelState {
     /// The structure of a level of joint-space rows on distinct DOFs (solved without `Λ⁻¹`
     /// when unbounded).
     pub(crate) joint: Option<crate::controller::JointLevel>,
+    /// The level rows of each stiffness block (scaled by their block of `Λ⁻¹`), and per row
+    /// whether it is in one (else a stiffness row is scaled by its own diagonal).
+    pub(crate) blocks: Vec<Vec<usize>>,
+    pub(crate) in_block: Vec<bool>,
 }
 
 #[derive(Clone, Debug)]

@@ -259,6 +259,16 @@ pub enum Objective {
     /// mobility `m(q)` (the diagonal of its level's `J H⁻¹ Jᵀ`): `ẍ = ā + m(q) (K e + D (v̄ −
     /// ẋ))`. A force `f` on the row alone then moves it `f / K` whatever the pose, where an
     /// `Impedance` of gain `k` gives `f m(q) / k`, which changes as the arm folds or extends.
+    ///
+    /// Rows of several `Stiffness` tasks of one level that name the same
+    /// [`stiffness_block`](Task::stiffness_block) are scaled together by their block `M` of
+    /// `J H⁻¹ Jᵀ`: `ẍ_B = ā_B + M (K e + D (v̄ − ẋ))_B`. Per row, a force on one point (a palm)
+    /// also accelerates the point along the block's other rows (its own forward row, through
+    /// the arm's off-diagonal mobility), and each of them then holds a load it was not given.
+    /// In a block, any force or torque on the block's rows balances exactly their springs
+    /// (`K e = −f`, statically), and a disturbance elsewhere on the body loads them with its
+    /// dynamically consistent share `Λ_B J_B H⁻¹ τ`: a torque about a coordinate that is itself
+    /// a row of the block (a base's yaw) loads that row alone.
     Stiffness {
         /// `K` per axis.
         stiffness: PerAxis,
@@ -307,6 +317,10 @@ pub struct Task {
     pub lower: Option<PerAxis>,
     /// Upper force bounds `U` per axis (full dimension; `+∞` allowed). `None`: `+∞`.
     pub upper: Option<PerAxis>,
+    /// For a [`Objective::Stiffness`] task: the name of the mobility block its rows share with
+    /// the other `Stiffness` tasks of its level that name it. `None`: each row is scaled by its
+    /// own mobility. See [`Objective::Stiffness`].
+    pub stiffness_block: Option<String>,
 }
 
 impl Task {
@@ -320,6 +334,7 @@ impl Task {
             objective: Objective::None,
             lower: None,
             upper: None,
+            stiffness_block: None,
         }
     }
     /// Sets the priority level.
@@ -346,6 +361,12 @@ impl Task {
         };
         self.upper = Some(m);
         self.lower = Some(neg);
+        self
+    }
+    /// Puts a `Stiffness` task's rows in the mobility block `name` of its level (see
+    /// [`Objective::Stiffness`]).
+    pub fn stiffness_block(mut self, name: &str) -> Task {
+        self.stiffness_block = Some(name.into());
         self
     }
     /// Sets both force bounds.

@@ -133,7 +133,8 @@ fn every_per_cycle_path_does_not_allocate() {
             Task::new("posture", Space::Joints(JointSet::All))
                 .objective(Objective::impedance(10.0, 6.0)),
         );
-        // Physical gains: a stiffness row scaled by its mobility, a spring as a force.
+        // Physical gains: a stiffness row scaled by its mobility, two in a stiffness block,
+        // a spring as a force.
         b.add_task(
             Task::new("wrist", Space::position("panda_link6"))
                 .level(3)
@@ -142,6 +143,16 @@ fn every_per_cycle_path_does_not_allocate() {
                     stiffness: 200.0.into(),
                     damping: 20.0.into(),
                 }),
+        );
+        b.add_task(
+            Task::new("flange", Space::position("panda_link7"))
+                .level(3)
+                .select(&[0, 1])
+                .objective(Objective::Stiffness {
+                    stiffness: 100.0.into(),
+                    damping: 10.0.into(),
+                })
+                .stiffness_block("flange"),
         );
         b.add_task(
             Task::new("wrist_spring", Space::orientation("panda_link7"))

@@ -290,6 +290,145 @@ fn a_stiffness_row_holds_a_force_with_its_newtons_per_metre_in_every_pose() {
     );
 }
 
+/// A stiffness block: the hand's position (300, 400, 500 N/m) and orientation (20, 30, 40
+/// N m/rad) as two `Stiffness` tasks in one block hold a wrench on the hand (a force and a
+/// moment at once) exactly where `K e + w = 0` on all six rows, in every pose: through ABA with
+/// the wrench applied, the hand's 6D acceleration vanishes there. Scaled row by row, the same
+/// rows are not in balance there: a force on a point also accelerates it along its other rows
+/// (the off-diagonal mobilities of the arm), which the rows then hold as a load of their own.
+#[test]
+fn a_stiffness_block_holds_a_wrench_on_its_rows_with_its_springs_in_every_pose() {
+    let model = panda();
+    let (body, pl) = frame(&model, "panda_hand");
+    let k_pos = Vector3::new(300.0, 400.0, 500.0);
+    let k_rot = Vector3::new(20.0, 30.0, 40.0);
+    let mut rng = Rng::new(21);
+    let mut per_row_misses = 0.0f64;
+    for trial in 0..10 {
+        let q = random_configuration(&model, &mut rng);
+        let v = vec![0.0; model.nv];
+        let f = Vector3::from_column_slice(&rng.vector(3, -10.0, 10.0));
+        let n = Vector3::from_column_slice(&rng.vector(3, -0.5, 0.5));
+        let mut data = Data::new(&model);
+        gid_rbd::forward_kinematics(&model, &mut data, &q);
+        let hand = data.o_m_i[body].compose(&pl);
+        // The balance: e = −w / K, with e = p̄ − p and e_rot = log(R̄ Rᵀ) (world axes).
+        let target_pos = hand.trans - f.component_div(&k_pos);
+        let turn = nalgebra::Rotation3::new(-n.component_div(&k_rot));
+        let target = gid_rbd::Se3 {
+            rot: turn.matrix() * hand.rot,
+            trans: target_pos,
+        };
+        // The wrench on the body: force and moment about the body's origin, body axes.
+        let rot = data.o_m_i[body].rot;
+        let (f_b, n_b) = (rot.transpose() * f, rot.transpose() * n);
+        let mut fext = vec![gid_rbd::Force::zero(); model.nbodies()];
+        fext[body] = gid_rbd::Force::new(n_b + pl.trans.cross(&f_b), f_b);
+        for block in [true, false] {
+            let stiffness = |k: &Vector3<f64>| Objective::Stiffness {
+                stiffness: k.as_slice().to_vec().into(),
+                damping: 1.0.into(),
+            };
+            let mut position =
+                Task::new("position", Space::position("panda_hand")).objective(stiffness(&k_pos));
+            let mut orientation = Task::new("orientation", Space::orientation("panda_hand"))
+                .objective(stiffness(&k_rot));
+            if block {
+                position = position.stiffness_block("hand");
+                orientation = orientation.stiffness_block("hand");
+            }
+            let mut b = ControllerBuilder::new(model.clone());
+            let ids = [b.add_task(position), b.add_task(orientation)];
+            b.settings(gravity_only());
+            let mut ctrl = b.build().unwrap();
+            for id in ids {
+                ctrl.set_pose_target(id, &target).unwrap();
+            }
+            let out = ctrl.compute(&q, &v).unwrap();
+            assert!(
+                out.report.saturations.is_empty(),
+                "{:?}",
+                out.report.saturations
+            );
+            let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), Some(&fext));
+            let xdd = frame_acceleration(
+                &model,
+                &q,
+                &v,
+                qdd.as_slice(),
+                body,
+                &pl,
+                ReferenceFrame::LocalWorldAligned,
+            );
+            if block {
+                // Round-off through ABA on accelerations of O(10..100): the light hand's
+                // angular mobility is hundreds per kg m².
+                assert!(
+                    xdd.amax() < 1e-8,
+                    "trial {trial}: [ω̇; p̈] = {:e} at the balance",
+                    xdd.amax()
+                );
+            } else {
+                per_row_misses = per_row_misses.max(xdd.amax());
+            }
+        }
+    }
+    assert!(
+        per_row_misses > 1e-2,
+        "the rows balanced one by one too: {per_row_misses:e}"
+    );
+}
+
+/// `stiffness_block` names a block of one level's `stiffness` tasks: on another objective, or
+/// on tasks at two levels, the file is refused, naming the task.
+#[test]
+fn stiffness_blocks_are_refused_off_stiffness_objectives_and_across_levels() {
+    let file = robot_path("controller.toml");
+    let spec = |second: &str| {
+        format!(
+            r#"
+urdf = "panda.urdf"
+base = "fixed"
+[[task]]
+name = "hand"
+level = 1
+space = "position"
+frame = "panda_hand"
+objective = "stiffness"
+stiffness = 300.0
+damping = 10.0
+stiffness_block = "arm"
+[[task]]
+name = "wrist"
+space = "orientation"
+frame = "panda_hand"
+stiffness = 20.0
+damping = 1.0
+stiffness_block = "arm"
+{second}
+"#
+        )
+    };
+    let build = |text: &str| {
+        ControllerSpec::from_toml_str(text, &file)
+            .unwrap()
+            .build_with_own_model()
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    build(&spec("level = 1\nobjective = \"stiffness\"")).unwrap();
+    let err = build(&spec("level = 1\nobjective = \"impedance\"")).unwrap_err();
+    assert!(
+        err.contains("wrist") && err.contains("stiffness_block 'arm' is for a `stiffness`"),
+        "{err}"
+    );
+    let err = build(&spec("level = 2\nobjective = \"stiffness\"")).unwrap_err();
+    assert!(
+        err.contains("level 2") && err.contains("level 1") && err.contains("one level"),
+        "{err}"
+    );
+}
+
 #[test]
 fn spec_files_take_spring_objectives_and_refuse_incomplete_ones() {
     let ok = r#"

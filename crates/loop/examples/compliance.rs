@@ -146,6 +146,76 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
             println!("  {:<24} {}", format!("{a} / {b}"), d.join(" "));
         }
     }
+    // Stiffness blocks: rows scaled together by their block M of J H⁻¹ Jᵀ respond to their
+    // spring-dampers as the body's true dynamics does, with the block's inertia Λ_B = M⁻¹; a
+    // row's inertia with the block's other rows held is (Λ_B)_rr (at least 1 / m_rr), and its
+    // critical damping 2 √(K (Λ_B)_rr).
+    let mut blocks: Vec<&str> = Vec::new();
+    for t in &sc.controller.tasks {
+        if let Some(b) = t.stiffness_block.as_deref() {
+            if !blocks.contains(&b) {
+                blocks.push(b);
+            }
+        }
+    }
+    for block in blocks {
+        let mut rows: Vec<(String, nalgebra::RowDVector<f64>, f64)> = Vec::new();
+        for t in sc.controller.tasks.iter() {
+            if t.stiffness_block.as_deref() != Some(block) {
+                continue;
+            }
+            let (first, terms): (usize, Vec<(String, f64)>) = match (t.space.as_str(), &t.points) {
+                ("points", Some(p)) => (3, p.iter().map(|p| (p.frame.clone(), p.weight)).collect()),
+                ("position", _) => (3, vec![(t.frame.clone().unwrap_or_default(), 1.0)]),
+                ("orientation", _) => (0, vec![(t.frame.clone().unwrap_or_default(), 1.0)]),
+                (other, _) => {
+                    println!(
+                        "  (block '{block}': task '{}' in space '{other}' not shown)",
+                        t.name
+                    );
+                    continue;
+                }
+            };
+            let dim = 3;
+            let select: Vec<usize> = t.select.clone().unwrap_or_else(|| (0..dim).collect());
+            let k: Vec<f64> = match &t.stiffness {
+                Some(gid_control::PerAxis::Uniform(x)) => vec![*x; dim],
+                Some(gid_control::PerAxis::Each(v)) => v.clone(),
+                None => Vec::new(),
+            };
+            for &s in &select {
+                let mut row = nalgebra::RowDVector::zeros(nv);
+                for (frame, w) in &terms {
+                    row += jac(&data, frame)?.row(first + s) * *w;
+                }
+                let axis = if first == 0 {
+                    ["rx", "ry", "rz"]
+                } else {
+                    ["x", "y", "z"]
+                }[s];
+                rows.push((
+                    format!("{} {axis}", t.name),
+                    row,
+                    k.get(s).copied().unwrap_or(0.0),
+                ));
+            }
+        }
+        let jb = DMatrix::from_rows(&rows.iter().map(|r| r.1.clone()).collect::<Vec<_>>());
+        let minv = &jb * &hinv * jb.transpose();
+        let lam = minv
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| format!("block '{block}': its rows are dependent at q₀"))?;
+        println!("block '{block}': per row 1/m_rr, (Λ_B)_rr [kg or kg m²], critical damping 2 √(K (Λ_B)_rr):");
+        for (i, (name, _, k)) in rows.iter().enumerate() {
+            println!(
+                "  {name:<24} {:9.4} {:9.4} {:9.3}",
+                1.0 / minv[(i, i)],
+                lam[(i, i)],
+                2.0 * (k * lam[(i, i)]).sqrt()
+            );
+        }
+    }
     for (name, e) in &sc.events {
         // The event's generalized force at q₀: Jᵀ [m + p × f; f] for a wrench at a point.
         let id = model

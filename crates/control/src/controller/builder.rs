@@ -203,6 +203,21 @@ impl Controller {
             if tasks.iter().filter(|o| o.name == t.name).count() > 1 {
                 return Err(ConfigError::invalid(&t.name, "task name used twice"));
             }
+            if let Some(block) = &t.stiffness_block {
+                let other = tasks
+                    .iter()
+                    .find(|o| o.stiffness_block.as_ref() == Some(block) && o.level != t.level);
+                if let Some(o) = other {
+                    return Err(ConfigError::invalid(
+                        &t.name,
+                        format!(
+                            "stiffness_block '{block}' is at level {}, and at level {} in task \
+                             '{}': a block is the rows of one level",
+                            t.level, o.level, o.name
+                        ),
+                    ));
+                }
+            }
             let level = numbers.binary_search(&t.level).unwrap_or(0);
             let st = resolve_task(&model, &actuated, t, level, level_rows[level])?;
             level_rows[level] += st.select.len();
@@ -241,6 +256,8 @@ impl Controller {
                 w: DVector::zeros(rows),
                 rank: 0,
                 joint: None,
+                blocks: Vec::new(),
+                in_block: vec![false; rows],
             };
             let mut support = vec![Vec::new(); rows];
             for t in task_states.iter().filter(|t| t.level == k) {
@@ -265,6 +282,29 @@ impl Controller {
             }
             update_finite_bounds(&mut lvl);
             lvl.os = OpSpace::new(&model, support);
+            // The level's stiffness blocks, in the order their names first appear.
+            let mut names: Vec<&str> = Vec::new();
+            for (t, st) in tasks
+                .iter()
+                .zip(&task_states)
+                .filter(|(_, st)| st.level == k)
+            {
+                let Some(name) = t.stiffness_block.as_deref() else {
+                    continue;
+                };
+                let b = match names.iter().position(|n| *n == name) {
+                    Some(b) => b,
+                    None => {
+                        names.push(name);
+                        lvl.blocks.push(Vec::new());
+                        names.len() - 1
+                    }
+                };
+                for i in 0..st.select.len() {
+                    lvl.blocks[b].push(st.row0 + i);
+                    lvl.in_block[st.row0 + i] = true;
+                }
+            }
             // Every row a joint row: the level may be solved without Λ⁻¹ (joint_level.rs).
             let mut dofs = vec![usize::MAX; rows];
             let mut all_joints = rows > 0;
@@ -551,6 +591,17 @@ fn resolve_task(
             return Err(ConfigError::invalid(
                 owner,
                 format!("{what} values {g:?} must be finite and non-negative"),
+            ));
+        }
+    }
+    if let Some(block) = &t.stiffness_block {
+        if objective != ObjKind::Stiffness {
+            return Err(ConfigError::invalid(
+                owner,
+                format!(
+                    "stiffness_block '{block}' is for a `stiffness` objective (its gains are \
+                     scaled by the block's mobility)"
+                ),
             ));
         }
     }

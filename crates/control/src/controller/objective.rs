@@ -32,13 +32,25 @@ pub(super) fn force_objective(t: &TaskState, s: usize) -> f64 {
 }
 
 /// A `Stiffness` row's target: `ẍ = ā + m K e + m D (v̄ − ẋ)`, with the row's mobility `m`, the
-/// diagonal of the level's `Λ⁻¹` (once it is computed this cycle).
+/// diagonal of the level's `Λ⁻¹` (once it is computed this cycle); for the rows of a stiffness
+/// block, `ẍ_B = ā_B + M (K e + D (v̄ − ẋ))_B` with `M` the block's rows and columns of `Λ⁻¹`.
 pub(super) fn scale_by_mobility(lvl: &mut LevelState) {
     if !lvl.stiffness_rows {
         return;
     }
     for r in 0..lvl.rows {
-        lvl.xdd[r] += lvl.os.lambda_inv[(r, r)] * lvl.xdd_per_mobility[r];
+        if !lvl.in_block[r] {
+            lvl.xdd[r] += lvl.os.lambda_inv[(r, r)] * lvl.xdd_per_mobility[r];
+        }
+    }
+    for block in &lvl.blocks {
+        for &r in block {
+            let mut acc = 0.0;
+            for &s in block {
+                acc += lvl.os.lambda_inv[(r, s)] * lvl.xdd_per_mobility[s];
+            }
+            lvl.xdd[r] += acc;
+        }
     }
 }
 
