@@ -379,6 +379,76 @@ fn a_stiffness_block_holds_a_wrench_on_its_rows_with_its_springs_in_every_pose()
     );
 }
 
+/// A twist of the two-wheeled robot's base (a torque about the vertical) is a force on the
+/// base's yaw row: with the yaw row and both hands' positions in one stiffness block, the
+/// robot is in balance (no joint accelerates, through ABA with the torque applied) where the
+/// yaw row's spring alone holds the torque and the hands sit on their targets. Scaled row by
+/// row, the hands' rows take a share of it and the body accelerates there.
+#[test]
+fn a_twist_on_the_base_is_held_by_the_base_yaw_row_of_the_block_alone() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let robot = common::mobile21::Robot::load_default(root).unwrap();
+    let model = &robot.model;
+    let q = robot.reaching_posture();
+    let v = vec![0.0; model.nv];
+    let (k_yaw, torque) = (30.0, 6.0);
+    let mut per_row_miss = 0.0f64;
+    for block in [true, false] {
+        let stiffness = |k: f64| Objective::Stiffness {
+            stiffness: k.into(),
+            damping: 1.0.into(),
+        };
+        let mut tasks = vec![
+            Task::new("base_yaw", Space::orientation("base_link"))
+                .select(&[2])
+                .objective(stiffness(k_yaw)),
+            Task::new("l_hand", Space::position("l_palm")).objective(stiffness(300.0)),
+            Task::new("r_hand", Space::position("r_palm")).objective(stiffness(300.0)),
+        ];
+        if block {
+            tasks = tasks
+                .into_iter()
+                .map(|t| t.stiffness_block("touched"))
+                .collect();
+        }
+        let mut b = robot.builder();
+        let ids: Vec<_> = tasks.into_iter().map(|t| b.add_task(t)).collect();
+        b.settings(gravity_only());
+        let mut ctrl = b.build().unwrap();
+        for &id in &ids {
+            let mut pose = ctrl.task_pose(id, &q).unwrap();
+            if id == ids[0] {
+                // The balance of the yaw row: K e = −τ, e = log(R̄ Rᵀ)_z.
+                pose.rot =
+                    *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -torque / k_yaw)
+                        .matrix()
+                        * pose.rot;
+            }
+            ctrl.set_pose_target(id, &pose).unwrap();
+        }
+        let out = ctrl.compute(&q, &v).unwrap();
+        assert!(
+            out.report.saturations.is_empty(),
+            "{:?}",
+            out.report.saturations
+        );
+        let (body, _) = frame(model, "base_link");
+        let mut fext = vec![gid_rbd::Force::zero(); model.nbodies()];
+        // The base is upright at the reaching posture: its z axis is the world's.
+        fext[body] = gid_rbd::Force::new(Vector3::new(0.0, 0.0, torque), Vector3::zeros());
+        let qdd = forward_dynamics(model, &q, &v, out.tau.as_slice(), Some(&fext));
+        if block {
+            assert!(qdd.amax() < 1e-9, "q̈ = {:e} at the balance", qdd.amax());
+        } else {
+            per_row_miss = qdd.amax();
+        }
+    }
+    assert!(
+        per_row_miss > 1e-2,
+        "row by row the twist balanced too: {per_row_miss:e}"
+    );
+}
+
 /// `stiffness_block` names a block of one level's `stiffness` tasks: on another objective, or
 /// on tasks at two levels, the file is refused, naming the task.
 #[test]
