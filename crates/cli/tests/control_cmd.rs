@@ -59,9 +59,10 @@ fn scenario_rows_are_its_task_set() {
     let v = bench_json(&["scenarios/interaction.toml"]);
     check_shape(&v, &[1, 2]);
     // Planar base (2) + 19 body joints; level 2: head 3 rows (pitch, yaw, forward), each hand
-    // 5, the pair 1 + 1; level 1: the body's posture, one row per body joint (none on the base).
+    // 5, the pair 1 + 1, the base's yaw 1; level 1: the body's posture, one row per body joint
+    // (none on the base).
     assert_eq!(v["nv"], 21);
-    assert_eq!(v["rows"]["level_2"], 15);
+    assert_eq!(v["rows"]["level_2"], 16);
     assert_eq!(v["rows"]["level_1"], 19);
     assert_eq!(v["rows"]["contact_forces"], 0);
 }
