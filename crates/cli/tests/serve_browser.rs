@@ -199,8 +199,8 @@ fn dragging_the_right_palm_in_the_page_moves_the_plant_and_it_returns() {
         dot(force, force).sqrt()
     );
     // The palm follows the spring against the hands' impedance, the base coming along (as in
-    // the interaction scenario's pull, which yields at least 3 cm to 21 N): measured 7.0 cm of
-    // the 13.1 cm. 2 cm is far above a palm that did not follow (millimetres of sway).
+    // the interaction scenario's pull, which yields at least 3 cm to 21 N): measured 5.7 cm of
+    // the 13.4 cm (session 13). 2 cm is far above a palm that did not follow (millimetres of sway).
     assert!(
         travel >= 0.02,
         "the palm moved {travel} m toward the drag (want >= 0.02)"
@@ -228,7 +228,7 @@ fn dragging_the_right_palm_in_the_page_moves_the_plant_and_it_returns() {
     let off = dot(back, back).sqrt();
     eprintln!("released: palm {off:.4} m from where it started after 3 s");
     // Released, it returns as after the scenario's events: their checks allow the hands 5 mm
-    // 3 s after (interaction.toml, *_error_after_return_m; measured 0.9 mm here).
+    // 3 s after (interaction.toml, *_error_after_return_m; measured 1.3 mm here in session 13).
     assert!(
         off < 0.005 && off < 0.5 * travel,
         "the palm did not return: {off} m off"
