@@ -168,6 +168,37 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
                 ("points", Some(p)) => (3, p.iter().map(|p| (p.frame.clone(), p.weight)).collect()),
                 ("position", _) => (3, vec![(t.frame.clone().unwrap_or_default(), 1.0)]),
                 ("orientation", _) => (0, vec![(t.frame.clone().unwrap_or_default(), 1.0)]),
+                ("joints", _) => {
+                    // One row per DOF of each joint named ("body": every joint but the first, the root).
+                    let joints: Vec<&gid_rbd::Joint> = match &t.joints {
+                        Some(gid_control::spec::JointsSpec::Names(n)) => model
+                            .joints
+                            .iter()
+                            .filter(|j| n.contains(&j.name))
+                            .collect(),
+                        _ => model
+                            .joints
+                            .iter()
+                            .filter(|j| j.v_index != model.joints[0].v_index)
+                            .collect(),
+                    };
+                    let k: Vec<f64> = match &t.stiffness {
+                        Some(gid_control::PerAxis::Uniform(x)) => vec![*x; nv],
+                        Some(gid_control::PerAxis::Each(v)) => v.clone(),
+                        None => Vec::new(),
+                    };
+                    let mut i = 0;
+                    for j in joints {
+                        for d in 0..j.nv() {
+                            let mut row = nalgebra::RowDVector::zeros(nv);
+                            row[j.v_index + d] = 1.0;
+                            let kk = k.get(i).copied().unwrap_or(0.0);
+                            rows.push((format!("{} {}", t.name, j.name), row, kk));
+                            i += 1;
+                        }
+                    }
+                    continue;
+                }
                 (other, _) => {
                     println!(
                         "  (block '{block}': task '{}' in space '{other}' not shown)",
