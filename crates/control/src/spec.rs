@@ -21,9 +21,22 @@
 //! axes = "world"                       # world | local
 //! select = [3, 4, 5]                   # rows of the space used (default all)
 //! objective = "impedance"              # none | acceleration | velocity | position | impedance
+//!                                      # | stiffness | spring
 //! stiffness = 100.0                    # one value or one per axis (full dimension)
 //! damping = 20.0
 //! max_force = [5.0, 5.0, 5.0, 50.0, 50.0, 50.0]   # |f_i| ≤ F_i (eq. 3); or lower/upper
+//!
+//! [[task]]
+//! name = "palm"                        # gains in N/m and N s/m, whatever the arm's pose
+//! level = 1
+//! space = "position"
+//! frame = "panda_hand"
+//! objective = "stiffness"
+//! stiffness = [300.0, 300.0, 500.0]
+//! damping = 30.0
+//! stiffness_block = "hand"             # stiffness tasks of one level naming one block are
+//!                                      # scaled by their block of J H⁻¹ Jᵀ: a wrench on their
+//!                                      # rows balances exactly their springs
 //!
 //! [[task]]
 //! name = "hands_apart"                 # Σ wᵢ pᵢ: here the right palm relative to the left
