@@ -276,12 +276,12 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
         w.fixed_rows_mut::<3>(3).copy_from(&force);
         let tau_ext = j.transpose() * &w;
         let dq = &kinv * &tau_ext;
-        // The nonlinear equilibrium: chord iterations on f(q) + J(q)ᵀ w = 0 with K from q₀.
-        let mut qn = q0.clone();
-        let mut res = f64::NAN;
-        for _ in 0..200 {
+        // The nonlinear equilibrium of g(q) = f(q) + J(q)ᵀ w = 0: Newton's method with the
+        // stiffness −∂g/∂q by central differences at each iterate (K(q₀) alone, chord
+        // iterations, diverged under some task sets) and a step halved until |g| decreases.
+        let mut g = |q: &[f64]| -> Result<DVector<f64>, Box<dyn std::error::Error>> {
             let mut d2 = Data::new(&model);
-            gid_rbd::compute_joint_jacobians(&model, &mut d2, &qn);
+            gid_rbd::compute_joint_jacobians(&model, &mut d2, q);
             gid_rbd::update_frame_placements(&model, &mut d2);
             let mut jn = Matrix6xX::zeros(nv);
             gid_rbd::body_point_jacobian(
@@ -292,13 +292,41 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
                 ReferenceFrame::LocalWorldAligned,
                 &mut jn,
             );
-            let r = f(qn.as_slice())? + jn.transpose() * &w;
-            res = r.norm();
-            let step = &kinv * &r;
-            let mut next = qn.clone();
-            integrate(&model, &qn, step.as_slice(), &mut next);
-            qn = next;
+            Ok(f(q)? + jn.transpose() * &w)
+        };
+        let mut qn = q0.clone();
+        let mut r = g(&qn)?;
+        let mut res = r.norm();
+        for _ in 0..50 {
             if res < 1e-9 {
+                break;
+            }
+            let mut kn = DMatrix::zeros(nv, nv);
+            for j in 0..nv {
+                let mut dv = vec![0.0; nv];
+                dv[j] = h;
+                integrate(&model, &qn, &dv, &mut qp);
+                dv[j] = -h;
+                integrate(&model, &qn, &dv, &mut qm);
+                kn.set_column(j, &(-(g(&qp)? - g(&qm)?) / (2.0 * h)));
+            }
+            let Some(step) = kn.lu().solve(&r) else {
+                break;
+            };
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            while alpha > 1e-3 {
+                let mut next = qn.clone();
+                integrate(&model, &qn, (&step * alpha).as_slice(), &mut next);
+                let rn = g(&next)?;
+                if rn.norm() < res {
+                    (qn, r, res) = (next, rn.clone(), rn.norm());
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
                 break;
             }
         }
