@@ -35,8 +35,9 @@
 //! stiffness = [300.0, 300.0, 500.0]
 //! damping = 30.0
 //! stiffness_block = "hand"             # stiffness tasks of one level naming one block are
-//!                                      # scaled by their block of J H⁻¹ Jᵀ: a wrench on their
-//!                                      # rows balances exactly their springs
+//!                                      # scaled by their block of J H⁻¹ Jᵀ: at rest a wrench
+//!                                      # on their rows balances exactly their springs (no
+//!                                      # force bounds in a block)
 //!
 //! [[task]]
 //! name = "hands_apart"                 # Σ wᵢ pᵢ: here the right palm relative to the left

@@ -265,10 +265,15 @@ pub enum Objective {
     /// `J H⁻¹ Jᵀ`: `ẍ_B = ā_B + M (K e + D (v̄ − ẋ))_B`. Per row, a force on one point (a palm)
     /// also accelerates the point along the block's other rows (its own forward row, through
     /// the arm's off-diagonal mobility), and each of them then holds a load it was not given.
-    /// In a block, any force or torque on the block's rows balances exactly their springs
-    /// (`K e = −f`, statically), and a disturbance elsewhere on the body loads them with its
-    /// dynamically consistent share `Λ_B J_B H⁻¹ τ`: a torque about a coordinate that is itself
-    /// a row of the block (a base's yaw) loads that row alone.
+    /// The block's rows then accelerate as `M (K e + D (v̄ − ẋ))` with no term left for one
+    /// row alone: in closed loop they are a spring-damper `K`, `D` on the body's own inertia
+    /// `Λ_B = M⁻¹`. At rest, and with nothing at a higher level reacting to them (the block's
+    /// level is the top one, or the levels above do not move), a wrench `w` on the block's
+    /// rows is balanced exactly by their springs, `K e = −w`; a disturbance elsewhere on the
+    /// body loads them with its dynamically consistent share `K e = −Λ_B J_B H⁻¹ τ`, so that a
+    /// pure moment on a body about an axis that is itself a row of the block (a base's yaw)
+    /// loads that row alone. A disabled task's rows pass nothing to the others; force bounds
+    /// on a block's task are refused (the other rows would carry what a bound cut off).
     Stiffness {
         /// `K` per axis.
         stiffness: PerAxis,

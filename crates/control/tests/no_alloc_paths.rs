@@ -133,8 +133,8 @@ fn every_per_cycle_path_does_not_allocate() {
             Task::new("posture", Space::Joints(JointSet::All))
                 .objective(Objective::impedance(10.0, 6.0)),
         );
-        // Physical gains: a stiffness row scaled by its mobility, two in a stiffness block,
-        // a spring as a force.
+        // Physical gains: a stiffness row scaled by its mobility, a task of two rows in a
+        // stiffness block, a spring as a force.
         b.add_task(
             Task::new("wrist", Space::position("panda_link6"))
                 .level(3)

@@ -494,8 +494,169 @@ stiffness_block = "arm"
     );
     let err = build(&spec("level = 2\nobjective = \"stiffness\"")).unwrap_err();
     assert!(
-        err.contains("level 2") && err.contains("level 1") && err.contains("one level"),
+        err.contains("level 2")
+            && err.contains("level 1")
+            && err.contains("hand")
+            && err.contains("task 'wrist'")
+            && err.contains("one level"),
         "{err}"
+    );
+    let err = build(&spec(
+        "level = 1\nobjective = \"stiffness\"\nmax_force = 1.0",
+    ))
+    .unwrap_err();
+    assert!(
+        err.contains("wrist") && err.contains("force bounds"),
+        "{err}"
+    );
+    let err = build(&spec("level = 1\nobjective = \"stiffness\"").replace(
+        "damping = 1.0\nstiffness_block = \"arm\"",
+        "damping = 1.0\nstiffness_block = \"\"",
+    ))
+    .unwrap_err();
+    assert!(err.contains("wrist") && err.contains("empty name"), "{err}");
+}
+
+/// In closed loop a stiffness block's rows accelerate as `M (K e + D (v̄ − ẋ))`, `M = J H⁻¹ Jᵀ`
+/// over the block: through ABA, at random states in motion (the damping acts), on the Panda's
+/// hand (position and orientation, two tasks in one block), with `M`, `e` and `ẋ` computed
+/// from gid-rbd alone.
+#[test]
+fn a_stiffness_block_s_rows_accelerate_through_the_block_s_mobility() {
+    let model = panda();
+    let (body, pl) = frame(&model, "panda_hand");
+    let (k_pos, d_pos) = ([300.0, 400.0, 500.0], [30.0, 20.0, 40.0]);
+    let (k_rot, d_rot) = ([20.0, 30.0, 40.0], [1.0, 2.0, 0.5]);
+    let mut rng = Rng::new(33);
+    for trial in 0..10 {
+        let q = random_configuration(&model, &mut rng);
+        let v = rng.vector(model.nv, -0.5, 0.5);
+        let stiffness = |k: &[f64; 3], d: &[f64; 3]| Objective::Stiffness {
+            stiffness: k.to_vec().into(),
+            damping: d.to_vec().into(),
+        };
+        let mut b = ControllerBuilder::new(model.clone());
+        let ids = [
+            b.add_task(
+                Task::new("position", Space::position("panda_hand"))
+                    .objective(stiffness(&k_pos, &d_pos))
+                    .stiffness_block("hand"),
+            ),
+            b.add_task(
+                Task::new("orientation", Space::orientation("panda_hand"))
+                    .objective(stiffness(&k_rot, &d_rot))
+                    .stiffness_block("hand"),
+            ),
+        ];
+        b.settings(gravity_only());
+        let mut ctrl = b.build().unwrap();
+        let mut data = Data::new(&model);
+        gid_rbd::forward_kinematics(&model, &mut data, &q);
+        let hand = data.o_m_i[body].compose(&pl);
+        let target = gid_rbd::Se3 {
+            rot: nalgebra::Rotation3::new(Vector3::from_column_slice(&rng.vector(3, -0.2, 0.2)))
+                .matrix()
+                * hand.rot,
+            trans: hand.trans + Vector3::from_column_slice(&rng.vector(3, -0.03, 0.03)),
+        };
+        for id in ids {
+            ctrl.set_pose_target(id, &target).unwrap();
+        }
+        let out = ctrl.compute(&q, &v).unwrap();
+        assert!(
+            out.report.saturations.is_empty(),
+            "{:?}",
+            out.report.saturations
+        );
+        let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
+        let xdd = frame_acceleration(
+            &model,
+            &q,
+            &v,
+            qdd.as_slice(),
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+        );
+        // The block's rows in the controller's order: position [x y z], then orientation.
+        compute_joint_jacobians(&model, &mut data, &q);
+        let mut j6 = Matrix6xX::zeros(model.nv);
+        gid_rbd::body_point_jacobian(
+            &model,
+            &data,
+            body,
+            &pl,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j6,
+        );
+        let order = [3, 4, 5, 0, 1, 2];
+        let j = DMatrix::from_fn(6, model.nv, |r, c| j6[(order[r], c)]);
+        let h = gid_rbd::crba(&model, &mut data, &q).clone();
+        let h = DMatrix::from_fn(model.nv, model.nv, |r, c| h[(r.max(c), r.min(c))]);
+        let m = &j * h.try_inverse().unwrap() * j.transpose();
+        let xd = &j * DVector::from_column_slice(&v);
+        let e_pos = target.trans - hand.trans;
+        let e_rot = gid_control::log3(&(target.rot * hand.rot.transpose()));
+        let spring = DVector::from_fn(6, |r, _| {
+            if r < 3 {
+                k_pos[r] * e_pos[r] - d_pos[r] * xd[r]
+            } else {
+                k_rot[r - 3] * e_rot[r - 3] - d_rot[r - 3] * xd[r]
+            }
+        });
+        let want = &m * spring;
+        let got = DVector::from_fn(6, |r, _| xdd[order[r]]);
+        assert!(
+            (&got - &want).amax() < 1e-8 * want.amax().max(1.0),
+            "trial {trial}: ẍ = {got:?}, M (K e − D ẋ) = {want:?}"
+        );
+    }
+}
+
+/// A disabled task of a stiffness block acts on nothing, not even through the block's other
+/// rows: the torques equal those of the controller without it.
+#[test]
+fn a_disabled_task_of_a_stiffness_block_passes_nothing_to_the_others() {
+    let model = panda();
+    let mut rng = Rng::new(41);
+    let q = random_configuration(&model, &mut rng);
+    let v = rng.vector(model.nv, -0.5, 0.5);
+    let stiffness = |k: f64| Objective::Stiffness {
+        stiffness: k.into(),
+        damping: (0.1 * k).into(),
+    };
+    let tau = |with_orientation: bool| {
+        let mut b = ControllerBuilder::new(model.clone());
+        let pos = b.add_task(
+            Task::new("position", Space::position("panda_hand"))
+                .objective(stiffness(300.0))
+                .stiffness_block("hand"),
+        );
+        let ori = with_orientation.then(|| {
+            b.add_task(
+                Task::new("orientation", Space::orientation("panda_hand"))
+                    .objective(stiffness(20.0))
+                    .stiffness_block("hand"),
+            )
+        });
+        b.settings(gravity_only());
+        let mut ctrl = b.build().unwrap();
+        let mut pose = ctrl.task_pose(pos, &q).unwrap();
+        pose.trans += Vector3::new(0.02, -0.01, 0.03);
+        ctrl.set_pose_target(pos, &pose).unwrap();
+        if let Some(ori) = ori {
+            // 0.2 rad off: its spring would pull hard on the position rows through the block.
+            pose.rot =
+                *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 0.2).matrix() * pose.rot;
+            ctrl.set_pose_target(ori, &pose).unwrap();
+            ctrl.set_enabled(ori, false).unwrap();
+        }
+        ctrl.compute(&q, &v).unwrap().tau.clone()
+    };
+    let (alone, disabled) = (tau(false), tau(true));
+    assert!(
+        (&alone - &disabled).amax() < 1e-9 * alone.amax().max(1.0),
+        "τ alone {alone:?}, with the disabled task {disabled:?}"
     );
 }
 

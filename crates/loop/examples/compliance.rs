@@ -233,10 +233,10 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
         }
         let jb = DMatrix::from_rows(&rows.iter().map(|r| r.1.clone()).collect::<Vec<_>>());
         let minv = &jb * &hinv * jb.transpose();
-        let lam = minv
-            .clone()
-            .try_inverse()
-            .ok_or_else(|| format!("block '{block}': its rows are dependent at q₀"))?;
+        let Some(lam) = minv.clone().try_inverse() else {
+            println!("block '{block}': its rows are dependent at q₀ (no held inertia)");
+            continue;
+        };
         println!("block '{block}': per row 1/m_rr, (Λ_B)_rr [kg or kg m²], critical damping 2 √(K (Λ_B)_rr):");
         for (i, (name, _, k)) in rows.iter().enumerate() {
             println!(

@@ -595,12 +595,37 @@ fn resolve_task(
         }
     }
     if let Some(block) = &t.stiffness_block {
+        if block.is_empty() {
+            return Err(ConfigError::invalid(
+                owner,
+                "stiffness_block names no block (an empty name)",
+            ));
+        }
         if objective != ObjKind::Stiffness {
             return Err(ConfigError::invalid(
                 owner,
                 format!(
-                    "stiffness_block '{block}' is for a `stiffness` objective (its gains are \
-                     scaled by the block's mobility)"
+                    "stiffness_block '{block}' is for a `stiffness` objective, not '{}' (its \
+                     gains are scaled by the block's mobility)",
+                    match &t.objective {
+                        Objective::None => "none",
+                        Objective::Acceleration => "acceleration",
+                        Objective::Velocity { .. } => "velocity",
+                        Objective::Position { .. } => "position",
+                        Objective::Impedance { .. } => "impedance",
+                        Objective::Stiffness { .. } => "stiffness",
+                        Objective::Spring { .. } => "spring",
+                    }
+                ),
+            ));
+        }
+        if t.lower.is_some() || t.upper.is_some() {
+            return Err(ConfigError::invalid(
+                owner,
+                format!(
+                    "stiffness_block '{block}' with force bounds: the block's rows pass each \
+                     other's spring forces, which a bound on one row would be bypassed \
+                     through; drop the bounds or the block"
                 ),
             ));
         }

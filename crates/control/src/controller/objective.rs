@@ -46,7 +46,9 @@ pub(super) fn scale_by_mobility(lvl: &mut LevelState) {
     for block in &lvl.blocks {
         for &r in block {
             let mut acc = 0.0;
-            for &s in block {
+            // A disabled task's rows carry no force: their springs act on nothing, not even
+            // through the block's other rows.
+            for &s in block.iter().filter(|&&s| lvl.motion[s]) {
                 acc += lvl.os.lambda_inv[(r, s)] * lvl.xdd_per_mobility[s];
             }
             lvl.xdd[r] += acc;
