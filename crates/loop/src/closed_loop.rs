@@ -43,8 +43,27 @@ pub struct LoopSettings {
     /// controller's task feedback, read through the leg kinematics of the base estimate,
     /// acts on it as on a motion of the whole body (see `scenarios/humanoid-stand.toml`).
     pub link_side_joints: Vec<String>,
+    /// A friction observer on drives without a torque sensor (none by default).
+    pub friction_observer: Option<FrictionObserverSettings>,
     /// The plant.
     pub plant: PlantSettings,
+}
+
+/// The friction observer of drives without a torque sensor (`gid_loop`'s
+/// `friction_observer` module doc): each control period it takes the model's residual at
+/// `joints`, less the share of the forces a person puts on `hands` (estimated from the arms'
+/// torque-sensed joints), as their friction and cancels it on their next command.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrictionObserverSettings {
+    /// The observed joints: 1-DOF drives without an IJU.
+    pub joints: Vec<String>,
+    /// The frames (links) where people may push or pull, at the end of chains of IJUs.
+    pub hands: Vec<String>,
+    /// The residual's low-pass bandwidth [rad/s], finite, above 0 and below the control rate's
+    /// Nyquist frequency `π / Δt`.
+    pub bandwidth: f64,
+    /// The largest compensation on each joint [N·m], finite and non-negative.
+    pub limit: f64,
 }
 
 impl Default for LoopSettings {
@@ -53,6 +72,7 @@ impl Default for LoopSettings {
             observer: true,
             friction_compensation: 0.0,
             friction_compensation_speed: 0.05,
+            friction_observer: None,
             link_side_joints: Vec::new(),
             plant: PlantSettings::default(),
         }
@@ -97,6 +117,10 @@ pub struct ClosedLoop {
     interactions: Vec<String>,
     to_world: Se3,
     stats: LoopStats,
+    /// The friction observer of the drives without a torque sensor, and the torques applied
+    /// over the last control period (its input).
+    friction_observer: Option<crate::friction_observer::FrictionObserver>,
+    tau_applied: Vec<f64>,
 }
 
 impl ClosedLoop {
@@ -298,6 +322,11 @@ impl ClosedLoop {
         };
         let nd = boards.len();
         let rates = robot.rates;
+        let control_dt = board_dt * rates.boards_per_cycle() as f64;
+        let friction_observer = match &settings.friction_observer {
+            None => None,
+            Some(fo) => Some(friction_observer(cm, &boards, fo, control_dt)?),
+        };
         let mut lp = ClosedLoop {
             alpha: [
                 (-robot.estimator.velocity_cutoff * board_dt).exp(),
@@ -323,6 +352,8 @@ impl ClosedLoop {
                 drive_saturations: vec![0; nd],
                 ..LoopStats::default()
             },
+            friction_observer,
+            tau_applied: vec![0.0; cm.nv],
             ctrl,
         };
         let sensors = lp.plant.sensors();
@@ -475,6 +506,11 @@ impl ClosedLoop {
             let out = self.ctrl.output();
             self.tau_gid.copy_from_slice(out.tau.as_slice());
             self.wheel_tau = out.wheel_torques.unwrap_or([0.0; 2]);
+            if let Some(fo) = &mut self.friction_observer {
+                fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied);
+                fo.apply(&mut self.tau_gid);
+                self.tau_applied.copy_from_slice(&self.tau_gid);
+            }
             if !ok {
                 self.stats.gid_safe += 1;
             }
@@ -570,4 +606,84 @@ impl ClosedLoop {
             self.stats.iju_saturations += 1;
         }
     }
+}
+
+/// The friction observer of `fo` on the controller model `cm`, its joints and hands checked.
+fn friction_observer(
+    cm: &gid_rbd::Model,
+    boards: &[Board],
+    fo: &FrictionObserverSettings,
+    control_dt: f64,
+) -> Result<crate::friction_observer::FrictionObserver, LoopError> {
+    let bad = |what: String| LoopError::invalid("friction_observer", what);
+    let nyquist = std::f64::consts::PI / control_dt;
+    if !(fo.bandwidth.is_finite() && fo.bandwidth > 0.0 && fo.bandwidth < nyquist) {
+        return Err(bad(format!(
+            "bandwidth {} rad/s must be finite, above 0 and below the control rate's \
+             Nyquist frequency {nyquist:.0} rad/s",
+            fo.bandwidth
+        )));
+    }
+    if !(fo.limit.is_finite() && fo.limit >= 0.0) {
+        return Err(bad(format!(
+            "limit {} N m must be finite and non-negative",
+            fo.limit
+        )));
+    }
+    if fo.joints.is_empty() {
+        return Err(bad("names no joints".into()));
+    }
+    // The controller DOFs whose board runs an IJU (a torque sensor on the link).
+    let sensed: Vec<usize> = boards
+        .iter()
+        .filter(|b| b.iju.is_some())
+        .filter_map(|b| b.ctrl_v)
+        .collect();
+    let mut joints = Vec::with_capacity(fo.joints.len());
+    for name in &fo.joints {
+        let j = cm
+            .joint_id(name)
+            .map(|j| &cm.joints[j])
+            .ok_or_else(|| bad(format!("no joint '{name}' in the controller's model")))?;
+        if j.nv() != 1 || !boards.iter().any(|b| b.ctrl_v == Some(j.v_index)) {
+            return Err(bad(format!(
+                "joint '{name}' is not a 1-DOF joint on a drive of its own"
+            )));
+        }
+        if sensed.contains(&j.v_index) {
+            return Err(bad(format!(
+                "joint '{name}' is an IJU: its own disturbance observer already cancels its \
+                 friction"
+            )));
+        }
+        joints.push((j.v_index, fo.limit));
+    }
+    let mut hands = Vec::with_capacity(fo.hands.len());
+    for name in &fo.hands {
+        let id = cm
+            .frame_id(name)
+            .ok_or_else(|| bad(format!("no frame '{name}' in the controller's model")))?;
+        let mut arm = Vec::new();
+        let mut body = cm.frames[id].body;
+        while body != 0 {
+            let j = &cm.joints[body];
+            arm.extend((j.v_index..j.v_index + j.nv()).filter(|k| sensed.contains(k)));
+            body = cm.parents[body];
+        }
+        if arm.len() < 3 {
+            return Err(bad(format!(
+                "frame '{name}' has {} joints with torque sensors under it: a force on it \
+                 needs three to be seen",
+                arm.len()
+            )));
+        }
+        hands.push((id, arm));
+    }
+    Ok(crate::friction_observer::FrictionObserver::new(
+        cm,
+        joints,
+        hands,
+        fo.bandwidth,
+        control_dt,
+    ))
 }

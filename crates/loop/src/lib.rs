@@ -44,13 +44,14 @@
 mod base_estimate;
 mod boards;
 mod closed_loop;
+mod friction_observer;
 pub mod grasp;
 mod integral;
 pub mod scenario;
 pub mod trajectory;
 
 pub use base_estimate::stand_on_floor;
-pub use closed_loop::{ClosedLoop, LoopSettings, LoopStats};
+pub use closed_loop::{ClosedLoop, FrictionObserverSettings, LoopSettings, LoopStats};
 pub use grasp::{GraspHand, GraspLimits, GraspSettings, GraspState, GraspSupervisor};
 pub use integral::PoseIntegral;
 

@@ -5,7 +5,7 @@ mod common;
 
 use common::{panda_controller, panda_robot, root};
 use gid_control::spec::ControllerSpec;
-use gid_loop::{ClosedLoop, LoopSettings};
+use gid_loop::{ClosedLoop, FrictionObserverSettings, LoopSettings};
 use gid_robot::RobotFile;
 use gid_sim::plant::{Interaction, Profile, Push};
 use nalgebra::Vector3;
@@ -242,4 +242,88 @@ fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
         (q[0] - e[0]).abs() < 2e-3 && (q[1] - e[1]).abs() < 2e-3,
         "{e:?} vs {q:?}"
     );
+}
+
+/// The friction observer's settings are checked against the robot: each error names what is
+/// wrong (an unknown joint, an IJU, a frame without enough torque-sensed joints under it, a
+/// bandwidth past the control rate's Nyquist frequency, a negative limit).
+#[test]
+fn friction_observer_settings_are_checked_against_the_robot() {
+    let robot = RobotFile::load(root().join("robots/mobile21.toml")).unwrap();
+    let build = |fo: FrictionObserverSettings| {
+        let spec = ControllerSpec::from_toml_str(
+            r#"
+            [[task]]
+            name = "posture"
+            space = "joints"
+            joints = "body"
+            objective = "impedance"
+            stiffness = 5.0
+            damping = 4.5
+            "#,
+            "<test>",
+        )
+        .unwrap();
+        let mut ctrl = spec
+            .build_for_robot(&robot.controller_model().unwrap())
+            .unwrap();
+        let q0 = gid_rbd::neutral(ctrl.model());
+        ctrl.set_targets_from_state(&q0).unwrap();
+        let settings = LoopSettings {
+            friction_observer: Some(fo),
+            ..LoopSettings::default()
+        };
+        ClosedLoop::new(&robot, ctrl, &q0, settings).map(|_| ())
+    };
+    let good = FrictionObserverSettings {
+        joints: vec!["waist_pitch".into()],
+        hands: vec!["l_palm".into(), "r_palm".into()],
+        bandwidth: 40.0,
+        limit: 2.0,
+    };
+    build(good.clone()).unwrap();
+    let cases = [
+        (
+            FrictionObserverSettings {
+                joints: vec!["hip".into()],
+                ..good.clone()
+            },
+            "no joint 'hip'",
+        ),
+        (
+            FrictionObserverSettings {
+                joints: vec!["r_elbow_pitch".into()],
+                ..good.clone()
+            },
+            "'r_elbow_pitch' is an IJU",
+        ),
+        (
+            FrictionObserverSettings {
+                hands: vec!["head".into()],
+                ..good.clone()
+            },
+            "frame 'head' has 2 joints with torque sensors",
+        ),
+        (
+            FrictionObserverSettings {
+                bandwidth: 5000.0,
+                ..good.clone()
+            },
+            "Nyquist",
+        ),
+        (
+            FrictionObserverSettings {
+                limit: -1.0,
+                ..good.clone()
+            },
+            "limit -1 N m",
+        ),
+    ];
+    for (fo, want) in cases {
+        let err = build(fo).unwrap_err().to_string();
+        assert!(
+            err.contains("friction_observer") && err.contains(want),
+            "{err} (want '{want}')"
+        );
+    }
 }

@@ -283,13 +283,7 @@ impl ClosedLoop {
             ctrl,
             q0,
         } = scenario::build_controller(&sc).map_err(value_error)?;
-        let s = LoopSettings {
-            observer: sc.loop_.observer,
-            friction_compensation: sc.loop_.friction_compensation,
-            link_side_joints: sc.loop_.link_side_joints.clone(),
-            plant: sc.plant.settings(),
-            ..LoopSettings::default()
-        };
+        let s = sc.loop_.settings(sc.plant.settings());
         let mut inner = gid_loop::ClosedLoop::new(&rf, ctrl, &q0, s).map_err(value_error)?;
         for (name, e) in &sc.events {
             let i = e.interaction(name).map_err(value_error)?;

@@ -10,6 +10,11 @@
 //! observer = true                     # the IJUs' disturbance observers
 //! friction_compensation = 0.0         # of the catalogue friction, on boards without an IJU
 //! link_side_joints = []               # joints estimated less their drive's wind-up (τ_s / k)
+//! # [loop.friction_observer]          # optional: a drive without a torque sensor's friction
+//! # joints = ["waist_pitch"]          # from the model's residual, less what the arms' torque
+//! # hands = ["l_palm", "r_palm"]      # sensors see of a person's forces on the hands;
+//! # bandwidth = 40.0                  # rad/s
+//! # limit = 2.0                       # N m
 //!
 //! [plant]                             # optional: dt, wheel_friction, mass_scale, friction_scale, seed
 //!
@@ -99,6 +104,44 @@ pub struct LoopSpec {
     pub friction_compensation: f64,
     /// The joints whose estimate is the link side's (see `LoopSettings::link_side_joints`).
     pub link_side_joints: Vec<String>,
+    /// `[loop.friction_observer]` (see `LoopSettings::friction_observer`).
+    pub friction_observer: Option<FrictionObserverSpec>,
+}
+
+/// `[loop.friction_observer]`: see [`crate::FrictionObserverSettings`].
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionObserverSpec {
+    /// The observed joints (drives without an IJU).
+    pub joints: Vec<String>,
+    /// The frames where people push or pull (default none).
+    #[serde(default)]
+    pub hands: Vec<String>,
+    /// The residual's bandwidth [rad/s].
+    pub bandwidth: f64,
+    /// The largest compensation [N·m].
+    pub limit: f64,
+}
+
+impl LoopSpec {
+    /// The loop's settings from this table, with the plant's `plant`.
+    pub fn settings(&self, plant: gid_sim::plant::PlantSettings) -> crate::LoopSettings {
+        crate::LoopSettings {
+            observer: self.observer,
+            friction_compensation: self.friction_compensation,
+            link_side_joints: self.link_side_joints.clone(),
+            friction_observer: self.friction_observer.as_ref().map(|f| {
+                crate::FrictionObserverSettings {
+                    joints: f.joints.clone(),
+                    hands: f.hands.clone(),
+                    bandwidth: f.bandwidth,
+                    limit: f.limit,
+                }
+            }),
+            plant,
+            ..crate::LoopSettings::default()
+        }
+    }
 }
 
 impl Default for LoopSpec {
@@ -107,6 +150,7 @@ impl Default for LoopSpec {
             observer: true,
             friction_compensation: 0.0,
             link_side_joints: Vec::new(),
+            friction_observer: None,
         }
     }
 }

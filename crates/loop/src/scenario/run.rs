@@ -12,7 +12,7 @@ use super::checks::{angle_deg, evaluate, CheckOutcome, Context, Samples};
 use super::phases::Sequencer;
 use super::scene::{Probe, SceneSample};
 use super::Scenario;
-use crate::{ClosedLoop, GraspState, GraspSupervisor, LoopError, LoopSettings, PoseIntegral};
+use crate::{ClosedLoop, GraspState, GraspSupervisor, LoopError, PoseIntegral};
 
 /// A time series with one column per signal; each header names the signal and its SI unit.
 #[derive(Clone, Debug, Default)]
@@ -299,16 +299,10 @@ pub fn build(sc: &Scenario) -> Result<(RobotFile, Built), LoopError> {
         );
     }
     let scene = sc.scene.as_ref().map(|s| s.scene()).transpose()?;
-    let settings = LoopSettings {
-        observer: sc.loop_.observer,
-        friction_compensation: sc.loop_.friction_compensation,
-        link_side_joints: sc.loop_.link_side_joints.clone(),
-        plant: gid_sim::plant::PlantSettings {
-            scene: scene.clone(),
-            ..sc.plant.settings()
-        },
-        ..LoopSettings::default()
-    };
+    let settings = sc.loop_.settings(gid_sim::plant::PlantSettings {
+        scene: scene.clone(),
+        ..sc.plant.settings()
+    });
     let mut lp = ClosedLoop::new(&robot, ctrl, &q0, settings)?;
     let to_world = lp.controller_to_world();
     let grasp = match (&sc.grasp, &sc.scene) {
