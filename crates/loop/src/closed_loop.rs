@@ -506,16 +506,17 @@ impl ClosedLoop {
             let out = self.ctrl.output();
             self.tau_gid.copy_from_slice(out.tau.as_slice());
             self.wheel_tau = out.wheel_torques.unwrap_or([0.0; 2]);
-            if let Some(fo) = &mut self.friction_observer {
-                fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied);
-                fo.apply(&mut self.tau_gid);
-                self.tau_applied.copy_from_slice(&self.tau_gid);
-            }
             if !ok {
                 self.stats.gid_safe += 1;
             }
             self.stats.gid_wall += t0.elapsed().as_secs_f64();
             self.stats.gid_cycles += 1;
+            // After the timing: the observer is the control PC's, not GID's.
+            if let Some(fo) = &mut self.friction_observer {
+                fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied);
+                fo.apply(&mut self.tau_gid);
+                self.tau_applied.copy_from_slice(&self.tau_gid);
+            }
         }
         self.boards_step();
         self.plant.set_commands(&self.commands);
