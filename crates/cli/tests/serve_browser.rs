@@ -228,7 +228,7 @@ fn dragging_the_right_palm_in_the_page_moves_the_plant_and_it_returns() {
     let off = dot(back, back).sqrt();
     eprintln!("released: palm {off:.4} m from where it started after 3 s");
     // Released, it returns as after the scenario's events: their checks allow the hands 5 mm
-    // 3 s after (interaction.toml, *_error_after_return_m; measured 1.3 mm here in session 13).
+    // 3 s after (interaction.toml, *_error_after_return_m; measured 0.5 mm here in session 13).
     assert!(
         off < 0.005 && off < 0.5 * travel,
         "the palm did not return: {off} m off"
