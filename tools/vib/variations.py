@@ -136,6 +136,30 @@ VARIATIONS = [
      + scale_forces(1.25), {}, "checks"),
     ("left pull fric x2 seed 7", pull([15.0, 0.0, 0.0], "l_palm") + s("plant.friction_scale", 2.0)
      + s("plant.seed", 7), {}, "checks"),
+    # Added in session 13 after the stiffness block and the waist's observer, not tuned to:
+    # more directions and points with friction, masses and forces at their extremes.
+    ("pull left 45 in fric x2", pull(deg(-45, 15.0), "l_palm") + s("plant.friction_scale", 2.0),
+     {}, "checks"),
+    ("pull right 45 out fric x2 mass x1.1", pull(deg(-45, 15.0)) + s("plant.friction_scale", 2.0)
+     + s("plant.mass_scale", 1.1), {}, "checks"),
+    ("push off-centre fric x0.5 mass x1.1", push([40.0, 0.0, 0.0], [0.2, 0.15, 0.05])
+     + s("plant.friction_scale", 0.5) + s("plant.mass_scale", 1.1), {}, "checks"),
+    ("push off-centre left x1.25", push([50.0, 0.0, 0.0], [0.2, -0.15, 0.05]), {}, "checks"),
+    ("twist x1.25 fric x2", ["--only", "twist"] + s("events.twist.torque", [0.0, 0.0, 7.5])
+     + s("plant.friction_scale", 2.0), {}, "checks"),
+    ("twist x0.75 back fric x2 mass x0.9", ["--only", "twist"]
+     + s("events.twist.torque", [0.0, 0.0, -4.5]) + s("plant.friction_scale", 2.0)
+     + s("plant.mass_scale", 0.9), {}, "checks"),
+    ("pull right 15 deg in", pull(deg(15, 15.0)), {}, "checks"),
+    ("pull right 75 deg out", pull(deg(-75, 15.0)), {}, "checks"),
+    ("push left hand back 30 deg out", pull(deg(150, 15.0), "l_palm"), {}, "checks"),
+    ("push left hand back 60 deg out", pull(deg(120, 15.0), "l_palm"), {}, "checks"),
+    ("pull left x0.75 fric x2", pull([11.25, 0.0, 0.0], "l_palm") + s("plant.friction_scale", 2.0),
+     {}, "checks"),
+    ("push from behind x0.75 fric x2", push([30.0, 0.0, 0.0], [-0.2, 0.0, 0.05])
+     + s("plant.friction_scale", 2.0), {}, "checks"),
+    ("friction x1.5 seed 3", s("plant.friction_scale", 1.5) + s("plant.seed", 3), {}, "checks"),
+    ("mass x0.95 f x1.1", s("plant.mass_scale", 0.95) + scale_forces(1.1), {}, "checks"),
     # Beyond the checks' range: nothing may diverge or fault.
     ("forces x1.5", scale_forces(1.5), {}, "survive"),
     ("forces x1.5 fric x0.5", scale_forces(1.5) + s("plant.friction_scale", 0.5), {}, "survive"),
