@@ -62,19 +62,7 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
         Ok(tau - g)
     };
     let f0 = f(&q0)?;
-    let h = 1e-6;
-    let mut k = DMatrix::zeros(nv, nv);
-    let mut qp = q0.clone();
-    let mut qm = q0.clone();
-    for j in 0..nv {
-        let mut dv = vec![0.0; nv];
-        dv[j] = h;
-        integrate(&model, &q0, &dv, &mut qp);
-        dv[j] = -h;
-        integrate(&model, &q0, &dv, &mut qm);
-        let col = (f(&qp)? - f(&qm)?) / (2.0 * h);
-        k.set_column(j, &(-col));
-    }
+    let k = stiffness(&model, &q0, &mut f)?;
     let sym = (&k - k.transpose()).norm() / k.norm();
     println!(
         "{}: nv {nv}, |τ(q₀) − g(q₀)| = {:.2e}, static stiffness asymmetry {:.2}",
@@ -301,15 +289,7 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
             if res < 1e-9 {
                 break;
             }
-            let mut kn = DMatrix::zeros(nv, nv);
-            for j in 0..nv {
-                let mut dv = vec![0.0; nv];
-                dv[j] = h;
-                integrate(&model, &qn, &dv, &mut qp);
-                dv[j] = -h;
-                integrate(&model, &qn, &dv, &mut qm);
-                kn.set_column(j, &(-(g(&qp)? - g(&qm)?) / (2.0 * h)));
-            }
+            let kn = stiffness(&model, &qn, &mut g)?;
             let Some(step) = kn.lu().solve(&r) else {
                 break;
             };
@@ -436,4 +416,28 @@ fn run(path: &str, joints: bool) -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     Ok(())
+}
+
+/// `−∂f/∂q` at `q` by central differences (steps of 1e-6 along each velocity coordinate).
+fn stiffness<F>(
+    model: &gid_rbd::Model,
+    q: &[f64],
+    f: &mut F,
+) -> Result<DMatrix<f64>, Box<dyn std::error::Error>>
+where
+    F: FnMut(&[f64]) -> Result<DVector<f64>, Box<dyn std::error::Error>>,
+{
+    let (nv, h) = (model.nv, 1e-6);
+    let mut k = DMatrix::zeros(nv, nv);
+    let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+    for j in 0..nv {
+        let mut dv = vec![0.0; nv];
+        dv[j] = h;
+        integrate(model, q, &dv, &mut qp);
+        dv[j] = -h;
+        integrate(model, q, &dv, &mut qm);
+        let col = (f(&qp)? - f(&qm)?) / (2.0 * h);
+        k.set_column(j, &(-col));
+    }
+    Ok(k)
 }

@@ -181,8 +181,8 @@ fn two_runs_of_the_same_loop_are_bit_identical() {
     assert_eq!(trace(), trace());
 }
 
-#[test]
-fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
+/// The two-armed robot with a weak posture on its body's joints, held where it starts.
+fn mobile21_with_a_weak_posture() -> (RobotFile, gid_control::Controller, Vec<f64>) {
     let robot = RobotFile::load(root().join("robots/mobile21.toml")).unwrap();
     let spec = ControllerSpec::from_toml_str(
         r#"
@@ -202,6 +202,12 @@ fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
         .unwrap();
     let q0 = gid_rbd::neutral(ctrl.model());
     ctrl.set_targets_from_state(&q0).unwrap();
+    (robot, ctrl, q0)
+}
+
+#[test]
+fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
+    let (robot, ctrl, q0) = mobile21_with_a_weak_posture();
     let settings = LoopSettings {
         friction_compensation: 0.7,
         ..LoopSettings::default()
@@ -249,26 +255,8 @@ fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
 /// bandwidth past the control rate's Nyquist frequency, a negative limit).
 #[test]
 fn friction_observer_settings_are_checked_against_the_robot() {
-    let robot = RobotFile::load(root().join("robots/mobile21.toml")).unwrap();
     let build = |fo: FrictionObserverSettings| {
-        let spec = ControllerSpec::from_toml_str(
-            r#"
-            [[task]]
-            name = "posture"
-            space = "joints"
-            joints = "body"
-            objective = "impedance"
-            stiffness = 5.0
-            damping = 4.5
-            "#,
-            "<test>",
-        )
-        .unwrap();
-        let mut ctrl = spec
-            .build_for_robot(&robot.controller_model().unwrap())
-            .unwrap();
-        let q0 = gid_rbd::neutral(ctrl.model());
-        ctrl.set_targets_from_state(&q0).unwrap();
+        let (robot, ctrl, q0) = mobile21_with_a_weak_posture();
         let settings = LoopSettings {
             friction_observer: Some(fo),
             ..LoopSettings::default()
