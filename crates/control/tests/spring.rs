@@ -30,6 +30,34 @@ fn hand_position(model: &gid_rbd::Model, q: &[f64]) -> Vector3<f64> {
     data.o_m_i[f.body].compose(&f.placement).trans
 }
 
+/// The Panda hand's 6D acceleration `[ω̇; p̈]` (world axes) through ABA under the controller's
+/// torques at `q`, `v` and the external forces `fext`; the torques must be unsaturated.
+fn hand_acceleration(
+    model: &gid_rbd::Model,
+    ctrl: &mut Controller,
+    q: &[f64],
+    v: &[f64],
+    fext: Option<&[gid_rbd::Force]>,
+) -> nalgebra::Vector6<f64> {
+    let out = ctrl.compute(q, v).unwrap();
+    assert!(
+        out.report.saturations.is_empty(),
+        "{:?}",
+        out.report.saturations
+    );
+    let qdd = forward_dynamics(model, q, v, out.tau.as_slice(), fext);
+    let (body, pl) = frame(model, "panda_hand");
+    frame_acceleration(
+        model,
+        q,
+        v,
+        qdd.as_slice(),
+        body,
+        &pl,
+        ReferenceFrame::LocalWorldAligned,
+    )
+}
+
 /// Alone in the controller, a spring on the hand's position gives `τ = g + J_pᵀ (K e + D (v̄ −
 /// J_p q̇))`, with `e` the world position error: the same N/m in every pose (no `Λ(q)` in it).
 #[test]
@@ -254,22 +282,7 @@ fn a_stiffness_row_holds_a_force_with_its_newtons_per_metre_in_every_pose() {
             b.settings(gravity_only());
             let mut ctrl = b.build().unwrap();
             ctrl.set_position_target(id, &target).unwrap();
-            let out = ctrl.compute(&q, &v).unwrap();
-            assert!(
-                out.report.saturations.is_empty(),
-                "{:?}",
-                out.report.saturations
-            );
-            let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), Some(&fext));
-            let xdd = frame_acceleration(
-                &model,
-                &q,
-                &v,
-                qdd.as_slice(),
-                body,
-                &pl,
-                ReferenceFrame::LocalWorldAligned,
-            );
+            let xdd = hand_acceleration(&model, &mut ctrl, &q, &v, Some(&fext));
             if name == "stiffness" {
                 // Through ABA with the force: round-off on accelerations of O(10 m/s²).
                 assert!(
@@ -344,22 +357,7 @@ fn a_stiffness_block_holds_a_wrench_on_its_rows_with_its_springs_in_every_pose()
             for id in ids {
                 ctrl.set_pose_target(id, &target).unwrap();
             }
-            let out = ctrl.compute(&q, &v).unwrap();
-            assert!(
-                out.report.saturations.is_empty(),
-                "{:?}",
-                out.report.saturations
-            );
-            let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), Some(&fext));
-            let xdd = frame_acceleration(
-                &model,
-                &q,
-                &v,
-                qdd.as_slice(),
-                body,
-                &pl,
-                ReferenceFrame::LocalWorldAligned,
-            );
+            let xdd = hand_acceleration(&model, &mut ctrl, &q, &v, Some(&fext));
             if block {
                 // Round-off through ABA on accelerations of O(10..100): the light hand's
                 // angular mobility is hundreds per kg m².
@@ -562,22 +560,7 @@ fn a_stiffness_block_s_rows_accelerate_through_the_block_s_mobility() {
         for id in ids {
             ctrl.set_pose_target(id, &target).unwrap();
         }
-        let out = ctrl.compute(&q, &v).unwrap();
-        assert!(
-            out.report.saturations.is_empty(),
-            "{:?}",
-            out.report.saturations
-        );
-        let qdd = forward_dynamics(&model, &q, &v, out.tau.as_slice(), None);
-        let xdd = frame_acceleration(
-            &model,
-            &q,
-            &v,
-            qdd.as_slice(),
-            body,
-            &pl,
-            ReferenceFrame::LocalWorldAligned,
-        );
+        let xdd = hand_acceleration(&model, &mut ctrl, &q, &v, None);
         // The block's rows in the controller's order: position [x y z], then orientation.
         compute_joint_jacobians(&model, &mut data, &q);
         let mut j6 = Matrix6xX::zeros(model.nv);
