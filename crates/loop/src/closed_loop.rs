@@ -325,7 +325,13 @@ impl ClosedLoop {
         let control_dt = board_dt * rates.boards_per_cycle() as f64;
         let friction_observer = match &settings.friction_observer {
             None => None,
-            Some(fo) => Some(friction_observer(cm, &boards, fo, control_dt)?),
+            Some(fo) => Some(friction_observer(
+                cm,
+                &boards,
+                fo,
+                settings.observer,
+                control_dt,
+            )?),
         };
         let mut lp = ClosedLoop {
             alpha: [
@@ -437,7 +443,8 @@ impl ClosedLoop {
             .collect()
     }
 
-    /// Last GID joint torques (controller order).
+    /// Last GID joint torques (controller order), with the friction observer's compensation
+    /// when one runs.
     pub fn gid_torques(&self) -> &[f64] {
         &self.tau_gid
     }
@@ -511,10 +518,15 @@ impl ClosedLoop {
             }
             self.stats.gid_wall += t0.elapsed().as_secs_f64();
             self.stats.gid_cycles += 1;
-            // After the timing: the observer is the control PC's, not GID's.
+            // After the timing: the observer is the control PC's, not GID's. On a safe output
+            // it restarts and adds nothing (the safe output is GID's alone).
             if let Some(fo) = &mut self.friction_observer {
-                fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied);
-                fo.apply(&mut self.tau_gid);
+                if ok {
+                    fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied);
+                    fo.apply(&mut self.tau_gid);
+                } else {
+                    fo.reset();
+                }
                 self.tau_applied.copy_from_slice(&self.tau_gid);
             }
         }
@@ -614,6 +626,7 @@ fn friction_observer(
     cm: &gid_rbd::Model,
     boards: &[Board],
     fo: &FrictionObserverSettings,
+    observer: bool,
     control_dt: f64,
 ) -> Result<crate::friction_observer::FrictionObserver, LoopError> {
     let bad = |what: String| LoopError::invalid("friction_observer", what);
@@ -633,6 +646,21 @@ fn friction_observer(
     }
     if fo.joints.is_empty() {
         return Err(bad("names no joints".into()));
+    }
+    for (what, names) in [("joint", &fo.joints), ("frame", &fo.hands)] {
+        if let Some(n) = names
+            .iter()
+            .find(|n| names.iter().filter(|m| m == n).count() > 1)
+        {
+            return Err(bad(format!("{what} '{n}' is named twice")));
+        }
+    }
+    if !fo.hands.is_empty() && !observer {
+        return Err(bad(
+            "hands need the IJUs' observers (`observer = true`): without them the arms' own \
+             friction would be read as forces on the hands"
+                .into(),
+        ));
     }
     // The controller DOFs whose board runs an IJU (a torque sensor on the link).
     let sensed: Vec<usize> = boards
@@ -673,8 +701,8 @@ fn friction_observer(
         }
         if arm.len() < 3 {
             return Err(bad(format!(
-                "frame '{name}' has {} joints with torque sensors under it: a force on it \
-                 needs three to be seen",
+                "frame '{name}' has {} joints with torque sensors on its chain to the root: a \
+                 force on it needs three to be seen",
                 arm.len()
             )));
         }

@@ -12,12 +12,21 @@
 //! with torque sensors): a least-squares force per hand from its arm's residuals,
 //! `J_armᵀ F = r_arm` (the hand's linear rows), gives the hands' share at the observed joint,
 //! and the rest is taken as its friction and cancelled on its next command, within a limit.
-//! A force on the base has no share at a joint above it, so a push on the base is not
-//! mistaken for friction there.
+//! A force on the base has no `Jᵀ F` share at a joint above it, so a push on the base is not
+//! mistaken for friction there (it still reaches the residual through the model's coupling
+//! with the base's estimated acceleration, which lags the joints'). What the observer cancels
+//! is everything the model does not explain at the joint: its friction, the slow part of the
+//! board's own friction feed-forward (which the residual sees too: the two act as a fast and a
+//! slow complement), model errors, and a load on the body that is not at a hand (a person
+//! leaning on the torso), up to the limit.
 
 use gid_rbd::{crba, frame_jacobian, nonlinear_effects};
 use gid_rbd::{Data, Model, ReferenceFrame};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
+
+/// The smallest ratio of the arm's `J Jᵀ` eigenvalues at which a hand's force is estimated
+/// (a condition number of 10⁶; an arm straighter than that holds the compensation).
+const SINGULAR: f64 = 1e-6;
 
 /// See the module doc.
 pub(crate) struct FrictionObserver {
@@ -70,9 +79,15 @@ impl FrictionObserver {
     }
 
     /// One control period: the state `q`, `v` now, and `tau`, the torques applied over the
-    /// period that ended (with the compensation of the last call).
+    /// period that ended (with the compensation of the last call). A state or torque that is
+    /// not finite restarts the observer with no compensation (nothing non-finite is kept).
     pub(crate) fn update(&mut self, model: &Model, q: &[f64], v: &[f64], tau: &[f64]) {
         let nv = model.nv;
+        let finite = |x: &[f64]| x.iter().all(|x| x.is_finite());
+        if !(finite(q) && finite(v) && finite(tau)) {
+            self.reset();
+            return;
+        }
         if self.started {
             for (i, &tau_i) in tau.iter().enumerate().take(nv) {
                 let hdv: f64 = v
@@ -111,8 +126,12 @@ impl FrictionObserver {
                 a += c * c.transpose();
                 rhs += c * self.residual[k];
             }
-            let Some(ai) = a.try_inverse() else {
-                continue; // an arm at a singularity: no estimate of its hand's force
+            // An arm near a singularity cannot see a force along its stretched direction, which
+            // would be taken for friction: hold the compensation while it is.
+            let eig = a.symmetric_eigenvalues();
+            let (lo, hi) = (eig.min(), eig.max());
+            let Some(ai) = a.try_inverse().filter(|_| lo > SINGULAR * hi) else {
+                return;
             };
             let f = ai * rhs;
             for (n, &(w, _)) in self.joints.iter().enumerate() {
@@ -123,6 +142,13 @@ impl FrictionObserver {
             let friction = self.residual[w] - self.share[n];
             self.compensation[n] = (-friction).clamp(-limit, limit);
         }
+    }
+
+    /// Forgets the state: no compensation until two periods have passed.
+    pub(crate) fn reset(&mut self) {
+        self.started = false;
+        self.residual.fill(0.0);
+        self.compensation.fill(0.0);
     }
 
     /// Adds the compensation to the commanded torques `tau` (controller velocity order).
@@ -146,10 +172,12 @@ mod tests {
     use nalgebra::{DVector, Matrix6xX, Vector3, Vector6};
 
     /// The two-armed robot's model driven through its own dynamics (explicit Euler at 1 kHz,
-    /// the observer's discrete model) with gravity compensation, a constant friction torque
-    /// on the waist, a force on the right palm and a push on the base: the observer's
-    /// compensation converges to minus the waist's friction alone. Without the hand's share
-    /// taken off, the palm's force would be read as waist friction.
+    /// the observer's discrete model, exact states) with gravity compensation, a constant
+    /// friction torque on the waist, a force on the right palm and a push on the base (which
+    /// reaches the waist's row only through the model's coupling with the base's
+    /// acceleration): the observer's compensation converges to minus the waist's friction
+    /// alone. Without the hand's share taken off, the palm's force would be read as waist
+    /// friction. (Encoder quantisation, velocity filters and stiction are the closed loop's.)
     #[test]
     fn the_waist_s_friction_is_told_from_a_force_on_a_hand_and_a_push_on_the_base() {
         let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/mobile21.toml");
@@ -233,5 +261,36 @@ mod tests {
             (without - friction).abs() > 0.2,
             "the palm's force did not reach the waist: {without}"
         );
+    }
+
+    /// A state that is not finite (an estimator fault) restarts the observer: no compensation,
+    /// and nothing non-finite kept for the periods after it.
+    #[test]
+    fn a_non_finite_state_restarts_the_observer() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/mobile21.toml");
+        let model = gid_robot::RobotFile::load(root)
+            .unwrap()
+            .controller_model()
+            .unwrap()
+            .model;
+        let waist = model.joints[model.joint_id("waist_pitch").unwrap()].v_index;
+        let mut obs = FrictionObserver::new(&model, vec![(waist, 2.0)], Vec::new(), 40.0, 1e-3);
+        let q = gid_rbd::neutral(&model);
+        let v = vec![0.0; model.nv];
+        // A torque the model does not explain: the observer cancels it (within the limit).
+        let mut tau = gravity(&model, &mut Data::new(&model), &q).clone();
+        tau[waist] += 1.0;
+        for _ in 0..50 {
+            obs.update(&model, &q, &v, tau.as_slice());
+        }
+        assert!(obs.compensation()[0] > 0.5, "{:?}", obs.compensation());
+        let mut bad = v.clone();
+        bad[waist] = f64::NAN;
+        obs.update(&model, &q, &bad, tau.as_slice());
+        assert_eq!(obs.compensation(), &[0.0]);
+        for _ in 0..3 {
+            obs.update(&model, &q, &v, tau.as_slice());
+            assert!(obs.compensation()[0].is_finite());
+        }
     }
 }

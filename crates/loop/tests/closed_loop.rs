@@ -251,18 +251,22 @@ fn a_wheeled_robot_gets_odometry_that_follows_its_base() {
 }
 
 /// The friction observer's settings are checked against the robot: each error names what is
-/// wrong (an unknown joint, an IJU, a frame without enough torque-sensed joints under it, a
-/// bandwidth past the control rate's Nyquist frequency, a negative limit).
+/// wrong (no joint, an unknown joint, a joint that is not a drive of its own, an IJU, a name
+/// given twice, an unknown frame, a frame without enough torque-sensed joints on its chain, a
+/// bandwidth that is not positive or past the control rate's Nyquist frequency, a limit that
+/// is negative or not a number, hands without the IJUs' observers).
 #[test]
 fn friction_observer_settings_are_checked_against_the_robot() {
-    let build = |fo: FrictionObserverSettings| {
+    let build_with = |fo: FrictionObserverSettings, observer: bool| {
         let (robot, ctrl, q0) = mobile21_with_a_weak_posture();
         let settings = LoopSettings {
             friction_observer: Some(fo),
+            observer,
             ..LoopSettings::default()
         };
         ClosedLoop::new(&robot, ctrl, &q0, settings).map(|_| ())
     };
+    let build = |fo: FrictionObserverSettings| build_with(fo, true);
     let good = FrictionObserverSettings {
         joints: vec!["waist_pitch".into()],
         hands: vec!["l_palm".into(), "r_palm".into()],
@@ -270,7 +274,32 @@ fn friction_observer_settings_are_checked_against_the_robot() {
         limit: 2.0,
     };
     build(good.clone()).unwrap();
+    let with = |f: &dyn Fn(&mut FrictionObserverSettings)| {
+        let mut fo = good.clone();
+        f(&mut fo);
+        fo
+    };
     let cases = [
+        (with(&|f| f.joints.clear()), "names no joints"),
+        (
+            with(&|f| f.joints = vec!["root_joint".into()]),
+            "'root_joint' is not a 1-DOF joint",
+        ),
+        (
+            with(&|f| f.joints.push("waist_pitch".into())),
+            "joint 'waist_pitch' is named twice",
+        ),
+        (
+            with(&|f| f.hands.push("l_palm".into())),
+            "frame 'l_palm' is named twice",
+        ),
+        (
+            with(&|f| f.hands = vec!["l_hand_link".into()]),
+            "no frame 'l_hand_link'",
+        ),
+        (with(&|f| f.bandwidth = 0.0), "bandwidth 0 rad/s"),
+        (with(&|f| f.bandwidth = f64::NAN), "bandwidth NaN rad/s"),
+        (with(&|f| f.limit = f64::NAN), "limit NaN N m"),
         (
             FrictionObserverSettings {
                 joints: vec!["hip".into()],
@@ -314,4 +343,14 @@ fn friction_observer_settings_are_checked_against_the_robot() {
             "{err} (want '{want}')"
         );
     }
+    let err = build_with(good.clone(), false).unwrap_err().to_string();
+    assert!(err.contains("hands need the IJUs' observers"), "{err}");
+    build_with(
+        FrictionObserverSettings {
+            hands: Vec::new(),
+            ..good
+        },
+        false,
+    )
+    .unwrap();
 }
