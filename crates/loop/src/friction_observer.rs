@@ -171,6 +171,16 @@ mod tests {
     use gid_rbd::{aba, frame_jacobian, gravity, integrate, Data, ReferenceFrame};
     use nalgebra::{DVector, Matrix6xX, Vector3, Vector6};
 
+    /// The two-armed robot's controller model.
+    fn mobile21() -> gid_rbd::Model {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/mobile21.toml");
+        gid_robot::RobotFile::load(root)
+            .unwrap()
+            .controller_model()
+            .unwrap()
+            .model
+    }
+
     /// The two-armed robot's model driven through its own dynamics (explicit Euler at 1 kHz,
     /// the observer's discrete model, exact states) with gravity compensation, a constant
     /// friction torque on the waist, a force on the right palm and a push on the base (which
@@ -180,12 +190,7 @@ mod tests {
     /// friction. (Encoder quantisation, velocity filters and stiction are the closed loop's.)
     #[test]
     fn the_waist_s_friction_is_told_from_a_force_on_a_hand_and_a_push_on_the_base() {
-        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/mobile21.toml");
-        let model = gid_robot::RobotFile::load(root)
-            .unwrap()
-            .controller_model()
-            .unwrap()
-            .model;
+        let model = mobile21();
         let nv = model.nv;
         let dof = |name: &str| model.joints[model.joint_id(name).unwrap()].v_index;
         let waist = dof("waist_pitch");
@@ -267,12 +272,7 @@ mod tests {
     /// and nothing non-finite kept for the periods after it.
     #[test]
     fn a_non_finite_state_restarts_the_observer() {
-        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/mobile21.toml");
-        let model = gid_robot::RobotFile::load(root)
-            .unwrap()
-            .controller_model()
-            .unwrap()
-            .model;
+        let model = mobile21();
         let waist = model.joints[model.joint_id("waist_pitch").unwrap()].v_index;
         let mut obs = FrictionObserver::new(&model, vec![(waist, 2.0)], Vec::new(), 40.0, 1e-3);
         let q = gid_rbd::neutral(&model);
