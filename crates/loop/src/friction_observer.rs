@@ -34,6 +34,8 @@ pub(crate) struct FrictionObserver {
     joints: Vec<(usize, f64)>,
     /// Per hand frame: its frame id and the DOFs of its chain that have torque sensors.
     hands: Vec<(usize, Vec<usize>)>,
+    /// The rows of the residual that are read: the observed joints' and the arms'.
+    rows: Vec<usize>,
     /// `1 − exp(−bandwidth Δt)`.
     alpha: f64,
     dt: f64,
@@ -61,7 +63,15 @@ impl FrictionObserver {
         dt: f64,
     ) -> FrictionObserver {
         let nv = model.nv;
+        let mut rows: Vec<usize> = joints
+            .iter()
+            .map(|&(w, _)| w)
+            .chain(hands.iter().flat_map(|(_, arm)| arm.iter().copied()))
+            .collect();
+        rows.sort_unstable();
+        rows.dedup();
         FrictionObserver {
+            rows,
             share: vec![0.0; joints.len()],
             compensation: vec![0.0; joints.len()],
             joints,
@@ -82,21 +92,20 @@ impl FrictionObserver {
     /// period that ended (with the compensation of the last call). A state or torque that is
     /// not finite restarts the observer with no compensation (nothing non-finite is kept).
     pub(crate) fn update(&mut self, model: &Model, q: &[f64], v: &[f64], tau: &[f64]) {
-        let nv = model.nv;
         let finite = |x: &[f64]| x.iter().all(|x| x.is_finite());
         if !(finite(q) && finite(v) && finite(tau)) {
             self.reset();
             return;
         }
         if self.started {
-            for (i, &tau_i) in tau.iter().enumerate().take(nv) {
+            for &i in &self.rows {
                 let hdv: f64 = v
                     .iter()
                     .zip(self.v_prev.iter())
                     .enumerate()
                     .map(|(j, (vj, pj))| self.h_prev[(i, j)] * (vj - pj))
                     .sum();
-                let raw = hdv / self.dt + self.b_prev[i] - tau_i;
+                let raw = hdv / self.dt + self.b_prev[i] - tau[i];
                 self.residual[i] += self.alpha * (raw - self.residual[i]);
             }
         }
