@@ -422,3 +422,52 @@ fn a_sideways_pull_on_a_palm_neither_turns_it_nor_rolls_the_base_back() {
         .unwrap();
     assert!(travel > 0.04, "the palm moved {travel} m along the pull");
 }
+
+/// The waist's friction observer in closed loop: with the plant's friction doubled, a ×0.75
+/// pull on the right palm leaves the hands off their targets 3 s after its release, held by
+/// the waist's stiction; the observer (`[loop.friction_observer]`, on in the scenario) takes
+/// at least half of that away. Measured in session 13: 4.5 mm without it (its limit set to
+/// 0), 1.8 mm with it.
+#[test]
+fn the_waist_friction_observer_lets_the_hands_return_after_a_pull() {
+    let dir = std::env::temp_dir().join(format!("gid-waist-observer-{}", std::process::id()));
+    let after = |limit: &str| {
+        let out = dir.join(limit);
+        let status = Command::new(env!("CARGO_BIN_EXE_gid"))
+            .args(["run", "interaction", "--out", out.to_str().unwrap()])
+            .args(["--only", "pull", "--duration", "6.5"])
+            .args(["--set", "plant.friction_scale=2.0"])
+            .args(["--set", "events.pull.force=[11.25,0.0,0.0]"])
+            .args(["--set", "events.pull.start=1.0"])
+            .args(["--set", &format!("loop.friction_observer.limit={limit}")])
+            .current_dir(root())
+            .output()
+            .unwrap()
+            .status;
+        let code = status.code().unwrap_or(-1);
+        assert!(code == 0 || code == 1, "exit {code}");
+        let s: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let check = |name: &str| {
+            s["checks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["name"] == name)
+                .and_then(|c| c["value"].as_f64())
+                .unwrap_or_else(|| panic!("no value for {name}"))
+        };
+        check("pull_hand_error_after_return_m").max(check("pull_other_hand_error_after_return_m"))
+    };
+    let (without, with) = (after("0.0"), after("2.0"));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        without > 0.003,
+        "the stiction left only {without} m without the observer"
+    );
+    assert!(
+        with < 0.5 * without,
+        "with the observer {with} m, without {without} m"
+    );
+}
