@@ -121,6 +121,9 @@ pub struct ClosedLoop {
     /// over the last control period (its input).
     friction_observer: Option<crate::friction_observer::FrictionObserver>,
     tau_applied: Vec<f64>,
+    /// Whether an IJU saturated in a board period since the last GID cycle: its link torque
+    /// was not its command, so the arms' residuals do not show the hands' forces alone.
+    iju_saturated_since_gid: bool,
 }
 
 impl ClosedLoop {
@@ -360,6 +363,7 @@ impl ClosedLoop {
             },
             friction_observer,
             tau_applied: vec![0.0; cm.nv],
+            iju_saturated_since_gid: false,
             ctrl,
         };
         let sensors = lp.plant.sensors();
@@ -520,9 +524,10 @@ impl ClosedLoop {
             self.stats.gid_cycles += 1;
             // After the timing: the observer is the control PC's, not GID's. On a safe output
             // it restarts and adds nothing (the safe output is GID's alone).
+            let hold = std::mem::take(&mut self.iju_saturated_since_gid);
             if let Some(fo) = &mut self.friction_observer {
                 if ok {
-                    fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied);
+                    fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied, hold);
                     fo.apply(&mut self.tau_gid);
                 } else {
                     fo.reset();
@@ -617,6 +622,7 @@ impl ClosedLoop {
         }
         if saturated {
             self.stats.iju_saturations += 1;
+            self.iju_saturated_since_gid = true;
         }
     }
 }

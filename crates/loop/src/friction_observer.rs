@@ -91,7 +91,9 @@ impl FrictionObserver {
     /// One control period: the state `q`, `v` now, and `tau`, the torques applied over the
     /// period that ended (with the compensation of the last call). A state or torque that is
     /// not finite restarts the observer with no compensation (nothing non-finite is kept).
-    pub(crate) fn update(&mut self, model: &Model, q: &[f64], v: &[f64], tau: &[f64]) {
+    /// `hold`: the arms' commands were not their links' torques over the period (an IJU
+    /// saturated), so the compensation is held where it was.
+    pub(crate) fn update(&mut self, model: &Model, q: &[f64], v: &[f64], tau: &[f64], hold: bool) {
         let finite = |x: &[f64]| x.iter().all(|x| x.is_finite());
         if !(finite(q) && finite(v) && finite(tau)) {
             self.reset();
@@ -114,6 +116,9 @@ impl FrictionObserver {
         self.h_prev.copy_from(crba(model, &mut self.data, q));
         self.v_prev.copy_from_slice(v);
         self.started = true;
+        if hold {
+            return;
+        }
         // `crba` left the placements and joint Jacobians at `q`.
         self.share.fill(0.0);
         for (frame, arm) in &self.hands {
@@ -234,7 +239,7 @@ mod tests {
             let mut data = Data::new(&model);
             let mut jac = Matrix6xX::zeros(nv);
             for _ in 0..300 {
-                obs.update(&model, &q, v.as_slice(), tau.as_slice());
+                obs.update(&model, &q, v.as_slice(), tau.as_slice(), false);
                 // The command over the next period: gravity compensation plus the
                 // compensation, as the loop applies it.
                 tau.copy_from(gravity(&model, &mut data, &q));
@@ -290,15 +295,15 @@ mod tests {
         let mut tau = gravity(&model, &mut Data::new(&model), &q).clone();
         tau[waist] += 1.0;
         for _ in 0..50 {
-            obs.update(&model, &q, &v, tau.as_slice());
+            obs.update(&model, &q, &v, tau.as_slice(), false);
         }
         assert!(obs.compensation()[0] > 0.5, "{:?}", obs.compensation());
         let mut bad = v.clone();
         bad[waist] = f64::NAN;
-        obs.update(&model, &q, &bad, tau.as_slice());
+        obs.update(&model, &q, &bad, tau.as_slice(), false);
         assert_eq!(obs.compensation(), &[0.0]);
         for _ in 0..3 {
-            obs.update(&model, &q, &v, tau.as_slice());
+            obs.update(&model, &q, &v, tau.as_slice(), false);
             assert!(obs.compensation()[0].is_finite());
         }
     }
