@@ -430,25 +430,24 @@ fn a_sideways_pull_on_a_palm_neither_turns_it_nor_rolls_the_base_back() {
 /// 0), 1.8 mm with it.
 #[test]
 fn the_waist_friction_observer_lets_the_hands_return_after_a_pull() {
-    let dir = std::env::temp_dir().join(format!("gid-waist-observer-{}", std::process::id()));
     let after = |limit: &str| {
-        let out = dir.join(limit);
-        let status = Command::new(env!("CARGO_BIN_EXE_gid"))
-            .args(["run", "interaction", "--out", out.to_str().unwrap()])
-            .args(["--only", "pull", "--duration", "6.5"])
-            .args(["--set", "plant.friction_scale=2.0"])
-            .args(["--set", "events.pull.force=[11.25,0.0,0.0]"])
-            .args(["--set", "events.pull.start=1.0"])
-            .args(["--set", &format!("loop.friction_observer.limit={limit}")])
-            .current_dir(root())
-            .output()
-            .unwrap()
-            .status;
-        let code = status.code().unwrap_or(-1);
-        assert!(code == 0 || code == 1, "exit {code}");
-        let s: Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-                .unwrap();
+        let set = format!("loop.friction_observer.limit={limit}");
+        let args = [
+            "--only",
+            "pull",
+            "--duration",
+            "6.5",
+            "--set",
+            "plant.friction_scale=2.0",
+            "--set",
+            "events.pull.force=[11.25,0.0,0.0]",
+            "--set",
+            "events.pull.start=1.0",
+            "--set",
+            &set,
+        ];
+        let (dir, s) = full_run(&format!("waist-observer-{limit}"), &args);
+        std::fs::remove_dir_all(&dir).ok();
         let check = |name: &str| {
             s["checks"]
                 .as_array()
@@ -461,7 +460,6 @@ fn the_waist_friction_observer_lets_the_hands_return_after_a_pull() {
         check("pull_hand_error_after_return_m").max(check("pull_other_hand_error_after_return_m"))
     };
     let (without, with) = (after("0.0"), after("2.0"));
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(
         without > 0.003,
         "the stiction left only {without} m without the observer"
