@@ -154,6 +154,17 @@ fn full_run(tag: &str, args: &[&str]) -> (PathBuf, Value) {
     (dir, s.unwrap())
 }
 
+/// The value of the check `name` in a run's summary.json.
+fn check_value(s: &Value, name: &str) -> f64 {
+    s["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .and_then(|c| c["value"].as_f64())
+        .unwrap_or_else(|| panic!("no value for check {name}"))
+}
+
 /// Runs the full `interaction` scenario with `overrides` and returns the checks of its
 /// summary.json that fail, the real-time factor left out: it measures this machine (and whatever
 /// else runs on it), not the physics, and is reported by the run instead.
@@ -309,16 +320,7 @@ fn a_pull_by_a_spring_toward_a_moving_target_passes_the_same_checks() {
 #[test]
 fn three_minutes_of_the_closed_loop_stay_still_and_bounded() {
     let (dir, s) = full_run("long", &["--duration", "180"]);
-    let check = |name: &str| {
-        s["checks"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["name"] == name)
-            .unwrap()["value"]
-            .as_f64()
-            .unwrap()
-    };
+    let check = |name: &str| check_value(&s, name);
     assert_eq!(check("simulation_diverged_at_s"), 0.0);
     assert_eq!(check("iju_faults"), 0.0);
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
@@ -448,16 +450,8 @@ fn the_waist_friction_observer_lets_the_hands_return_after_a_pull() {
         ];
         let (dir, s) = full_run(&format!("waist-observer-{limit}"), &args);
         std::fs::remove_dir_all(&dir).ok();
-        let check = |name: &str| {
-            s["checks"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|c| c["name"] == name)
-                .and_then(|c| c["value"].as_f64())
-                .unwrap_or_else(|| panic!("no value for {name}"))
-        };
-        check("pull_hand_error_after_return_m").max(check("pull_other_hand_error_after_return_m"))
+        check_value(&s, "pull_hand_error_after_return_m")
+            .max(check_value(&s, "pull_other_hand_error_after_return_m"))
     };
     let (without, with) = (after("0.0"), after("2.0"));
     assert!(

@@ -30,6 +30,15 @@ fn hand_position(model: &gid_rbd::Model, q: &[f64]) -> Vector3<f64> {
     data.o_m_i[f.body].compose(&f.placement).trans
 }
 
+/// `H(q)⁻¹` from gid-rbd's CRBA (its lower triangle mirrored), dense.
+fn mass_matrix_inverse(model: &gid_rbd::Model, q: &[f64]) -> DMatrix<f64> {
+    let mut data = Data::new(model);
+    let h = gid_rbd::crba(model, &mut data, q).clone();
+    DMatrix::from_fn(model.nv, model.nv, |r, c| h[(r.max(c), r.min(c))])
+        .try_inverse()
+        .unwrap()
+}
+
 /// The Panda hand's 6D acceleration `[ω̇; p̈]` (world axes) through ABA under the controller's
 /// torques at `q`, `v` and the external forces `fext`; the torques must be unsaturated.
 fn hand_acceleration(
@@ -251,16 +260,9 @@ fn a_stiffness_row_holds_a_force_with_its_newtons_per_metre_in_every_pose() {
             ReferenceFrame::LocalWorldAligned,
             &mut j,
         );
-        let h = gid_rbd::crba(&model, &mut data, &q).clone();
-        let h = DMatrix::from_fn(model.nv, model.nv, |r, c| {
-            if r >= c {
-                h[(r, c)]
-            } else {
-                h[(c, r)]
-            }
-        });
+        let hinv = mass_matrix_inverse(&model, &q);
         let jx = j.row(3).into_owned();
-        let m = (&jx * h.try_inverse().unwrap() * jx.transpose())[(0, 0)];
+        let m = (&jx * hinv * jx.transpose())[(0, 0)];
         // The impedance that matches at the first pose: k = K m(q₀).
         let k = *k_impedance.get_or_insert(stiffness * m);
         for (name, objective) in [
@@ -574,9 +576,7 @@ fn a_stiffness_block_s_rows_accelerate_through_the_block_s_mobility() {
         );
         let order = [3, 4, 5, 0, 1, 2];
         let j = DMatrix::from_fn(6, model.nv, |r, c| j6[(order[r], c)]);
-        let h = gid_rbd::crba(&model, &mut data, &q).clone();
-        let h = DMatrix::from_fn(model.nv, model.nv, |r, c| h[(r.max(c), r.min(c))]);
-        let m = &j * h.try_inverse().unwrap() * j.transpose();
+        let m = &j * mass_matrix_inverse(&model, &q) * j.transpose();
         let xd = &j * DVector::from_column_slice(&v);
         let e_pos = target.trans - hand.trans;
         let e_rot = gid_control::log3(&(target.rot * hand.rot.transpose()));
