@@ -36,3 +36,61 @@ pub(super) fn nonlinear_effects_from_motion(model: &Model, data: &mut Data, v: &
         nle[k] += model.damping[k] * v[k];
     }
 }
+
+/// The generalized gravity `g(q)` into `data.g`, from the placements the cycle's kinematics
+/// left: each body's weight, seen from the body as the world accelerating upward at `−g`, is
+/// `Iᵢ (0, Rᵢᵀ (−g))`, and the backward pass projects and accumulates it. What
+/// [`gid_rbd::gravity`] computes to round-off, without its forward pass (no joint transforms,
+/// no velocities); `data.f` is left holding the weights' accumulated forces.
+pub(super) fn gravity_from_placements(model: &Model, data: &mut Data) {
+    let up = -model.gravity;
+    for i in 1..model.nbodies() {
+        let ai = Motion::new(Vector3::zeros(), data.o_m_i[i].rot.tr_mul(&up));
+        data.f[i] = model.inertias[i].mul_motion(&ai);
+    }
+    data.f[0] = Force::zero();
+    let g = data.g.as_mut_slice();
+    for i in (1..model.nbodies()).rev() {
+        let j = &model.joints[i];
+        let (iv, nv) = (j.v_index, j.nv());
+        let fi = data.f[i];
+        j.kind.project_force(&fi, &mut g[iv..iv + nv]);
+        let p = model.parents[i];
+        let fp = data.li_m_i[i].act_force(&fi);
+        data.f[p] += fp;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gravity_from_placements;
+    use gid_rbd::{
+        forward_kinematics, gravity, random_configuration, BaseKind, Data, Model, Rng, UrdfOptions,
+    };
+
+    #[test]
+    fn gravity_from_placements_is_rneas_gravity_on_a_free_base() {
+        // A free base puts the weight of every body on the base's six DOFs, and rotations of
+        // all three axes into the placements: g(q) by RNEA's forward pass (gravity as an
+        // upward world acceleration) against the weights seen from each body directly.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/humanoid38.urdf");
+        let opts = UrdfOptions {
+            base: BaseKind::Free,
+            locked_joints: vec![],
+        };
+        let model = Model::from_urdf_file(path, &opts).unwrap();
+        let (mut a, mut b) = (Data::new(&model), Data::new(&model));
+        let mut rng = Rng::new(5);
+        for _ in 0..10 {
+            let q = random_configuration(&model, &mut rng);
+            let g = gravity(&model, &mut a, &q).clone();
+            forward_kinematics(&model, &mut b, &q);
+            gravity_from_placements(&model, &mut b);
+            // The base's force is the whole weight (about 1e3 N, moments 1e2 N m): the two
+            // recursions round differently at 1e-13 of that.
+            let scale = g.amax();
+            assert!(scale > 100.0, "{scale}");
+            assert!((&b.g - &g).amax() < 1e-12 * scale, "{}", (&b.g - &g).amax());
+        }
+    }
+}

@@ -213,7 +213,8 @@ impl Controller {
                 }
             }
             Compensation::Gravity => {
-                self.tau.copy_from(gravity(&self.model, &mut self.data, q));
+                dynamics::gravity_from_placements(&self.model, &mut self.data);
+                self.tau.copy_from(&self.data.g);
             }
         }
         let t_dyn = Instant::now();

@@ -1,0 +1,66 @@
+#!/usr/bin/env python3
+"""Two `gid` binaries' controller cycles on one spec, alternated in one run.
+
+Runs `A control bench SPEC --json` and `B control bench SPEC --json` alternately, ROUNDS times,
+and prints per round each side's cycle median and mean and the stage means, then the median over
+the rounds of B / A for the cycle median, the cycle mean and each stage. Alternating rounds put
+a load that comes and goes (or the machine's switching between speed modes) on both sides
+alike, so the ratio is what to compare, not the absolute times. Standard library only.
+
+    python3 tools/cycle_ab.py A B [--spec specs/humanoid38-stand.toml] [--rounds 7] [--budget 1]
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def bench(gid, spec, budget, extra):
+    cmd = [gid, "control", "bench", spec, "--json", "--budget", str(budget)] + extra
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if res.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} exited {res.returncode}: {res.stderr.strip()}")
+    try:
+        return json.loads(res.stdout)
+    except json.JSONDecodeError as e:
+        sys.exit(f"{' '.join(cmd)}: not JSON ({e})")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("a", help="the reference binary")
+    ap.add_argument("b", help="the binary compared with it")
+    ap.add_argument("--spec", default=os.path.join(ROOT, "specs", "humanoid38-stand.toml"))
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--budget", type=float, default=1.0)
+    ap.add_argument("--states", default=None, help="passed to `control bench --states`")
+    args = ap.parse_args()
+    extra = ["--states", args.states] if args.states else []
+    keys = None
+    ratios = {}
+    for r in range(args.rounds):
+        a = bench(args.a, args.spec, args.budget, extra)
+        b = bench(args.b, args.spec, args.budget, extra)
+        if keys is None:
+            keys = ["median_ns", "mean_ns"] + sorted(a["stages"])
+        row = []
+        for k in keys:
+            if k in ("median_ns", "mean_ns"):
+                va, vb = a["cycle"][k], b["cycle"][k]
+            else:
+                va, vb = a["stages"][k]["mean_ns"], b["stages"][k]["mean_ns"]
+            ratios.setdefault(k, []).append(vb / va)
+            row.append(f"{k.replace('_ns', '')} {va / 1e3:.1f}/{vb / 1e3:.1f}")
+        print(f"round {r + 1}: " + ", ".join(row) + " us (A/B)")
+    print("median of the rounds' B / A:")
+    for k in keys:
+        print(f"  {k.replace('_ns', '')}: {statistics.median(ratios[k]):.3f}")
+
+
+if __name__ == "__main__":
+    main()
