@@ -2,7 +2,7 @@
 """Two `gid` binaries' controller cycles on one spec, alternated in one run.
 
 Runs `A control bench SPEC --json` and `B control bench SPEC --json` alternately, ROUNDS times,
-and prints per round each side's cycle median and mean and the stage means, then the median over
+(each side first in every other round), and prints per round each side's cycle median and mean and the stage means, then the median over
 the rounds of B / A for the cycle median, the cycle mean and each stage. Alternating rounds put
 a load that comes and goes (or the machine's switching between speed modes) on both sides
 alike, so the ratio is what to compare, not the absolute times. Standard library only.
@@ -44,8 +44,14 @@ def main():
     keys = None
     ratios = {}
     for r in range(args.rounds):
-        a = bench(args.a, args.spec, args.budget, extra)
-        b = bench(args.b, args.spec, args.budget, extra)
+        # Which side runs first alternates too: the second run of a pair was measured about
+        # 8 % slower than the first whatever the binary.
+        if r % 2 == 0:
+            a = bench(args.a, args.spec, args.budget, extra)
+            b = bench(args.b, args.spec, args.budget, extra)
+        else:
+            b = bench(args.b, args.spec, args.budget, extra)
+            a = bench(args.a, args.spec, args.budget, extra)
         if keys is None:
             keys = ["median_ns", "mean_ns"] + sorted(a["stages"])
         row = []
