@@ -59,9 +59,9 @@
 //! bound last cycle, then any limit its answer breaks; an infeasible relaxation proves the
 //! whole infeasible.
 
-use gid_rbd::{body_point_jacobian, Data, Force, Model, ReferenceFrame};
+use gid_rbd::{express_column, Data, Force, Model, Motion, ReferenceFrame};
 use gid_solve::{DenseQp, QpProblem, QpStatus};
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::contact::write_contact_rows;
 use crate::report::{Output, RealForceMethod, SafeReason};
@@ -213,6 +213,9 @@ pub(crate) struct RealForce {
     contact_col: Vec<usize>,
     contact_dim: Vec<usize>,
     contact_rot: Vec<Matrix3<f64>>,
+    /// The DOFs that move each contact's body, ascending: the only non-zero columns of its
+    /// rows of `J_e`.
+    contact_support: Vec<Vec<usize>>,
     je: DMatrix<f64>,
     limited: Vec<(usize, f64)>,
     /// Euclidean norm of each limited DOF's torque row (both sides), this cycle: its `f_e`
@@ -366,6 +369,10 @@ impl RealForce {
             contact_col,
             contact_dim,
             contact_rot: vec![Matrix3::identity(); contacts.len()],
+            contact_support: contacts
+                .iter()
+                .map(|c| crate::opspace::body_support(model, c.body))
+                .collect(),
             je: DMatrix::zeros(ne, nv),
             unact,
             in_k: vec![false; limited.len()],
@@ -393,28 +400,24 @@ impl RealForce {
     }
 
     /// The contact's Jacobian in its own frame (rows of `f_e`), from the current kinematics.
-    pub(crate) fn contact_jacobian(
-        &mut self,
-        model: &Model,
-        data: &Data,
-        c: usize,
-        contact: &ContactState,
-        scratch: &mut Matrix6xX<f64>,
-    ) {
-        body_point_jacobian(
-            model,
-            data,
-            contact.body,
-            &contact.placement,
-            ReferenceFrame::Local,
-            scratch,
-        );
+    pub(crate) fn contact_jacobian(&mut self, data: &Data, c: usize, contact: &ContactState) {
+        // gid-rbd's `body_point_jacobian` in the contact's frame, column by column on the
+        // contact body's support only (by the same operations): `J_e`'s other columns are zero
+        // from the build and nothing writes them.
+        let o_m_f = data.o_m_i[contact.body].compose(&contact.placement);
         self.contact_rot[c] = data.o_m_i[contact.body].rot * contact.placement.rot;
         let (col, dim) = (self.contact_col[c], self.contact_dim[c]);
         let first = 6 - dim; // a point contact takes the linear rows only
-        for r in 0..dim {
-            for k in 0..model.nv {
-                self.je[(col + r, k)] = scratch[(first + r, k)];
+        let jac = data.joint_jacobian.as_slice();
+        for &k in &self.contact_support[c] {
+            let j = &jac[6 * k..6 * k + 6];
+            let m = Motion::new(
+                Vector3::new(j[0], j[1], j[2]),
+                Vector3::new(j[3], j[4], j[5]),
+            );
+            let x = express_column(m, &o_m_f, ReferenceFrame::Local);
+            for r in 0..dim {
+                self.je[(col + r, k)] = x.get(first + r);
             }
         }
     }

@@ -3,7 +3,7 @@
 
 use gid_rbd::{crba, Data, Force, JointKind, Model, Se3};
 use gid_solve::{ActiveBound, BoxLcp, LcpStatus};
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::kinematics::row_dof;
 use super::objective::{set_row_bounds, update_finite_bounds};
@@ -429,7 +429,6 @@ impl Controller {
             b: DVector::zeros(nv),
             tau: DVector::zeros(nv),
             force_tmp: DVector::zeros(nv),
-            scratch6: Matrix6xX::zeros(nv),
             dinv_sqrt: vec![0.0; nv],
             safe_damping,
             last_gravity: DVector::zeros(nv),

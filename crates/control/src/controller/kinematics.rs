@@ -39,7 +39,7 @@ impl Controller {
         }
         for (c, contact) in self.contacts.iter().enumerate() {
             if let Some(rf) = self.realforce.as_mut() {
-                rf.contact_jacobian(model, data, c, contact, &mut self.scratch6);
+                rf.contact_jacobian(data, c, contact);
             }
         }
         if self.need_com || self.need_momentum {

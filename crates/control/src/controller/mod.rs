@@ -13,7 +13,7 @@ use std::time::Instant;
 use gid_rbd::{
     check_state, crba_from_kinematics, factorize_mass_matrix, gravity, Data, Force, Model,
 };
-use nalgebra::{DVector, Matrix6xX};
+use nalgebra::DVector;
 
 use crate::contact::Contact;
 use crate::error::CycleError;
@@ -84,7 +84,6 @@ pub struct Controller {
     pub(crate) b: DVector<f64>,
     pub(crate) tau: DVector<f64>,
     force_tmp: DVector<f64>,
-    scratch6: Matrix6xX<f64>,
     dinv_sqrt: Vec<f64>,
     safe_damping: DVector<f64>,
     last_gravity: DVector<f64>,
