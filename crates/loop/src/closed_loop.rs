@@ -527,7 +527,14 @@ impl ClosedLoop {
             let hold = std::mem::take(&mut self.iju_saturated_since_gid);
             if let Some(fo) = &mut self.friction_observer {
                 if ok {
-                    fo.update(self.ctrl.model(), &self.q, &self.v, &self.tau_applied, hold);
+                    fo.update(
+                        self.ctrl.model(),
+                        self.ctrl.data(),
+                        &self.q,
+                        &self.v,
+                        &self.tau_applied,
+                        hold,
+                    );
                     fo.apply(&mut self.tau_gid);
                 } else {
                     fo.reset();

@@ -20,8 +20,7 @@
 //! slow complement), model errors, and a load on the body that is not at a hand (a person
 //! leaning on the torso), up to the limit.
 
-use gid_rbd::{crba, frame_jacobian, nonlinear_effects};
-use gid_rbd::{Data, Model, ReferenceFrame};
+use gid_rbd::{frame_jacobian, Data, Model, ReferenceFrame};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 
 /// The smallest ratio of the arm's `J Jᵀ` eigenvalues at which a hand's force is estimated
@@ -39,7 +38,6 @@ pub(crate) struct FrictionObserver {
     /// `1 − exp(−bandwidth Δt)`.
     alpha: f64,
     dt: f64,
-    data: Data,
     h_prev: DMatrix<f64>,
     b_prev: DVector<f64>,
     v_prev: DVector<f64>,
@@ -78,7 +76,6 @@ impl FrictionObserver {
             hands,
             alpha: 1.0 - (-bandwidth * dt).exp(),
             dt,
-            data: Data::new(model),
             h_prev: DMatrix::zeros(nv, nv),
             b_prev: DVector::zeros(nv),
             v_prev: DVector::zeros(nv),
@@ -88,12 +85,22 @@ impl FrictionObserver {
         }
     }
 
-    /// One control period: the state `q`, `v` now, and `tau`, the torques applied over the
+    /// One control period: the state `q`, `v` now, `data` with gid-rbd's rigid-body terms at
+    /// it (the controller's, [`gid_control::Controller::data`]: `H` in `mass_matrix`, `b` in
+    /// `nle`, the placements and joint Jacobians), and `tau`, the torques applied over the
     /// period that ended (with the compensation of the last call). A state or torque that is
     /// not finite restarts the observer with no compensation (nothing non-finite is kept).
     /// `hold`: the arms' commands were not their links' torques over the period (an IJU
     /// saturated), so the compensation is held where it was.
-    pub(crate) fn update(&mut self, model: &Model, q: &[f64], v: &[f64], tau: &[f64], hold: bool) {
+    pub(crate) fn update(
+        &mut self,
+        model: &Model,
+        data: &Data,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        hold: bool,
+    ) {
         let finite = |x: &[f64]| x.iter().all(|x| x.is_finite());
         if !(finite(q) && finite(v) && finite(tau)) {
             self.reset();
@@ -111,20 +118,18 @@ impl FrictionObserver {
                 self.residual[i] += self.alpha * (raw - self.residual[i]);
             }
         }
-        self.b_prev
-            .copy_from(nonlinear_effects(model, &mut self.data, q, v));
-        self.h_prev.copy_from(crba(model, &mut self.data, q));
+        self.b_prev.copy_from(&data.nle);
+        self.h_prev.copy_from(&data.mass_matrix);
         self.v_prev.copy_from_slice(v);
         self.started = true;
         if hold {
             return;
         }
-        // `crba` left the placements and joint Jacobians at `q`.
         self.share.fill(0.0);
         for (frame, arm) in &self.hands {
             frame_jacobian(
                 model,
-                &self.data,
+                data,
                 *frame,
                 ReferenceFrame::LocalWorldAligned,
                 &mut self.jac,
@@ -182,8 +187,17 @@ impl FrictionObserver {
 #[cfg(test)]
 mod tests {
     use super::FrictionObserver;
-    use gid_rbd::{aba, frame_jacobian, gravity, integrate, Data, ReferenceFrame};
+    use gid_rbd::{aba, crba, frame_jacobian, gravity, integrate, nonlinear_effects};
+    use gid_rbd::{Data, Model, ReferenceFrame};
     use nalgebra::{DVector, Matrix6xX, Vector3, Vector6};
+
+    /// What the controller's cycle leaves in its `Data` at `q`, `v` (`Controller::data`): `b`,
+    /// then `H` with the placements and joint Jacobians.
+    fn at<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64]) -> &'d Data {
+        nonlinear_effects(model, data, q, v);
+        crba(model, data, q);
+        data
+    }
 
     /// The two-armed robot's controller model.
     fn mobile21() -> gid_rbd::Model {
@@ -237,9 +251,11 @@ mod tests {
             let mut v = DVector::zeros(nv);
             let mut tau = DVector::zeros(nv);
             let mut data = Data::new(&model);
+            let mut ctrl_data = Data::new(&model);
             let mut jac = Matrix6xX::zeros(nv);
             for _ in 0..300 {
-                obs.update(&model, &q, v.as_slice(), tau.as_slice(), false);
+                let d = at(&model, &mut ctrl_data, &q, v.as_slice());
+                obs.update(&model, d, &q, v.as_slice(), tau.as_slice(), false);
                 // The command over the next period: gravity compensation plus the
                 // compensation, as the loop applies it.
                 tau.copy_from(gravity(&model, &mut data, &q));
@@ -294,16 +310,18 @@ mod tests {
         // A torque the model does not explain: the observer cancels it (within the limit).
         let mut tau = gravity(&model, &mut Data::new(&model), &q).clone();
         tau[waist] += 1.0;
+        let mut data = Data::new(&model);
+        at(&model, &mut data, &q, &v);
         for _ in 0..50 {
-            obs.update(&model, &q, &v, tau.as_slice(), false);
+            obs.update(&model, &data, &q, &v, tau.as_slice(), false);
         }
         assert!(obs.compensation()[0] > 0.5, "{:?}", obs.compensation());
         let mut bad = v.clone();
         bad[waist] = f64::NAN;
-        obs.update(&model, &q, &bad, tau.as_slice(), false);
+        obs.update(&model, &data, &q, &bad, tau.as_slice(), false);
         assert_eq!(obs.compensation(), &[0.0]);
         for _ in 0..3 {
-            obs.update(&model, &q, &v, tau.as_slice(), false);
+            obs.update(&model, &data, &q, &v, tau.as_slice(), false);
             assert!(obs.compensation()[0].is_finite());
         }
     }

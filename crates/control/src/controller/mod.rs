@@ -126,6 +126,15 @@ impl Controller {
     pub fn output(&self) -> &Output {
         &self.output
     }
+    /// gid-rbd's buffers as the last cycle left them, for code beside the controller that
+    /// needs the same rigid-body terms (an observer on the control PC) without computing them
+    /// again. After a cycle whose status is [`Status::Ok`] or [`Status::Degraded`], these hold
+    /// at the state it was given: the placements `o_m_i` and `li_m_i`, the joint Jacobians
+    /// `joint_jacobian` (what `compute_joint_jacobians` gives), `H` in `mass_matrix` (armature
+    /// included) and `b(q, q̇)` in `nle` (viscosity included). The other fields are scratch.
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
     /// The handle of the task called `name`.
     pub fn task(&self, name: &str) -> Option<TaskId> {
         self.tasks.iter().position(|t| &*t.name == name).map(TaskId)
