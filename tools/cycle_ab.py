@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Two `gid` binaries' controller cycles on one spec, alternated in one run.
 
-Runs `A control bench SPEC --json` and `B control bench SPEC --json` alternately, ROUNDS times,
-(each side first in every other round), and prints per round each side's cycle median and mean and the stage means, then the median over
-the rounds of B / A for the cycle median, the cycle mean and each stage. Alternating rounds put
+Runs `A control bench SPEC --json` and `B control bench SPEC --json` alternately, ROUNDS times
+(each side first in every other round), and prints per round each side's cycle median and mean
+and the stage means, then the median over the rounds of B / A for the cycle median, the cycle
+mean and each stage both report. Alternating rounds put
 a load that comes and goes (or the machine's switching between speed modes) on both sides
 alike, so the ratio is what to compare, not the absolute times. Standard library only.
 
@@ -53,19 +54,25 @@ def main():
             b = bench(args.b, args.spec, args.budget, extra)
             a = bench(args.a, args.spec, args.budget, extra)
         if keys is None:
-            keys = ["median_ns", "mean_ns"] + sorted(a["stages"])
+            both = sorted(set(a["stages"]) & set(b["stages"]))
+            only = sorted(set(a["stages"]) ^ set(b["stages"]))
+            if only:
+                print(f"stages reported by one side only (not compared): {', '.join(only)}")
+            keys = ["median_ns", "mean_ns"] + both
         row = []
         for k in keys:
             if k in ("median_ns", "mean_ns"):
                 va, vb = a["cycle"][k], b["cycle"][k]
             else:
                 va, vb = a["stages"][k]["mean_ns"], b["stages"][k]["mean_ns"]
-            ratios.setdefault(k, []).append(vb / va)
+            if va > 0:
+                ratios.setdefault(k, []).append(vb / va)
             row.append(f"{k.replace('_ns', '')} {va / 1e3:.1f}/{vb / 1e3:.1f}")
         print(f"round {r + 1}: " + ", ".join(row) + " us (A/B)")
     print("median of the rounds' B / A:")
     for k in keys:
-        print(f"  {k.replace('_ns', '')}: {statistics.median(ratios[k]):.3f}")
+        r = ratios.get(k)
+        print(f"  {k.replace('_ns', '')}: " + (f"{statistics.median(r):.3f}" if r else "-"))
 
 
 if __name__ == "__main__":

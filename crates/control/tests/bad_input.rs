@@ -179,6 +179,51 @@ fn bad_states_give_an_error_and_a_safe_finite_output() {
     assert!((&again.tau - &good).amax() < 1e-12);
 }
 
+/// A state that is not valid is answered with the gravity compensation of the last valid
+/// configuration (zero before there was one), whatever happened in between.
+#[test]
+fn a_bad_state_holds_the_last_valid_configurations_gravity() {
+    let model = panda();
+    let mut ctrl = Controller::new(
+        model.clone(),
+        vec![Task::new("t", Space::position("panda_hand")).objective(Objective::None)],
+    )
+    .unwrap();
+    let (nq, nv) = (model.nq, model.nv);
+    let zero = vec![0.0; nv];
+    let mut bad = gid_rbd::neutral(&model);
+    bad[1] = f64::NAN;
+    // Before any valid state there is no gravity to hold.
+    assert!(ctrl.compute(&bad, &zero).is_err());
+    assert!(ctrl.output().tau.iter().all(|&x| x == 0.0));
+    let mut rng = gid_rbd::Rng::new(9);
+    let mut data = gid_rbd::Data::new(&model);
+    for _ in 0..3 {
+        let q = gid_rbd::random_configuration(&model, &mut rng);
+        assert_eq!(ctrl.compute(&q, &zero).unwrap().report.status, Status::Ok);
+        let g = gid_rbd::gravity(&model, &mut data, &q).clone();
+        // Not vacuous: the arm's shoulder carries the arm's weight.
+        assert!(g.amax() > 1.0, "{g}");
+        // A bad state, then another one of a different kind: both hold g(q).
+        for (qb, vb) in [(&bad[..], &zero[..]), (&q.as_slice()[..nq - 1], &zero[..])] {
+            assert!(ctrl.compute(qb, vb).is_err());
+            assert_eq!(
+                ctrl.output().report.status,
+                Status::Safe(SafeReason::InvalidState)
+            );
+            for k in 0..nv {
+                let mut want = g[k];
+                if let Some(e) = model.joints[model.dof_body[k]].effort {
+                    want = want.clamp(-e, e);
+                }
+                // The same recursion on the same numbers: a rounding at most.
+                let got = ctrl.output().tau[k];
+                assert!((got - want).abs() < 1e-12, "dof {k}: {got} vs {want}");
+            }
+        }
+    }
+}
+
 /// Absurd gains make torques that are not finite: the cycle falls back to gravity
 /// compensation with damping, says why, and the torques stay finite.
 #[test]

@@ -86,7 +86,7 @@ impl FrictionObserver {
     }
 
     /// One control period: the state `q`, `v` now, `data` with gid-rbd's rigid-body terms at
-    /// it (the controller's, [`gid_control::Controller::data`]: `H` in `mass_matrix`, `b` in
+    /// that same state (the controller's, [`gid_control::Controller::data`]: `H` in `mass_matrix`, `b` in
     /// `nle`, the placements and joint Jacobians), and `tau`, the torques applied over the
     /// period that ended (with the compensation of the last call). A state or torque that is
     /// not finite restarts the observer with no compensation (nothing non-finite is kept).

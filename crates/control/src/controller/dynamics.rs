@@ -1,4 +1,5 @@
-//! The nonlinear effects `b(q, q̇)` of a cycle from what its kinematics already holds.
+//! The nonlinear effects `b(q, q̇)` and the generalized gravity `g(q)` of a cycle from what its
+//! kinematics already holds.
 
 use gid_rbd::{Data, Force, Model, Motion};
 use nalgebra::Vector3;
@@ -88,9 +89,9 @@ mod tests {
             gravity_from_placements(&model, &mut b);
             // The base's force is the whole weight (about 1e3 N, moments 1e2 N m): the two
             // recursions round differently at 1e-13 of that.
-            let scale = g.amax();
+            let (scale, err) = (g.amax(), (&b.g - &g).amax());
             assert!(scale > 100.0, "{scale}");
-            assert!((&b.g - &g).amax() < 1e-12 * scale, "{}", (&b.g - &g).amax());
+            assert!(err < 1e-12 * scale, "{err}");
         }
     }
 }

@@ -87,6 +87,10 @@ pub struct Controller {
     dinv_sqrt: Vec<f64>,
     safe_damping: DVector<f64>,
     last_gravity: DVector<f64>,
+    /// The last valid configuration given to [`compute`](Self::compute), whose gravity
+    /// compensation is the output for a state that is not valid, and whether there was one.
+    last_q: DVector<f64>,
+    has_last_q: bool,
     pub(crate) cache: CycleCache,
     output: Output,
 }
@@ -128,8 +132,10 @@ impl Controller {
     }
     /// gid-rbd's buffers as the last cycle left them, for code beside the controller that
     /// needs the same rigid-body terms (an observer on the control PC) without computing them
-    /// again. After a cycle whose status is [`Status::Ok`] or [`Status::Degraded`], these hold
-    /// at the state it was given: the placements `o_m_i` and `li_m_i`, the joint Jacobians
+    /// again. After a cycle whose status is [`Status::Ok`] or [`Status::Degraded`], and until
+    /// the next call of [`compute`](Self::compute), [`task_pose`](Self::task_pose) or
+    /// [`set_targets_from_state`](Self::set_targets_from_state) (which run kinematics of their
+    /// own), these hold at the state it was given: the placements `o_m_i` and `li_m_i`, the joint Jacobians
     /// `joint_jacobian` (what `compute_joint_jacobians` gives), `H` in `mass_matrix` (armature
     /// included) and `b(q, q̇)` in `nle` (viscosity included). The other fields are scratch.
     pub fn data(&self) -> &Data {
@@ -171,8 +177,8 @@ impl Controller {
     /// torques and a report. Never allocates; never panics on data; never outputs NaN.
     ///
     /// An invalid state (wrong size, NaN or infinite entry) is an `Err`; [`output`](Self::output)
-    /// then holds the safe output: the last valid gravity compensation, with damping if `q̇` is
-    /// usable. Numerical failures (singular mass matrix, an infeasible real-force QP, non-finite
+    /// then holds the safe output: the gravity compensation of the last valid configuration
+    /// (zero before the first), with damping if `q̇` is usable. Numerical failures (singular mass matrix, an infeasible real-force QP, non-finite
     /// results) return `Ok` with the safe output `τ = g(q) − d ⊙ q̇` and
     /// [`Status::Safe`] saying why.
     pub fn compute(&mut self, q: &[f64], v: &[f64]) -> Result<&Output, CycleError> {
@@ -182,6 +188,8 @@ impl Controller {
             self.output.report.timings.total_ns = elapsed(t_start);
             return Err(e.into());
         }
+        self.last_q.copy_from_slice(q);
+        self.has_last_q = true;
         self.output.report.status = Status::Ok;
         self.output.report.saturations.clear();
         self.output.report.real_force = RealForceReport {
@@ -350,9 +358,16 @@ impl Controller {
         self.finish_safe(reason);
     }
 
-    /// The safe output when the state itself is unusable.
+    /// The safe output when the state itself is unusable: the gravity compensation of the
+    /// last valid configuration (zero before any), with damping if `v` is usable.
     fn safe_without_state(&mut self, v: &[f64]) {
         let nv = self.model.nv;
+        if self.has_last_q {
+            let g = gravity(&self.model, &mut self.data, self.last_q.as_slice());
+            self.last_gravity.copy_from(g);
+        } else {
+            self.last_gravity.fill(0.0);
+        }
         let v_ok = v.len() == nv && v.iter().all(|x| x.is_finite());
         for k in 0..nv {
             let damp = if v_ok {
