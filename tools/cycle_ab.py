@@ -12,24 +12,17 @@ alike, so the ratio is what to compare, not the absolute times. Standard library
 """
 
 import argparse
-import json
 import os
 import statistics
-import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from cycle_ratio import run_json  # noqa: E402  (a command's JSON, or exit naming it)
 
 
 def bench(gid, spec, budget, extra):
-    cmd = [gid, "control", "bench", spec, "--json", "--budget", str(budget)] + extra
-    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if res.returncode != 0:
-        sys.exit(f"{' '.join(cmd)} exited {res.returncode}: {res.stderr.strip()}")
-    try:
-        return json.loads(res.stdout)
-    except json.JSONDecodeError as e:
-        sys.exit(f"{' '.join(cmd)}: not JSON ({e})")
+    return run_json([gid, "control", "bench", spec, "--json", "--budget", str(budget)] + extra)
 
 
 def main():

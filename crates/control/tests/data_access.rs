@@ -39,18 +39,8 @@ fn check(ctrl: &Controller, q: &[f64], v: &[f64], what: &str) {
 #[test]
 fn the_controllers_data_holds_h_b_and_the_kinematics_of_the_cycles_state() {
     let mut rng = Rng::new(21);
-    // The humanoid's task set of issue 16 (the `[initial]` table is for `gid control bench`).
-    let spec = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../specs/humanoid38-stand.toml"
-    );
-    let text = std::fs::read_to_string(spec).unwrap();
-    let (head, rest) = text.split_once("[initial]").unwrap();
-    let tail = &rest[rest.find("[[").unwrap()..];
-    let mut ctrl = gid_control::spec::ControllerSpec::from_toml_str(&format!("{head}{tail}"), spec)
-        .unwrap()
-        .build_with_own_model()
-        .unwrap();
+    // The humanoid's task set of issue 16.
+    let mut ctrl = humanoid_stand_controller();
     let model = ctrl.model().clone();
     let mut q0 = gid_rbd::neutral(&model);
     q0[2] = 1.0;

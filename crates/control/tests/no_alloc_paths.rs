@@ -378,18 +378,7 @@ fn every_per_cycle_path_does_not_allocate() {
     // Issue 16's task set on states whose feet are off target by up to 5 cm: torque limits
     // bind, different ones in each state, so the reduced QP's set K of carried limits grows
     // and shrinks from cycle to cycle.
-    let spec = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../specs/humanoid38-stand.toml"
-    );
-    let text = std::fs::read_to_string(spec).unwrap();
-    // The `[initial]` table is for `gid control bench`; the controller file is the rest.
-    let (head, rest) = text.split_once("[initial]").unwrap();
-    let tail = &rest[rest.find("[[").unwrap()..];
-    let mut ctrl = gid_control::spec::ControllerSpec::from_toml_str(&format!("{head}{tail}"), spec)
-        .unwrap()
-        .build_with_own_model()
-        .unwrap();
+    let mut ctrl = humanoid_stand_controller();
     let smodel = ctrl.model().clone();
     let sq = standing(&smodel);
     ctrl.set_targets_from_state(&sq).unwrap();

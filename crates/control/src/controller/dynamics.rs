@@ -22,17 +22,8 @@ pub(super) fn nonlinear_effects_from_motion(model: &Model, data: &mut Data, v: &
         let inertia = &model.inertias[i];
         data.f[i] = inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi));
     }
-    data.f[0] = Force::zero();
+    backward_pass(model, &mut data.f, &data.li_m_i, data.nle.as_mut_slice());
     let nle = data.nle.as_mut_slice();
-    for i in (1..model.nbodies()).rev() {
-        let j = &model.joints[i];
-        let (iv, nv) = (j.v_index, j.nv());
-        let fi = data.f[i];
-        j.kind.project_force(&fi, &mut nle[iv..iv + nv]);
-        let p = model.parents[i];
-        let fp = data.li_m_i[i].act_force(&fi);
-        data.f[p] += fp;
-    }
     for k in 0..model.nv {
         nle[k] += model.damping[k] * v[k];
     }
@@ -49,16 +40,21 @@ pub(super) fn gravity_from_placements(model: &Model, data: &mut Data) {
         let ai = Motion::new(Vector3::zeros(), data.o_m_i[i].rot.tr_mul(&up));
         data.f[i] = model.inertias[i].mul_motion(&ai);
     }
-    data.f[0] = Force::zero();
-    let g = data.g.as_mut_slice();
+    backward_pass(model, &mut data.f, &data.li_m_i, data.g.as_mut_slice());
+}
+
+/// RNEA's backward pass: each body's force `f[i]` (body frame) projected on its joint's DOFs
+/// into `out`, then added to its parent's through the joint placement `li_m_i[i]`, leaves to
+/// root (`f[0]`, the world's, is cleared first and left holding what reaches the world).
+fn backward_pass(model: &Model, f: &mut [Force], li_m_i: &[gid_rbd::Se3], out: &mut [f64]) {
+    f[0] = Force::zero();
     for i in (1..model.nbodies()).rev() {
         let j = &model.joints[i];
         let (iv, nv) = (j.v_index, j.nv());
-        let fi = data.f[i];
-        j.kind.project_force(&fi, &mut g[iv..iv + nv]);
+        let fi = f[i];
+        j.kind.project_force(&fi, &mut out[iv..iv + nv]);
         let p = model.parents[i];
-        let fp = data.li_m_i[i].act_force(&fi);
-        data.f[p] += fp;
+        f[p] += li_m_i[i].act_force(&fi);
     }
 }
 

@@ -29,6 +29,22 @@ pub fn humanoid(base: BaseKind) -> Model {
     .unwrap()
 }
 
+/// Issue 16's humanoid task set, `specs/humanoid38-stand.toml`, built on its own model (its
+/// `[initial]` table, for `gid control bench`, left out: the controller file is the rest).
+pub fn humanoid_stand_controller() -> gid_control::Controller {
+    let spec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../specs/humanoid38-stand.toml"
+    );
+    let text = std::fs::read_to_string(spec).unwrap();
+    let (head, rest) = text.split_once("[initial]").unwrap();
+    let tail = &rest[rest.find("[[").unwrap()..];
+    gid_control::spec::ControllerSpec::from_toml_str(&format!("{head}{tail}"), spec)
+        .unwrap()
+        .build_with_own_model()
+        .unwrap()
+}
+
 /// `q̈` from ABA for the torques `tau` (and external forces on bodies, body frames).
 pub fn forward_dynamics(
     model: &Model,
