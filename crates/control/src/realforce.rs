@@ -59,11 +59,12 @@
 //! bound last cycle, then any limit its answer breaks; an infeasible relaxation proves the
 //! whole infeasible.
 
-use gid_rbd::{express_column, Data, Force, Model, Motion, ReferenceFrame};
+use gid_rbd::{Data, Force, Model, ReferenceFrame};
 use gid_solve::{DenseQp, QpProblem, QpStatus};
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3};
 
 use crate::contact::write_contact_rows;
+use crate::controller::joint_column_in;
 use crate::report::{Output, RealForceMethod, SafeReason};
 use crate::settings::Settings;
 use crate::state::{ContactState, LevelState};
@@ -408,14 +409,8 @@ impl RealForce {
         self.contact_rot[c] = data.o_m_i[contact.body].rot * contact.placement.rot;
         let (col, dim) = (self.contact_col[c], self.contact_dim[c]);
         let first = 6 - dim; // a point contact takes the linear rows only
-        let jac = data.joint_jacobian.as_slice();
         for &k in &self.contact_support[c] {
-            let j = &jac[6 * k..6 * k + 6];
-            let m = Motion::new(
-                Vector3::new(j[0], j[1], j[2]),
-                Vector3::new(j[3], j[4], j[5]),
-            );
-            let x = express_column(m, &o_m_f, ReferenceFrame::Local);
+            let x = joint_column_in(data, k, &o_m_f, ReferenceFrame::Local);
             for r in 0..dim {
                 self.je[(col + r, k)] = x.get(first + r);
             }

@@ -431,7 +431,6 @@ impl Controller {
             force_tmp: DVector::zeros(nv),
             dinv_sqrt: vec![0.0; nv],
             safe_damping,
-            last_gravity: DVector::zeros(nv),
             last_q: DVector::zeros(model.nq),
             has_last_q: false,
             output,

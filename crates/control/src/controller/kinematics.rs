@@ -226,19 +226,25 @@ impl PointCache {
 /// other columns are zero from the build and nothing writes them, so they are not cleared.
 fn point_jacobian_on_support(data: &Data, p: &mut PointKinematics) {
     let o_m_f = data.o_m_i[p.body].compose(&p.placement);
-    let jac = data.joint_jacobian.as_slice();
     let out = p.jac.as_mut_slice();
     for &k in &p.dofs {
-        let c = &jac[6 * k..6 * k + 6];
-        let m = Motion::new(
-            Vector3::new(c[0], c[1], c[2]),
-            Vector3::new(c[3], c[4], c[5]),
-        );
-        let col = express_column(m, &o_m_f, p.rf);
+        let col = joint_column_in(data, k, &o_m_f, p.rf);
         let dst = &mut out[6 * k..6 * k + 6];
         dst[..3].copy_from_slice(col.ang.as_slice());
         dst[3..].copy_from_slice(col.lin.as_slice());
     }
+}
+
+/// DOF `k`'s column of the Jacobian of the frame at `o_m_f` (world placement), in `rf`: the
+/// cycle's world joint Jacobian column expressed there (`express_column`), as gid-rbd's
+/// `body_point_jacobian` computes each column.
+pub(crate) fn joint_column_in(data: &Data, k: usize, o_m_f: &Se3, rf: ReferenceFrame) -> Motion {
+    let c = &data.joint_jacobian.as_slice()[6 * k..6 * k + 6];
+    let m = Motion::new(
+        Vector3::new(c[0], c[1], c[2]),
+        Vector3::new(c[3], c[4], c[5]),
+    );
+    express_column(m, o_m_f, rf)
 }
 
 /// One task's view of the cache.

@@ -34,6 +34,7 @@ mod targets;
 pub use crate::settings::{Compensation, Settings};
 pub use builder::ControllerBuilder;
 pub(crate) use joint_level::JointLevel;
+pub(crate) use kinematics::joint_column_in;
 pub use kinematics::log3;
 
 /// A whole-body controller by Generalized Inverse Dynamics (paper III).
@@ -86,7 +87,6 @@ pub struct Controller {
     force_tmp: DVector<f64>,
     dinv_sqrt: Vec<f64>,
     safe_damping: DVector<f64>,
-    last_gravity: DVector<f64>,
     /// The last valid configuration given to [`compute`](Self::compute), whose gravity
     /// compensation is the output for a state that is not valid, and whether there was one.
     last_q: DVector<f64>,
@@ -135,9 +135,10 @@ impl Controller {
     /// again. After a cycle whose status is [`Status::Ok`] or [`Status::Degraded`], and until
     /// the next call of [`compute`](Self::compute), [`task_pose`](Self::task_pose) or
     /// [`set_targets_from_state`](Self::set_targets_from_state) (which run kinematics of their
-    /// own), these hold at the state it was given: the placements `o_m_i` and `li_m_i`, the joint Jacobians
-    /// `joint_jacobian` (what `compute_joint_jacobians` gives), `H` in `mass_matrix` (armature
-    /// included) and `b(q, q̇)` in `nle` (viscosity included). The other fields are scratch.
+    /// own), these hold at the state it was given: the placements `o_m_i` and `li_m_i`, the
+    /// joint Jacobians `joint_jacobian` (what `compute_joint_jacobians` gives), `H` in
+    /// `mass_matrix` (armature included) and `b(q, q̇)` in `nle` (viscosity included). The
+    /// other fields are scratch.
     pub fn data(&self) -> &Data {
         &self.data
     }
@@ -178,9 +179,9 @@ impl Controller {
     ///
     /// An invalid state (wrong size, NaN or infinite entry) is an `Err`; [`output`](Self::output)
     /// then holds the safe output: the gravity compensation of the last valid configuration
-    /// (zero before the first), with damping if `q̇` is usable. Numerical failures (singular mass matrix, an infeasible real-force QP, non-finite
-    /// results) return `Ok` with the safe output `τ = g(q) − d ⊙ q̇` and
-    /// [`Status::Safe`] saying why.
+    /// (zero before the first), with damping if `q̇` is usable. Numerical failures (singular
+    /// mass matrix, an infeasible real-force QP, non-finite results) return `Ok` with the safe
+    /// output `τ = g(q) − d ⊙ q̇` and [`Status::Safe`] saying why.
     pub fn compute(&mut self, q: &[f64], v: &[f64]) -> Result<&Output, CycleError> {
         let t_start = Instant::now();
         if let Err(e) = check_state(&self.model, q, v) {
@@ -346,11 +347,10 @@ impl Controller {
 
     /// The safe output for a valid state: gravity compensation and damping.
     fn safe_output(&mut self, q: &[f64], v: &[f64], reason: SafeReason) {
-        let g = gravity(&self.model, &mut self.data, q);
-        self.last_gravity.copy_from(g);
+        gravity(&self.model, &mut self.data, q);
         for k in 0..self.model.nv {
             self.output.tau[k] = if self.actuated[k] {
-                self.last_gravity[k] - self.safe_damping[k] * v[k]
+                self.data.g[k] - self.safe_damping[k] * v[k]
             } else {
                 0.0
             };
@@ -363,10 +363,9 @@ impl Controller {
     fn safe_without_state(&mut self, v: &[f64]) {
         let nv = self.model.nv;
         if self.has_last_q {
-            let g = gravity(&self.model, &mut self.data, self.last_q.as_slice());
-            self.last_gravity.copy_from(g);
+            gravity(&self.model, &mut self.data, self.last_q.as_slice());
         } else {
-            self.last_gravity.fill(0.0);
+            self.data.g.fill(0.0);
         }
         let v_ok = v.len() == nv && v.iter().all(|x| x.is_finite());
         for k in 0..nv {
@@ -376,7 +375,7 @@ impl Controller {
                 0.0
             };
             self.output.tau[k] = if self.actuated[k] {
-                self.last_gravity[k] - damp
+                self.data.g[k] - damp
             } else {
                 0.0
             };
