@@ -158,17 +158,7 @@ fn binding_force_bound_holds_complementarity() {
         // Reconstruct f: the torque beyond gravity compensation is Jᵀ f; its z part is ±f_max.
         let mut c2 = Controller::new(model.clone(), vec![]).unwrap();
         let tau0 = c2.compute(&q, &v).unwrap().tau.clone();
-        let mut data = gid_rbd::Data::new(&model);
-        gid_rbd::compute_joint_jacobians(&model, &mut data, &q);
-        let mut j = nalgebra::Matrix6xX::zeros(model.nv);
-        gid_rbd::body_point_jacobian(
-            &model,
-            &data,
-            body,
-            &pl,
-            ReferenceFrame::LocalWorldAligned,
-            &mut j,
-        );
+        let j = point_jacobian(&model, &q, body, &pl, ReferenceFrame::LocalWorldAligned);
         let jl = j.fixed_rows::<3>(3).into_owned();
         let f = (&jl * jl.transpose()).try_inverse().unwrap() * (&jl * (&out.tau - &tau0));
         // The force recovered by least squares from the torques: round-off of the controller and of

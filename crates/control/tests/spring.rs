@@ -250,16 +250,7 @@ fn a_stiffness_row_holds_a_force_with_its_newtons_per_metre_in_every_pose() {
         let f_body = rot.transpose() * f;
         fext[body] = gid_rbd::Force::new(pl.trans.cross(&f_body), f_body);
         // The row's mobility at this pose, from gid-rbd alone: m = J_x H⁻¹ J_xᵀ.
-        compute_joint_jacobians(&model, &mut data, &q);
-        let mut j = Matrix6xX::zeros(model.nv);
-        gid_rbd::body_point_jacobian(
-            &model,
-            &data,
-            body,
-            &pl,
-            ReferenceFrame::LocalWorldAligned,
-            &mut j,
-        );
+        let j = point_jacobian(&model, &q, body, &pl, ReferenceFrame::LocalWorldAligned);
         let hinv = mass_matrix_inverse(&model, &q);
         let jx = j.row(3).into_owned();
         let m = (&jx * hinv * jx.transpose())[(0, 0)];
@@ -564,16 +555,7 @@ fn a_stiffness_block_s_rows_accelerate_through_the_block_s_mobility() {
         }
         let xdd = hand_acceleration(&model, &mut ctrl, &q, &v, None);
         // The block's rows in the controller's order: position [x y z], then orientation.
-        compute_joint_jacobians(&model, &mut data, &q);
-        let mut j6 = Matrix6xX::zeros(model.nv);
-        gid_rbd::body_point_jacobian(
-            &model,
-            &data,
-            body,
-            &pl,
-            ReferenceFrame::LocalWorldAligned,
-            &mut j6,
-        );
+        let j6 = point_jacobian(&model, &q, body, &pl, ReferenceFrame::LocalWorldAligned);
         let order = [3, 4, 5, 0, 1, 2];
         let j = DMatrix::from_fn(6, model.nv, |r, c| j6[(order[r], c)]);
         let m = &j * mass_matrix_inverse(&model, &q) * j.transpose();

@@ -57,6 +57,22 @@ pub fn forward_dynamics(
     aba(model, &mut data, q, v, tau, fext).clone()
 }
 
+/// The 6 × nv Jacobian `[angular; linear]` at `placement` on `body`, in `rf`, at `q`, from
+/// gid-rbd alone.
+pub fn point_jacobian(
+    model: &Model,
+    q: &[f64],
+    body: usize,
+    placement: &Se3,
+    rf: ReferenceFrame,
+) -> Matrix6xX<f64> {
+    let mut data = Data::new(model);
+    compute_joint_jacobians(model, &mut data, q);
+    let mut j = Matrix6xX::zeros(model.nv);
+    body_point_jacobian(model, &data, body, placement, rf, &mut j);
+    j
+}
+
 /// The 6D acceleration `[ω̇; p̈]` (world axes, classical, at `placement` on `body`) for `q̈`.
 pub fn frame_acceleration(
     model: &Model,
@@ -67,10 +83,8 @@ pub fn frame_acceleration(
     placement: &Se3,
     rf: ReferenceFrame,
 ) -> Vector6<f64> {
+    let j = point_jacobian(model, q, body, placement, rf);
     let mut data = Data::new(model);
-    compute_joint_jacobians(model, &mut data, q);
-    let mut j = Matrix6xX::zeros(model.nv);
-    body_point_jacobian(model, &data, body, placement, rf, &mut j);
     let zeros = vec![0.0; model.nv];
     forward_kinematics_with(model, &mut data, q, v, &zeros);
     let bias = body_point_bias_acceleration(&data, body, placement, rf).to_vector();
